@@ -1,0 +1,49 @@
+# dda-fenicsx: two commands do all the set-up on a fresh machine.
+#   make demo   create .venv if missing, install, run the flagship demo
+#   make test   same set-up, then ruff and the test suite
+# Options: PYTHON=/path/to/python3.12  (interpreter used to create .venv)
+#          SYSTEM_DOLFINX=1            (venv sees the system/conda DOLFINx; the
+#                                       DOLFINx wheel is not installed)
+SHELL := /bin/bash
+VENV ?= .venv
+VPY := $(VENV)/bin/python
+STAMP := $(VENV)/.dda-installed
+DEMO ?= demos/demo_elastic_column.py
+PYTEST_ARGS ?=
+
+ifeq ($(SYSTEM_DOLFINX),1)
+  VENV_FLAGS := --system-site-packages
+  EXTRAS := test
+else
+  VENV_FLAGS :=
+  EXTRAS := dolfinx,test
+endif
+
+.PHONY: demo test lint install bench clean
+
+$(VPY):
+	@py="$$(bash .ci/find-python)" || exit 1; \
+	echo "creating $(VENV) with $$py"; \
+	"$$py" -m venv $(VENV_FLAGS) $(VENV)
+
+$(STAMP): pyproject.toml | $(VPY)
+	$(VPY) -m pip install --quiet --upgrade pip
+	$(VPY) -m pip install --quiet -e ".[$(EXTRAS)]"
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+test: lint
+	$(VPY) -m pytest $(PYTEST_ARGS)
+
+demo: $(STAMP)
+	cd demos && MPLBACKEND=Agg ../$(VPY) $(notdir $(DEMO))
+
+bench: $(STAMP)
+	$(VPY) benchmarks/bench_lcp.py
+
+clean:
+	rm -rf $(VENV) demos/output build *.egg-info

@@ -1,0 +1,114 @@
+"""Bulk materials of the bodies (METHOD.md section 3).
+
+Sign convention, kept throughout the package: stresses and strains are
+tension-positive (as in DOLFINx code); shear strain in Voigt vectors is the
+engineering shear strain gamma_xy = 2 eps_xy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import ufl
+
+PlaneCondition = Literal["strain", "stress"]
+
+
+def _require_finite(name: str, value: float) -> float:
+    """Return ``value`` as float, or raise ValueError naming the constant."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a number, got {value!r}") from error
+    if not math.isfinite(number):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return number
+
+
+@dataclass(frozen=True)
+class Elastic:
+    """Isotropic linear elastic material in plane strain (default) or plane stress.
+
+    Args:
+        E: Young's modulus (Pa), > 0.
+        nu: Poisson's ratio; -1 < nu < 0.5 in plane strain, -1 < nu <= 0.5 in plane stress.
+        density: Mass density (kg/m^3), >= 0; used by gravity and inertia.
+        plane: ``"strain"`` (default, as in the paper) or ``"stress"``.
+
+    Raises:
+        ValueError: For a constant outside its admissible range; the message
+            names the constant and the fix.
+    """
+
+    E: float
+    nu: float
+    density: float = 0.0
+    plane: PlaneCondition = "strain"
+
+    def __post_init__(self) -> None:
+        E = _require_finite("Young's modulus E", self.E)
+        nu = _require_finite("Poisson's ratio nu", self.nu)
+        density = _require_finite("density", self.density)
+        if E <= 0.0:
+            raise ValueError(f"Young's modulus E must be > 0, got E = {self.E!r}")
+        if self.plane not in ("strain", "stress"):
+            raise ValueError(f"plane must be 'strain' or 'stress', got {self.plane!r}")
+        if nu <= -1.0:
+            raise ValueError(f"Poisson's ratio must be > -1, got nu = {self.nu!r}")
+        if self.plane == "strain" and nu >= 0.5:
+            raise ValueError(
+                f"Poisson's ratio nu = {self.nu!r} >= 0.5 makes the plane-strain elasticity "
+                "matrix singular (incompressible); use nu < 0.5 (e.g. 0.499) or plane='stress'"
+            )
+        if self.plane == "stress" and nu > 0.5:
+            raise ValueError(f"Poisson's ratio must be <= 0.5, got nu = {self.nu!r}")
+        if density < 0.0:
+            raise ValueError(f"density must be >= 0, got {self.density!r}")
+        object.__setattr__(self, "E", E)
+        object.__setattr__(self, "nu", nu)
+        object.__setattr__(self, "density", density)
+
+    @property
+    def shear_modulus(self) -> float:
+        """Shear modulus mu = E / (2 (1 + nu))."""
+        return self.E / (2.0 * (1.0 + self.nu))
+
+    @property
+    def lame_lambda(self) -> float:
+        """First Lame parameter of the 2D law.
+
+        Plane strain: lambda = E nu / ((1 + nu)(1 - 2 nu)); plane stress uses
+        the reduced lambda* = E nu / (1 - nu^2).
+        """
+        if self.plane == "strain":
+            return self.E * self.nu / ((1.0 + self.nu) * (1.0 - 2.0 * self.nu))
+        return self.E * self.nu / (1.0 - self.nu**2)
+
+    @property
+    def constrained_modulus(self) -> float:
+        """Modulus of uniaxial strain in the plane, lambda + 2 mu."""
+        return self.lame_lambda + 2.0 * self.shear_modulus
+
+    def stress(self, strain: ufl.core.expr.Expr) -> ufl.core.expr.Expr:
+        """Return the UFL stress sigma = 2 mu eps + lambda tr(eps) I (Hooke's law).
+
+        Args:
+            strain: A 2x2 UFL strain tensor.
+        """
+        dimension = ufl.shape(strain)[0]
+        return 2.0 * self.shear_modulus * strain + self.lame_lambda * ufl.tr(strain) * ufl.Identity(
+            dimension
+        )
+
+    def matrix(self) -> np.ndarray:
+        """Return the 3x3 elasticity matrix D with sigma = D eps, Voigt (xx, yy, xy).
+
+        The shear entry acts on the engineering shear strain gamma_xy.
+        """
+        mu, lam = self.shear_modulus, self.lame_lambda
+        return np.array(
+            [[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]], dtype=float
+        )
