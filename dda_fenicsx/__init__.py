@@ -13,13 +13,51 @@ from dda_fenicsx._compat import import_dolfinx as _import_dolfinx
 
 _import_dolfinx()
 
-from dda_fenicsx import elements, materials  # noqa: E402
-from dda_fenicsx.materials import Elastic  # noqa: E402
+from dda_fenicsx import (  # noqa: E402
+    analysis,
+    condensation,
+    contact,
+    elements,
+    geometry,
+    lcp,
+    materials,
+    model,
+    plot,
+    results,
+)
+from dda_fenicsx.analysis import AnalysisError, LimitReached, StaticAnalysis  # noqa: E402
+from dda_fenicsx.contact import PairState, contact_force_elements, search_pairs  # noqa: E402
+from dda_fenicsx.lcp import LCPResult, LCPStatus, lemke, read_siconos  # noqa: E402
+from dda_fenicsx.materials import Elastic, Joint  # noqa: E402
+from dda_fenicsx.model import Model  # noqa: E402
+from dda_fenicsx.results import ContactResults, IncrementResult  # noqa: E402
 
 __version__ = "0.1.0.dev0"
 
 __all__ = [
+    "AnalysisError",
+    "ContactResults",
     "Elastic",
+    "IncrementResult",
+    "Joint",
+    "LCPResult",
+    "LCPStatus",
+    "LimitReached",
+    "Model",
+    "PairState",
+    "StaticAnalysis",
+    "analysis",
+    "condensation",
+    "contact",
+    "contact_force_elements",
     "elements",
+    "geometry",
+    "lcp",
+    "lemke",
     "materials",
+    "model",
+    "plot",
+    "read_siconos",
+    "results",
+    "search_pairs",
 ]

@@ -106,3 +106,10 @@ def matrix_to_scipy(matrix):
         ``scipy.sparse.csr_matrix`` of the owned rows.
     """
     return matrix.to_scipy()
+
+
+def gmsh_io() -> ModuleType:
+    """Return DOLFINx's gmsh interface module (``dolfinx.io.gmsh`` since 0.10)."""
+    import dolfinx.io
+
+    return dolfinx.io.gmsh

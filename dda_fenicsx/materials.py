@@ -112,3 +112,84 @@ class Elastic:
         return np.array(
             [[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]], dtype=float
         )
+
+
+@dataclass(frozen=True)
+class Joint:
+    """Mohr-Coulomb interface between two bodies (METHOD.md section 4, paper eq. 16b-d).
+
+    Strength of a contact pair carrying compression p (compression-positive)
+    and shear tau, per unit contact length::
+
+        F1 = tau - p tan(phi) - c <= 0,  F2 = -tau - p tan(phi) - c <= 0,  F3 = -p - T <= 0
+
+    Flow directions h1 = (tan psi, 1), h2 = (tan psi, -1), h3 = (1, 0)
+    (normal, tangential) give slip with dilation and opening.
+
+    Args:
+        friction_angle: phi in degrees, 0 <= phi < 90.
+        cohesion: Peak cohesion c (Pa), >= 0.
+        tensile_strength: Peak tensile strength T (Pa), >= 0.
+        dilation_angle: psi in degrees, 0 <= psi <= phi (0: no dilation).
+        residual_cohesion: Cohesion once the pair has slipped or opened (default 0).
+        residual_tensile_strength: Tensile strength once the pair has slipped or opened
+            (default 0).
+        normal_stiffness: Optional finite normal stiffness kn (Pa/m); None is rigid, as
+            in the paper.
+        shear_stiffness: Optional finite shear stiffness ks (Pa/m); None is rigid.
+
+    Raises:
+        ValueError: For a constant outside its admissible range.
+    """
+
+    friction_angle: float = 0.0
+    cohesion: float = 0.0
+    tensile_strength: float = 0.0
+    dilation_angle: float = 0.0
+    residual_cohesion: float = 0.0
+    residual_tensile_strength: float = 0.0
+    normal_stiffness: float | None = None
+    shear_stiffness: float | None = None
+
+    def __post_init__(self) -> None:
+        phi = _require_finite("friction_angle", self.friction_angle)
+        psi = _require_finite("dilation_angle", self.dilation_angle)
+        if not 0.0 <= phi < 90.0:
+            raise ValueError(
+                f"friction_angle must be in [0, 90) degrees, got {self.friction_angle!r}"
+            )
+        if not 0.0 <= psi <= phi:
+            raise ValueError(
+                f"dilation_angle must be in [0, friction_angle] = [0, {phi}] degrees, "
+                f"got {self.dilation_angle!r}"
+            )
+        for name in (
+            "cohesion",
+            "tensile_strength",
+            "residual_cohesion",
+            "residual_tensile_strength",
+        ):
+            value = _require_finite(name, getattr(self, name))
+            if value < 0.0:
+                raise ValueError(f"{name} must be >= 0, got {value!r}")
+            object.__setattr__(self, name, value)
+        if self.residual_cohesion > self.cohesion:
+            raise ValueError("residual_cohesion must not exceed the peak cohesion")
+        if self.residual_tensile_strength > self.tensile_strength:
+            raise ValueError("residual_tensile_strength must not exceed the peak tensile_strength")
+        for name in ("normal_stiffness", "shear_stiffness"):
+            value = getattr(self, name)
+            if value is not None and not _require_finite(name, value) > 0.0:
+                raise ValueError(f"{name} must be > 0 (or None for a rigid joint), got {value!r}")
+        object.__setattr__(self, "friction_angle", phi)
+        object.__setattr__(self, "dilation_angle", psi)
+
+    @property
+    def friction_coefficient(self) -> float:
+        """tan(phi)."""
+        return math.tan(math.radians(self.friction_angle))
+
+    @property
+    def dilation_coefficient(self) -> float:
+        """tan(psi)."""
+        return math.tan(math.radians(self.dilation_angle))

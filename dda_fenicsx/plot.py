@@ -60,3 +60,126 @@ def plot_deformed(
     plotter.screenshot(str(path))
     plotter.close()
     return path
+
+
+_STATE_COLOURS = {0: "white", 1: "royalblue", 2: "red"}
+_STATE_NAMES = {0: "open", 1: "stick", 2: "slip"}
+
+
+def plot_result(
+    result,
+    filename: str | Path,
+    *,
+    component: str = "von_mises",
+    scale: float | None = None,
+    title: str = "",
+    focus: tuple[float, float] | None = None,
+    zoom: float = 1.0,
+) -> Path:
+    """Write a PNG of an increment: deformed bodies coloured by stress, pairs by state.
+
+    Args:
+        result: An :class:`dda_fenicsx.results.IncrementResult`.
+        filename: Output PNG path; parent folders are created.
+        component: ``"von_mises"`` (plane, from the in-plane stress), ``"xx"``, ``"yy"`` or
+            ``"xy"``.
+        scale: Displacement magnification; default draws the largest displacement as 5 % of
+            the model size.
+        title: Text at the top of the picture.
+        focus: Point (x, y) to centre the view on, e.g. a contact zone.
+        zoom: Camera zoom factor about ``focus`` (1: the whole model).
+
+    Returns:
+        The path written.
+    """
+    import pyvista
+    from dolfinx import plot
+
+    pyvista.OFF_SCREEN = True
+    u = result.displacement
+    space = u.function_space
+    cells, cell_types, points = plot.vtk_mesh(space.mesh)
+    # draw the reference configuration plus the magnified total displacement
+    values = _vertex_values(u)
+    if result.coordinates is not None:
+        points = result.coordinates.copy()
+    reference = points.copy()
+    reference[:, :2] -= values
+    size = float(np.ptp(reference[:, :2], axis=0).max())
+    if scale is None:
+        largest = float(np.abs(values).max()) or 1.0
+        scale = 0.05 * size / largest
+    deformed = reference.copy()
+    deformed[:, :2] += scale * values
+    grid = pyvista.UnstructuredGrid(cells, cell_types, deformed)
+    sigma = result.stress.x.array.reshape(-1, 4)
+    if sigma.shape[0] != grid.n_cells:  # DG1 stress (P2 displacement): average per cell
+        sigma = sigma.reshape(grid.n_cells, -1, 4).mean(axis=1)
+    sxx, sxy, syy = sigma[:, 0], sigma[:, 1], sigma[:, 3]
+    stress = {
+        "von_mises": np.sqrt(sxx**2 - sxx * syy + syy**2 + 3 * sxy**2),
+        "xx": sxx,
+        "yy": syy,
+        "xy": sxy,
+    }[component]
+    label = f"stress {component} (Pa)"
+    grid.cell_data[label] = stress
+    plotter = pyvista.Plotter(off_screen=True, window_size=(1100, 750))
+    plotter.add_mesh(
+        grid,
+        scalars=label,
+        show_edges=False,
+        cmap="viridis",
+        scalar_bar_args={"vertical": True, "position_x": 0.87, "position_y": 0.15},
+    )
+    plotter.add_mesh(grid.extract_feature_edges(), color="black", line_width=1)
+    contacts = result.contacts
+    if len(contacts):
+        motion = np.zeros((len(contacts), 3))
+        motion[:, :2] = contacts.position
+        # pair positions are in the current configuration: magnify their displacement too
+        motion[:, :2] += (scale - 1.0) * _pair_displacement(result, contacts)
+        for code, colour in _STATE_COLOURS.items():
+            mask = contacts.state == code
+            if mask.any():
+                plotter.add_points(
+                    motion[mask],
+                    color=colour,
+                    point_size=9,
+                    render_points_as_spheres=True,
+                    label=f"{_STATE_NAMES[code]} ({int(mask.sum())})",
+                )
+        plotter.add_legend(bcolor="white", face="circle", size=(0.16, 0.14), loc="upper left")
+    plotter.add_text(f"{title}  (displacement x{scale:.3g})", font_size=10, position="upper_edge")
+    plotter.view_xy()
+    if focus is not None:
+        plotter.set_focus((focus[0], focus[1], 0.0))
+        plotter.set_position((focus[0], focus[1], plotter.camera.distance))
+    plotter.camera.zoom(zoom)
+    path = Path(filename)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    plotter.screenshot(str(path))
+    plotter.close()
+    return path
+
+
+def _vertex_values(u) -> np.ndarray:
+    """Displacement at the mesh geometry nodes, (num_nodes, 2)."""
+    mesh = u.function_space.mesh
+    values = np.zeros((mesh.geometry.x.shape[0], 2))
+    dofs = u.function_space.dofmap.list[:, :3]
+    nodes = mesh.geometry.dofmap[:, :3]
+    array = u.x.array.reshape(-1, 2)
+    values[nodes.ravel()] = array[dofs.ravel()]
+    return values
+
+
+def _pair_displacement(result, contacts) -> np.ndarray:
+    """Total displacement at the contact pairs' points (nearest geometry node)."""
+    from scipy.spatial import cKDTree
+
+    mesh = result.displacement.function_space.mesh
+    coordinates = mesh.geometry.x if result.coordinates is None else result.coordinates
+    tree = cKDTree(coordinates[:, :2])
+    _, nearest = tree.query(contacts.position)
+    return _vertex_values(result.displacement)[nearest]

@@ -1,0 +1,1062 @@
+"""Lemke's complementary pivoting method for the linear complementarity problem (LCP).
+
+Every increment of the method ends in one LCP (METHOD.md eq. 18, §6-7)::
+
+    w = M z + q,    z >= 0,    w >= 0,    z^T w = 0.
+
+:func:`lemke` solves it with Lemke's algorithm (METHOD.md §7): the artificial variable
+``z0`` and a covering vector ``d > 0`` turn the LCP into the augmented system
+``w = M z + q + d z0``, whose almost-complementary path is followed by pivoting until
+``z0`` leaves the basis (a solution) or the entering variable is unbounded (a secondary
+ray).
+
+Implementation, in the order of METHOD.md §7:
+
+* **Scaling.** ``M~ = R M C`` with positive diagonal ``R, C`` (Ruiz equilibration, powers
+  of two so the scaling is exact), ``q~ = R q / alpha``, ``z = alpha C z~``,
+  ``w = alpha R^-1 w~``. Positive diagonal scalings map complementary solutions onto
+  complementary solutions, and, with the cover ``R d``, Lemke's path onto Lemke's path.
+* **Condensed tableau.** With ``A = [I, -M~, -d~]`` and ``A x = q~`` the dictionary of a
+  basis ``B`` is ``x_B = B^-1 q~ + T x_N`` with ``T = -B^-1 N``. Only the ``n + 1``
+  nonbasic columns and the right-hand side are stored, in one Fortran-ordered
+  ``n x (n + 2)`` array. A pivot is one in-place BLAS rank-1 update (``dger``) plus a fix
+  of one row and one column: no Python loop over rows.
+* **Lexicographic minimum-ratio test** with relative tolerances. Ties in the ratio are
+  broken by comparing the rows of ``[B^-1 q~, B^-1] / a_i`` column by column (only among
+  the tied rows); ``z0`` is preferred whenever its row ties, which ends the path. This
+  rule cannot cycle (it is Lemke's method applied to the perturbation
+  ``q~ + (eps, eps^2, ...)``).
+* **Pivot tolerance**: entries below ``_PIVOT_RTOL`` times the column's largest entry are
+  no pivot candidates.
+* **Refactorization.** Every ``_CHECK_EVERY`` pivots the basic solution and the next
+  entering column are checked against the original (scaled) data ``A`` with one
+  ``n x 2`` matrix product; when they drift, and at least every ``max(n, 50)`` pivots, the
+  tableau is rebuilt from ``A`` through an LU factorization of the basis.
+* **Polishing.** On the final complementary basis ``a = {i : z_i basic}`` the solution is
+  recomputed from the data, ``M_aa z_a = -q_a`` (with one step of iterative refinement),
+  ``w = M z + q`` with the original ``M, q``, and the error
+  ``||min(z, w)||_2 / max(1, ||q||_2)`` is checked against the tolerance. ``SOLVED`` is
+  never returned with an error above it.
+* **Warm start** (:class:`LCPBasis`): the previous complementary basis is tried directly
+  (one LU factorization); if its solution is infeasible, Lemke's method is started from
+  that basis with the covering vector ``B e`` (so the artificial column is all ones in
+  the basis frame); if that path does not end in a solution, a cold start follows.
+"""
+
+from __future__ import annotations
+
+import enum
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+from scipy.linalg import blas, lapack
+
+__all__ = [
+    "DEFAULT_TOL",
+    "LCPBasis",
+    "LCPError",
+    "LCPResult",
+    "LCPStatus",
+    "default_max_pivots",
+    "lemke",
+    "read_siconos",
+]
+
+DEFAULT_TOL = 1e-12
+"""Relative accuracy of the default tolerance (see :func:`lemke`, argument ``tol``)."""
+
+_PIVOT_RTOL = 1e-9  # entering-column entries below this x its max |entry| are not pivots
+_PIVOT_ATOL = 1e-13  # ... nor are entries below this (scaled data have entries <= 1)
+_TIE_RTOL = 1e-11  # ratio-test ties: relative part of the tolerance
+_TIE_ATOL = 1e-13  # ratio-test ties: absolute part, times max(1, max |basic value|)
+_LEX_RTOL = 1e-11  # lexicographic comparison of B^-1 rows, relative to their max |entry|
+_DRIFT_TOL = 1e-10  # relative residual of the tableau against A that triggers a refactor
+_CHECK_EVERY = 32  # pivots between two residual checks (each reads M~ once)
+_RUIZ_SWEEPS = 8  # at most this many equilibration sweeps
+_WARM_PIVOT_SHARE = 1.0  # warm-start path may use up to max(50, share * n) pivots
+
+
+class LCPStatus(enum.Enum):
+    """How :func:`lemke` ended."""
+
+    SOLVED = "solved"
+    """A complementary solution with ``error <= tol``."""
+    SECONDARY_RAY = "secondary ray"
+    """The path ended on an unbounded edge: no solution if M is copositive-plus."""
+    MAX_PIVOTS = "max pivots"
+    """The pivot cap was reached before the path ended."""
+    NUMERICAL_FAILURE = "numerical failure"
+    """Singular basis, loss of accuracy, or a final error above the tolerance."""
+
+
+class LCPError(RuntimeError):
+    """Raised by :meth:`LCPResult.raise_for_status` for any status but ``SOLVED``.
+
+    Attributes:
+        result: The :class:`LCPResult` that failed.
+    """
+
+    def __init__(self, message: str, result: LCPResult) -> None:
+        """Store the message and the failed result."""
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class LCPBasis:
+    """A complementary basis of an LCP, to warm-start :func:`lemke` on a nearby problem.
+
+    Attributes:
+        active: Boolean array of length n; ``active[i]`` is True where ``z_i`` is basic
+            (may be positive) and False where ``w_i`` is basic. The analysis layer may
+            also build one from a contact state, e.g. ``LCPBasis(z > 0)``.
+    """
+
+    active: np.ndarray
+
+    def __post_init__(self) -> None:
+        """Store ``active`` as a read-only boolean vector."""
+        active = np.array(self.active, dtype=bool, copy=True)
+        if active.ndim != 1:
+            raise ValueError(f"LCPBasis.active must be a 1-D boolean array, got {active.shape}")
+        active.setflags(write=False)
+        object.__setattr__(self, "active", active)
+
+    @property
+    def n(self) -> int:
+        """Size of the LCP this basis belongs to."""
+        return int(self.active.size)
+
+    def __repr__(self) -> str:
+        """Size and number of basic z."""
+        return f"LCPBasis(n={self.n}, basic_z={int(self.active.sum())})"
+
+
+@dataclass(eq=False, repr=False)
+class LCPResult:
+    """Outcome of :func:`lemke`.
+
+    Attributes:
+        z: The unknowns z (clipped to z >= 0). For a ray or a cap: the last point of
+            the path, with the artificial variable ignored.
+        w: ``M z + q`` recomputed from the original M and q.
+        status: How the solve ended (:class:`LCPStatus`).
+        pivots: Number of pivots, over all phases (warm start and cold start).
+        error: ``||min(z, w)||_2 / max(1, ||q||_2)``.
+        tol: The tolerance the error was checked against.
+        basis: Complementary basis at the end; pass it as ``basis=`` to warm-start.
+        z0: Value of the artificial variable at the end (0 when solved).
+        ray: For ``SECONDARY_RAY``: the z-part of the unbounded edge (max-norm 1),
+            else None. In a plasticity increment this is the collapse mechanism.
+        start: How the solve started: ``"cold"``, ``"warm: direct"`` (the given
+            basis solved it), ``"warm: pivoted"`` (pivoting from the given basis), or
+            ``"warm: fell back to cold (...)"``.
+        detail: Human-readable cause of a failure, or a note on the solve.
+        max_pivots: The pivot cap that was in force.
+    """
+
+    z: np.ndarray
+    w: np.ndarray
+    status: LCPStatus
+    pivots: int
+    error: float
+    tol: float
+    basis: LCPBasis
+    z0: float = 0.0
+    ray: np.ndarray | None = None
+    start: str = "cold"
+    detail: str = ""
+    max_pivots: int = 0
+
+    @property
+    def success(self) -> bool:
+        """True when ``status is LCPStatus.SOLVED``."""
+        return self.status is LCPStatus.SOLVED
+
+    @property
+    def message(self) -> str:
+        """One sentence naming the outcome and, for a failure, its cause."""
+        head = f"after {self.pivots} pivots ({self.start} start)"
+        if self.status is LCPStatus.SOLVED:
+            return f"LCP solved {head}: error {self.error:.2e} <= tol {self.tol:.2e}."
+        if self.status is LCPStatus.SECONDARY_RAY:
+            return (
+                f"Lemke's method ended on a secondary ray {head}, artificial variable "
+                f"z0 = {self.z0:.3g} > 0: if M is copositive-plus the LCP has no solution "
+                "(infeasible); in a plasticity increment this is a collapse mechanism "
+                "(limit load reached). The edge direction is in `ray`."
+            )
+        if self.status is LCPStatus.MAX_PIVOTS:
+            return (
+                f"Lemke's method hit the pivot cap max_pivots={self.max_pivots} {head} "
+                f"without a solution (z0 = {self.z0:.3g}); the path may be very long: "
+                "raise max_pivots."
+            )
+        return f"Lemke's method failed numerically {head}: {self.detail}"
+
+    def raise_for_status(self) -> LCPResult:
+        """Return self if solved, else raise :class:`LCPError` with :attr:`message`.
+
+        Raises:
+            LCPError: if ``status`` is not ``SOLVED``.
+        """
+        if not self.success:
+            raise LCPError(self.message, self)
+        return self
+
+    def __repr__(self) -> str:
+        """Status, size, pivots and error (no arrays)."""
+        return (
+            f"LCPResult(status={self.status.name}, n={self.z.size}, pivots={self.pivots}, "
+            f"error={self.error:.3e}, tol={self.tol:.1e}, start={self.start!r})"
+        )
+
+
+def default_max_pivots(n: int) -> int:
+    """Default pivot cap: ``max(10_000, 50 n)`` (Murty's U_12 needs 2^12 pivots)."""
+    return max(10_000, 50 * n)
+
+
+# ---------------------------------------------------------------------------------------
+# The scaled problem
+# ---------------------------------------------------------------------------------------
+
+
+def _matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` (b a vector or a matrix) through scipy's BLAS, without copying ``a``.
+
+    numpy and scipy wheels each bundle an OpenBLAS with its own thread pool. Calling
+    numpy's between scipy's ``dger`` calls keeps both pools spinning on the same cores
+    and makes every pivot two to three times slower, so this module uses scipy's only.
+    """
+    if a.shape[0] == 0 or a.shape[1] == 0 or b.size == 0:
+        return np.zeros((a.shape[0],) + b.shape[1:])
+    if a.flags.f_contiguous:
+        a_f, trans = a, False
+    elif a.flags.c_contiguous:
+        a_f, trans = a.T, True
+    else:
+        a_f, trans = np.asfortranarray(a), False
+    if b.ndim == 1:
+        return blas.dgemv(1.0, a_f, b, trans=trans)
+    return blas.dgemm(1.0, a_f, b, trans_a=trans)
+
+
+def _power_of_two(x: np.ndarray) -> np.ndarray:
+    """Nearest powers of two of positive numbers, so scaling by them is exact."""
+    return np.exp2(np.round(np.log2(x)))
+
+
+def _abs_column_blocks(M: np.ndarray, width: int = 256):
+    """Yield ``(columns, |M[:, columns]|)`` in slabs, to avoid an n x n temporary."""
+    for start in range(0, M.shape[1], width):
+        cols = slice(start, min(M.shape[1], start + width))
+        yield cols, np.abs(M[:, cols])
+
+
+def _abs_matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``|M| x`` without forming |M|."""
+    out = np.zeros(M.shape[0])
+    for cols, block in _abs_column_blocks(M):
+        out += _matmul(block, x[cols])
+    return out
+
+
+@dataclass
+class _ScaledLCP:
+    """An LCP and its equilibrated form ``M~ = R M C``, ``q~ = R q / alpha``.
+
+    ``M~`` is never stored: products and columns are formed from M and the scalings.
+    Variables are coded ``0..n-1`` for ``w_j``, ``n..2n-1`` for ``z_j``, ``2n`` for ``z0``.
+    """
+
+    M: np.ndarray  # original data (not modified)
+    q: np.ndarray
+    qs: np.ndarray  # scaled q~, max |entry| in [0.7, 1.4] unless q = 0
+    ds: np.ndarray  # scaled cold covering vector R d / beta
+    row_scale: np.ndarray  # R
+    col_scale: np.ndarray  # C
+    q_scale: float  # alpha
+    d_scale: float  # beta
+    Ms_norm_inf: float  # max row sum of |M~|
+
+    @property
+    def n(self) -> int:
+        return self.q.size
+
+    @classmethod
+    def build(cls, M: np.ndarray, q: np.ndarray, d: np.ndarray) -> _ScaledLCP:
+        """Equilibrate M by Ruiz's method: ``R, C <- R, C / sqrt(max |row|, max |col|)``.
+
+        The factors are rounded to powers of two, so ``R M C`` is exact.
+        """
+        n = q.size
+        row = np.ones(n)
+        col = np.ones(n)
+        for _ in range(_RUIZ_SWEEPS):
+            rmax = np.zeros(n)
+            cmax = np.zeros(n)
+            for cols, block in _abs_column_blocks(M):
+                np.maximum(rmax, (block * col[cols]).max(axis=1, initial=0.0), out=rmax)
+                cmax[cols] = (block * row[:, None]).max(axis=0, initial=0.0)
+            rmax *= row
+            cmax *= col
+            rfix = _power_of_two(np.sqrt(np.where(rmax > 0, rmax, 1.0)))
+            cfix = _power_of_two(np.sqrt(np.where(cmax > 0, cmax, 1.0)))
+            if np.all(rfix == 1.0) and np.all(cfix == 1.0):
+                break
+            row /= rfix
+            col /= cfix
+        qmax = float(np.abs(row * q).max(initial=0.0))
+        q_scale = float(_power_of_two(np.array(qmax))) if qmax > 0 else 1.0
+        rd = row * d
+        d_scale = float(_power_of_two(np.array(rd.max())))
+        return cls(
+            M=M,
+            q=q,
+            qs=row * q / q_scale,
+            ds=rd / d_scale,
+            row_scale=row,
+            col_scale=col,
+            q_scale=q_scale,
+            d_scale=d_scale,
+            Ms_norm_inf=float((row * _abs_matvec(M, col)).max(initial=0.0)),
+        )
+
+    @property
+    def unscaled(self) -> bool:
+        """True when R = C = I."""
+        return bool(np.all(self.row_scale == 1.0) and np.all(self.col_scale == 1.0))
+
+    def scaled_matmul(self, x: np.ndarray) -> np.ndarray:
+        """``M~ x = R M C x`` for a vector or an n x m matrix x."""
+        if x.ndim == 1:
+            return self.row_scale * _matmul(self.M, self.col_scale * x)
+        cx = np.asfortranarray(self.col_scale[:, None] * x)
+        return self.row_scale[:, None] * _matmul(self.M, cx)
+
+    def z_original(self, z_scaled: np.ndarray) -> np.ndarray:
+        """``z = alpha C z~``."""
+        return z_scaled * (self.q_scale * self.col_scale)
+
+    def w_scaled(self, w: np.ndarray) -> np.ndarray:
+        """``w~ = R w / alpha``."""
+        return w * self.row_scale / self.q_scale
+
+    def structural_block(
+        self, rows: np.ndarray, codes: np.ndarray, cover: np.ndarray
+    ) -> np.ndarray:
+        """``A[rows, codes]`` for z and z0 codes, ``A = [I, -M~, -cover]`` (C order)."""
+        n = self.n
+        is_z = codes < 2 * n
+        z_idx = codes[is_z] - n
+        sub = np.take(np.take(self.M, rows, axis=0), z_idx, axis=1)
+        if self.unscaled:
+            np.negative(sub, out=sub)
+        else:
+            sub *= -self.row_scale[rows, None]
+            sub *= self.col_scale[z_idx]
+        if is_z.all():
+            return sub
+        block = np.empty((rows.size, codes.size))
+        block[:, is_z] = sub
+        block[:, ~is_z] = -cover[rows, None]
+        return block
+
+    def structural_matvec(self, codes: np.ndarray, y: np.ndarray, cover: np.ndarray) -> np.ndarray:
+        """``A[:, codes] y`` for z and z0 codes."""
+        n = self.n
+        x = np.zeros(n)
+        is_z = codes < 2 * n
+        x[codes[is_z] - n] = y[is_z]
+        out = -self.scaled_matmul(x)
+        if not is_z.all():
+            out -= cover * float(y[~is_z][0])
+        return out
+
+    def complementary_codes(self, active: np.ndarray) -> np.ndarray:
+        """Basic variable codes of the complementary basis {z_i : active} + {w_i : not}."""
+        idx = np.arange(self.n)
+        return np.where(active, idx + self.n, idx)
+
+
+class _SingularBasis(Exception):
+    """The basis matrix is singular to working precision."""
+
+
+class _BasisFactor:
+    """LU factors of a basis ``B = A[:, basic]`` through its structural block.
+
+    A basic ``w_j`` is the unit column ``e_j``. The other basic columns (z's and z0,
+    "structural", set C) matter only on the rows R not covered by basic w's:
+    ``B y = b`` gives ``A[R, C] y_C = b_R`` (one k x k LU, k = |C| = |R|) and
+    ``y_W = b_W - A[W, C] y_C`` for the rows W of the basic w's.
+    """
+
+    def __init__(self, prob: _ScaledLCP, basic: np.ndarray, cover: np.ndarray) -> None:
+        n = prob.n
+        self.prob = prob
+        self.cover = cover
+        is_w = basic < n
+        self.w_pos = np.flatnonzero(is_w)
+        self.s_pos = np.flatnonzero(~is_w)
+        self.w_rows = basic[self.w_pos]
+        self.s_codes = basic[self.s_pos]
+        uncovered = np.ones(n, dtype=bool)
+        uncovered[self.w_rows] = False
+        self.r_rows = np.flatnonzero(uncovered)
+        self.lu = None
+        self.rcond = 1.0
+        if self.s_pos.size:
+            block = prob.structural_block(self.r_rows, self.s_codes, cover)
+            anorm = float(np.abs(block).sum(axis=0).max())
+            lu, piv, info = lapack.dgetrf(block)
+            if info > 0 or anorm == 0.0:
+                raise _SingularBasis("basis matrix is exactly singular")
+            self.rcond = float(lapack.dgecon(lu, anorm, norm="1")[0])
+            if not self.rcond > max(10, n) * np.finfo(float).eps:
+                raise _SingularBasis(f"basis matrix is singular (rcond = {self.rcond:.1e})")
+            self.lu = (lu, piv)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """Solve ``B y = b`` for a vector b; entries of y follow the basis positions."""
+        y = np.empty(b.size)
+        y[self.w_pos] = b[self.w_rows]
+        if self.lu is not None:
+            y_s = scipy.linalg.lu_solve(self.lu, b[self.r_rows], check_finite=False)
+            y[self.s_pos] = y_s
+            y[self.w_pos] -= self.prob.structural_matvec(self.s_codes, y_s, self.cover)[
+                self.w_rows
+            ]
+        return y
+
+    def fill_tableau(
+        self, T: np.ndarray, nonbasic_structural: np.ndarray, cover: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Write ``[-B^-1 N, B^-1 q~]`` into T; return the new (basic, nonbasic) codes.
+
+        ``cover`` is the z0 column of A; it must be the factor's own if z0 is basic.
+
+        Rows are ordered ``[C, W]`` and columns ``[w_R, nonbasic z/z0, rhs]``, so every
+        piece is a contiguous block: with ``P = A[[R, W], [C, NS]]``,
+        ``Y_C = P_RC^-1 [I, P_RN, q~_R]`` and ``Y_W = [0, P_WN, q~_W] - P_WC Y_C``.
+        """
+        prob, n = self.prob, self.prob.n
+        k = self.s_pos.size
+        rows = np.concatenate((self.r_rows, self.w_rows))
+        cols = np.concatenate((self.s_codes, nonbasic_structural))
+        P = prob.structural_block(rows, cols, cover)
+        if k:
+            G = np.zeros((k, n + 2), order="F")
+            G[:, :k] = np.eye(k)
+            G[:, k : n + 1] = P[:k, k:]
+            G[:, n + 1] = prob.qs[self.r_rows]
+            y_c = scipy.linalg.lu_solve(self.lu, G, overwrite_b=True, check_finite=False)
+            np.negative(y_c, out=T[:k])
+            T[:k, n + 1] = y_c[:, n + 1]
+        if k < n:
+            H = np.zeros((n - k, n + 2), order="F")
+            H[:, k : n + 1] = P[k:, k:]
+            H[:, n + 1] = prob.qs[self.w_rows]
+            if k:
+                H -= _matmul(np.ascontiguousarray(P[k:, :k]), y_c)
+            np.negative(H, out=T[k:])
+            T[k:, n + 1] = H[:, n + 1]
+        basic = np.concatenate((self.s_codes, self.w_rows))
+        nonbasic = np.concatenate((self.r_rows, nonbasic_structural))
+        return basic, nonbasic
+
+
+# ---------------------------------------------------------------------------------------
+# The condensed tableau
+# ---------------------------------------------------------------------------------------
+
+
+class _Tableau:
+    """Dictionary ``x_B = rhs + T x_N`` of a Lemke basis, stored condensed.
+
+    ``self.T`` is Fortran-ordered, ``n x (n + 2)``: columns ``0..n`` belong to the
+    nonbasic variables ``self.nonbasic``, column ``n + 1`` is ``rhs = B^-1 q~``.
+    """
+
+    def __init__(
+        self, prob: _ScaledLCP, basic: np.ndarray, nonbasic: np.ndarray, cover: np.ndarray
+    ) -> None:
+        n = prob.n
+        self.prob = prob
+        self.n = n
+        self.cover = cover
+        self.T = np.empty((n, n + 2), order="F")
+        self.rhs = self.T[:, n + 1]
+        self.set_basis(basic, nonbasic)
+        self.since_refactor = 0
+        self.since_check = 0
+        self.rhs_scale = 1.0
+        self.refactors = 0
+
+    @classmethod
+    def cold(cls, prob: _ScaledLCP) -> _Tableau:
+        """Start basis: all w basic, ``w~ = q~ + M~ z~ + d~ z0``."""
+        n = prob.n
+        idx = np.arange(n)
+        tab = cls(prob, idx, np.append(idx + n, 2 * n), prob.ds)
+        block = tab.T[:, :n]
+        block[...] = prob.M
+        if not prob.unscaled:
+            block *= prob.row_scale[:, None]
+            block *= prob.col_scale[None, :]
+        tab.T[:, n] = prob.ds
+        tab.T[:, n + 1] = prob.qs
+        tab.rhs_scale = max(1.0, float(np.abs(prob.qs).max(initial=0.0)))
+        return tab
+
+    @classmethod
+    def from_complementary(
+        cls, prob: _ScaledLCP, active: np.ndarray, factor: _BasisFactor
+    ) -> _Tableau:
+        """Complementary basis with the cover ``d~ = B e``, so ``B^-1 d~ = e``."""
+        n = prob.n
+        basic = prob.complementary_codes(active)
+        nonbasic = np.append(prob.complementary_codes(~active), 2 * n)
+        cover = np.where(active, 0.0, 1.0) - prob.scaled_matmul(active.astype(float))
+        tab = cls(prob, basic, nonbasic, cover)
+        tab.refactor(factor)
+        return tab
+
+    def set_basis(self, basic: np.ndarray, nonbasic: np.ndarray) -> None:
+        """Set the variable codes of the rows and columns, and their inverse maps."""
+        n = self.n
+        self.basic = np.array(basic, dtype=np.intp)
+        self.nonbasic = np.array(nonbasic, dtype=np.intp)
+        self.row_of = np.full(2 * n + 1, -1, dtype=np.intp)
+        self.col_of = np.full(2 * n + 1, -1, dtype=np.intp)
+        self.row_of[self.basic] = np.arange(n)
+        self.col_of[self.nonbasic] = np.arange(n + 1)
+
+    def refactor(self, factor: _BasisFactor | None = None) -> None:
+        """Rebuild ``T = -B^-1 N`` and ``rhs = B^-1 q~`` from the data A (one LU of B).
+
+        Rows and columns come back permuted (see :meth:`_BasisFactor.fill_tableau`);
+        nothing depends on their order.
+        """
+        if factor is None:
+            factor = _BasisFactor(self.prob, self.basic, self.cover)
+        structural = self.nonbasic[self.nonbasic >= self.n]
+        self.set_basis(*factor.fill_tableau(self.T, structural, self.cover))
+        self.since_refactor = 0
+        self.since_check = 0
+        self.refactors += 1
+        self.rhs_scale = max(1.0, float(np.abs(self.rhs).max()))
+
+    def pivot(self, row: int, col: int) -> None:
+        """Exchange basic ``x_row`` with nonbasic ``x_col``: one rank-1 update (dger).
+
+        With pivot ``p = T[r, s]``: ``T <- T - T[:, s] T[r, :] / p``, then row r becomes
+        ``-T[r, :] / p`` and column s becomes ``T[:, s] / p`` with ``T[r, s] = 1 / p``.
+        """
+        T = self.T
+        pivot_col = T[:, col].copy()
+        pivot_row = T[row, :].copy()
+        p = pivot_col[row]
+        blas.dger(-1.0 / p, pivot_col, pivot_row, a=T, overwrite_a=True)
+        pivot_row *= -1.0 / p
+        T[row, :] = pivot_row
+        pivot_col *= 1.0 / p
+        T[:, col] = pivot_col
+        T[row, col] = 1.0 / p
+        entering, leaving = self.nonbasic[col], self.basic[row]
+        self.basic[row] = entering
+        self.nonbasic[col] = leaving
+        self.row_of[entering] = row
+        self.row_of[leaving] = -1
+        self.col_of[leaving] = col
+        self.col_of[entering] = -1
+        self.since_refactor += 1
+        self.since_check += 1
+
+    def values(self, column: np.ndarray) -> np.ndarray:
+        """Scatter a basis-row vector (e.g. ``rhs``) to all 2n + 1 variable codes."""
+        x = np.zeros(2 * self.n + 1)
+        x[self.basic] = column
+        return x
+
+    def drift(self, entering: int) -> float:
+        """Relative residuals of ``rhs`` and of the entering column against ``A``.
+
+        Checks ``A x = q~`` for the basic solution and ``B a = A_s`` for the entering
+        column ``a = -T[:, s]``, with one ``M~ @ (n x 2)`` product.
+        """
+        prob, n = self.prob, self.n
+        if not np.isfinite(self.rhs).all():
+            return np.inf
+        x = self.values(self.rhs)
+        col = self.T[:, self.col_of[entering]]
+        a = self.values(-col)
+        Mz = prob.scaled_matmul(np.column_stack((x[n : 2 * n], a[n : 2 * n])))
+        cover_max = float(np.abs(self.cover).max())
+        # A x - q~ with A = [I, -M~, -cover]
+        res_x = x[:n] - Mz[:, 0] - self.cover * x[2 * n] - prob.qs
+        size_x = (
+            float(np.abs(x[:n]).max())
+            + prob.Ms_norm_inf * float(np.abs(x[n : 2 * n]).max())
+            + cover_max * abs(x[2 * n])
+            + float(np.abs(prob.qs).max())
+        )
+        # B a - A_s
+        res_a = a[:n] - Mz[:, 1] - self.cover * a[2 * n]
+        if entering < n:
+            res_a[entering] -= 1.0
+        elif entering < 2 * n:
+            res_a += prob.row_scale * prob.M[:, entering - n] * prob.col_scale[entering - n]
+        else:
+            res_a += self.cover
+        size_a = (
+            float(np.abs(a[:n]).max())
+            + prob.Ms_norm_inf * float(np.abs(a[n : 2 * n]).max())
+            + cover_max * (abs(a[2 * n]) + 1.0)
+            + 1.0
+        )
+        self.since_check = 0
+        self.rhs_scale = max(1.0, float(np.abs(self.rhs).max()))
+        return max(float(np.abs(res_x).max()) / size_x, float(np.abs(res_a).max()) / size_a)
+
+    def binv_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Rows of ``B^-1``: column j is ``e_r`` if w_j is basic in row r, else ``-T[:, w_j]``."""
+        n = self.n
+        out = np.zeros((rows.size, n))
+        w_cols = self.col_of[:n]
+        nonbasic_w = np.flatnonzero(w_cols >= 0)
+        out[:, nonbasic_w] = -self.T[np.ix_(rows, w_cols[nonbasic_w])]
+        basic_codes = self.basic[rows]
+        is_w = np.flatnonzero(basic_codes < n)
+        out[is_w, basic_codes[is_w]] = 1.0
+        return out
+
+    def lexmin(self, rows: np.ndarray, denom: np.ndarray) -> int:
+        """Row with the lexicographically smallest ``B^-1[i, :] / denom_i`` among ``rows``.
+
+        Columns of B^-1 are visited in order, but only those that differ among the tied
+        rows; each visited column removes at least one row.
+        """
+        ratios = self.binv_rows(rows) / denom[:, None]
+        lex_tol = _LEX_RTOL * float(np.abs(ratios).max())
+        alive = np.arange(rows.size)
+        spread = ratios.max(axis=0) - ratios.min(axis=0)
+        for j in np.flatnonzero(spread > lex_tol):
+            values = ratios[alive, j]
+            alive = alive[values <= values.min() + lex_tol]
+            if alive.size == 1:
+                break
+        best = alive[np.argmax(denom[alive])]  # numerically equal rows: largest pivot
+        return int(rows[best])
+
+    def leaving_row(self, entering: int) -> int | None:
+        """Lexicographic minimum-ratio test for ``entering``; None if its edge is unbounded.
+
+        ``x_B = rhs + T[:, s] t``: rows with ``a_i = -T[i, s] > tol`` block the step
+        ``t = min rhs_i / a_i``. Rows within the tie tolerance of the minimum are tied;
+        the row of z0 wins a tie, else the lexicographic rule decides.
+        """
+        col = self.T[:, self.col_of[entering]]
+        amax = float(np.abs(col).max())
+        tol = max(_PIVOT_RTOL * amax, _PIVOT_ATOL)
+        cand = np.flatnonzero(col < -tol)
+        if cand.size == 0:
+            return None
+        a = -col[cand]
+        b = np.maximum(self.rhs[cand], 0.0)
+        ratios = b / a
+        step = ratios.min()
+        slack = b - step * a
+        tied = cand[slack <= _TIE_RTOL * (b + step * a) + _TIE_ATOL * self.rhs_scale]
+        if tied.size == 1:
+            return int(tied[0])
+        z0_row = self.row_of[2 * self.n]
+        if z0_row >= 0 and np.any(tied == z0_row):
+            return int(z0_row)
+        return self.lexmin(tied, -col[tied])
+
+    def first_row(self) -> int | None:
+        """Row that z0 replaces first: the lexicographic most infeasible row.
+
+        ``x_B = rhs + t z0`` with ``t = T[:, z0] > 0``: z0 rises to
+        ``max_i -rhs_i / t_i``; the leaving row is the lexicographic minimum of
+        ``[rhs_i, B^-1[i, :]] / t_i``, so every new row is lexicographically positive.
+        """
+        t = self.T[:, self.col_of[2 * self.n]]
+        usable = t > 0.0  # the cover is positive (cold) or all ones (warm) in this frame
+        if np.any((self.rhs < 0) & ~usable):
+            return None
+        cand = np.flatnonzero(usable)
+        rhs, tc = self.rhs[cand], t[cand]
+        step = float(np.max(-rhs / tc))
+        slack = rhs + step * tc
+        tied = cand[slack <= _TIE_RTOL * (np.abs(rhs) + step * tc) + _TIE_ATOL * self.rhs_scale]
+        if tied.size == 1:
+            return int(tied[0])
+        return self.lexmin(tied, t[tied])
+
+
+@dataclass
+class _PathEnd:
+    """How one run of complementary pivoting ended."""
+
+    kind: LCPStatus
+    pivots: int
+    detail: str = ""
+    ray_scaled: np.ndarray | None = field(default=None, repr=False)
+
+
+def _follow_path(tab: _Tableau, budget: int) -> _PathEnd:
+    """Lemke's complementary pivoting from the tableau's basis, with z0 entering first.
+
+    Returns ``SOLVED`` when z0 leaves (the basis is complementary; the caller polishes
+    and verifies it), ``SECONDARY_RAY``, ``MAX_PIVOTS`` or ``NUMERICAL_FAILURE``.
+    """
+    n = tab.n
+    z0 = 2 * n
+    if tab.rhs.min() >= 0.0:
+        return _PathEnd(LCPStatus.SOLVED, 0)
+    row = tab.first_row()
+    if row is None:
+        return _PathEnd(LCPStatus.NUMERICAL_FAILURE, 0, "artificial column cannot cover q")
+    refactor_every = max(n, 50)
+    pivots = 0
+    entering = z0
+    try:
+        while True:
+            if pivots >= budget:
+                return _PathEnd(LCPStatus.MAX_PIVOTS, pivots)
+            leaving = int(tab.basic[row])
+            tab.pivot(row, tab.col_of[entering])
+            pivots += 1
+            if leaving == z0:
+                return _PathEnd(LCPStatus.SOLVED, pivots)
+            entering = leaving + n if leaving < n else leaving - n
+            if tab.since_refactor >= refactor_every:
+                tab.refactor()
+            elif tab.since_check >= _CHECK_EVERY and tab.drift(entering) > _DRIFT_TOL:
+                tab.refactor()
+            row = tab.leaving_row(entering)
+            if row is None and tab.since_refactor > 0:
+                tab.refactor()  # never report a ray that rounding errors made
+                row = tab.leaving_row(entering)
+            if row is None:
+                direction = tab.values(tab.T[:, tab.col_of[entering]])
+                direction[entering] = 1.0
+                return _PathEnd(LCPStatus.SECONDARY_RAY, pivots, ray_scaled=direction)
+            if not np.isfinite(tab.rhs[row]):
+                return _PathEnd(LCPStatus.NUMERICAL_FAILURE, pivots, "non-finite tableau")
+    except _SingularBasis as exc:
+        return _PathEnd(LCPStatus.NUMERICAL_FAILURE, pivots, f"refactorization failed: {exc}")
+
+
+# ---------------------------------------------------------------------------------------
+# Polishing and the solution in original variables
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Point:
+    z: np.ndarray
+    w: np.ndarray
+    error: float
+    tol: float
+
+
+def _point(prob: _ScaledLCP, z: np.ndarray, tol: float | None) -> _Point:
+    """Clip z to z >= 0, recompute ``w = M z + q`` from the original data, error, tol.
+
+    The default tolerance is ``DEFAULT_TOL * max(1, || |M| |z| ||_2 / max(1, ||q||_2))``:
+    relative to the size of the terms of ``w = M z + q``, below which rounding makes the
+    error unresolvable.
+    """
+    z = np.maximum(z, 0.0)
+    w = _matmul(prob.M, z) + prob.q
+    q_norm = max(1.0, float(np.linalg.norm(prob.q)))
+    error = float(np.linalg.norm(np.minimum(z, w))) / q_norm
+    if tol is None:
+        terms = float(np.linalg.norm(_abs_matvec(prob.M, z)))
+        tol = DEFAULT_TOL * max(1.0, terms / q_norm)
+    return _Point(z, w, error, tol)
+
+
+def _polish(
+    prob: _ScaledLCP, active: np.ndarray, tol: float | None, factor: _BasisFactor | None = None
+) -> _Point:
+    """Solve ``M_aa z_a = -q_a`` on the complementary basis, refine once, recompute w.
+
+    ``factor`` (made if None) factors the complementary basis in pair order, whose
+    structural block is ``-M~_aa``.
+
+    Raises:
+        _SingularBasis: if ``M_aa`` is singular to working precision.
+    """
+    if factor is None:
+        factor = _BasisFactor(prob, prob.complementary_codes(active), prob.ds)
+    y = factor.solve(prob.qs)
+    best = _point(prob, prob.z_original(np.where(active, y, 0.0)), tol)
+    tol = best.tol
+    if active.any() and best.error > 0.0:
+        residual = np.zeros(prob.n)
+        residual[active] = prob.w_scaled(best.w)[active]  # -M~_aa dz~ = w~_a
+        dz = factor.solve(residual)
+        refined = _point(prob, best.z + prob.z_original(np.where(active, dz, 0.0)), tol)
+        if refined.error < best.error:
+            best = refined
+    return best
+
+
+def _path_point(prob: _ScaledLCP, tab: _Tableau, tol: float | None) -> tuple[_Point, float]:
+    """The current basic solution (artificial z0 dropped) and z0 in original units."""
+    x = tab.values(tab.rhs)
+    z0 = float(x[2 * prob.n]) * prob.q_scale / prob.d_scale
+    return _point(prob, prob.z_original(x[prob.n : 2 * prob.n]), tol), z0
+
+
+def _active_set(prob: _ScaledLCP, tab: _Tableau) -> np.ndarray:
+    return tab.row_of[prob.n : 2 * prob.n] >= 0
+
+
+# ---------------------------------------------------------------------------------------
+# The driver
+# ---------------------------------------------------------------------------------------
+
+
+def _as_finite(name: str, value: object, ndim: int) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a real array: {exc}") from exc
+    if array.ndim != ndim:
+        kind = "a square matrix" if ndim == 2 else "a vector"
+        raise ValueError(f"{name} must be {kind} ({ndim}-D), got shape {array.shape}")
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} contains NaN or inf")
+    return array
+
+
+def _check_inputs(
+    M: object, q: object, d: object, basis: LCPBasis | None, tol: float | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    M = _as_finite("M", M, 2)
+    if M.shape[0] != M.shape[1]:
+        raise ValueError(f"M must be square, got shape {M.shape}")
+    if not (M.flags.c_contiguous or M.flags.f_contiguous):
+        M = np.ascontiguousarray(M)
+    n = M.shape[0]
+    q = _as_finite("q", q, 1)
+    if q.shape != (n,):
+        raise ValueError(f"shape mismatch: M is {M.shape} but q has shape {q.shape}")
+    if d is None:
+        d = np.ones(n)
+    else:
+        d = _as_finite("d", d, 1)
+        if d.shape != (n,):
+            raise ValueError(f"shape mismatch: M is {M.shape} but d has shape {d.shape}")
+        if not np.all(d > 0):
+            raise ValueError("covering vector d must be positive (d > 0 entrywise)")
+    if basis is not None:
+        if not isinstance(basis, LCPBasis):
+            raise TypeError(f"basis must be an LCPBasis or None, got {type(basis).__name__}")
+        if basis.n != n:
+            raise ValueError(f"basis is for an LCP of size {basis.n}, but M is {M.shape}")
+    if tol is not None and not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be positive and finite, got {tol!r}")
+    return M, q, d
+
+
+def _result(
+    point: _Point,
+    status: LCPStatus,
+    active: np.ndarray,
+    pivots: int,
+    start: str,
+    cap: int,
+    **extra: object,
+) -> LCPResult:
+    if status is LCPStatus.SOLVED and not point.error <= point.tol:
+        status = LCPStatus.NUMERICAL_FAILURE
+        extra["detail"] = (
+            f"complementary basis found, but its error {point.error:.2e} exceeds "
+            f"tol {point.tol:.2e} (ill-conditioned basis)"
+        )
+    return LCPResult(
+        z=point.z,
+        w=point.w,
+        status=status,
+        pivots=pivots,
+        error=point.error,
+        tol=point.tol,
+        basis=LCPBasis(active),
+        start=start,
+        max_pivots=cap,
+        **extra,
+    )
+
+
+def _from_complementary(
+    prob: _ScaledLCP, active: np.ndarray, tol: float | None, budget: int
+) -> tuple[_Point | None, np.ndarray, int, str]:
+    """Try a complementary basis directly, then pivot from it with cover ``B e``.
+
+    Returns the verified point (or None), the final active set, the pivots spent and a
+    note on what happened.
+    """
+    try:
+        factor = _BasisFactor(prob, prob.complementary_codes(active), prob.ds)
+    except _SingularBasis as exc:
+        return None, active, 0, f"given basis unusable: {exc}"
+    point = _polish(prob, active, tol, factor)
+    if point.error <= point.tol:
+        return point, active, 0, "direct"
+    tab = _Tableau.from_complementary(prob, active, factor)
+    end = _follow_path(tab, budget)
+    if end.kind is not LCPStatus.SOLVED:
+        return None, active, end.pivots, f"pivoting from it ended in {end.kind.value}"
+    active = _active_set(prob, tab)
+    try:
+        point = _polish(prob, active, tol)
+    except _SingularBasis as exc:
+        return None, active, end.pivots, f"final basis singular: {exc}"
+    if point.error <= point.tol:
+        return point, active, end.pivots, "pivoted"
+    return None, active, end.pivots, f"final error {point.error:.1e} above tol"
+
+
+def lemke(
+    M: np.ndarray,
+    q: np.ndarray,
+    *,
+    d: np.ndarray | None = None,
+    basis: LCPBasis | None = None,
+    tol: float | None = None,
+    max_pivots: int | None = None,
+) -> LCPResult:
+    """Solve the LCP ``w = M z + q, z >= 0, w >= 0, z^T w = 0`` by Lemke's method.
+
+    This is METHOD.md eq. (18), solved as in §7; see the module docstring for the
+    algorithm (scaling, condensed tableau with BLAS rank-1 pivots, lexicographic ratio
+    test preferring z0, refactorization, polishing, warm start).
+
+    Args:
+        M: Dense n x n matrix (need not be symmetric).
+        q: Vector of length n.
+        d: Covering vector of the artificial variable z0, ``w = M z + q + d z0``;
+            positive, default all ones.
+        basis: A :class:`LCPBasis` from an earlier :class:`LCPResult` (or built from an
+            active set) to warm-start from. Any basis of the right size is safe: a stale
+            or unrelated one only costs time, never correctness.
+        tol: Accepted error ``||min(z, w)||_2 / max(1, ||q||_2)``. Default:
+            ``DEFAULT_TOL * max(1, || |M| |z| ||_2 / max(1, ||q||_2))``, i.e. 1e-12
+            relative to the size of the terms in ``M z + q``.
+        max_pivots: Pivot cap over all phases; default :func:`default_max_pivots`
+            (``max(10_000, 50 n)``).
+
+    Returns:
+        An :class:`LCPResult`. Its status is ``SOLVED`` only if ``error <= tol``.
+
+    Raises:
+        ValueError: non-square M, shape mismatch, NaN or inf in the data, a d that is
+            not positive, a basis of the wrong size, or a non-positive tol/max_pivots.
+        TypeError: a basis that is not an :class:`LCPBasis`.
+    """
+    M, q, d = _check_inputs(M, q, d, basis, tol)
+    n = q.size
+    cap = default_max_pivots(n) if max_pivots is None else int(max_pivots)
+    if cap < 0:
+        raise ValueError(f"max_pivots must be >= 0, got {max_pivots!r}")
+    if n == 0:
+        empty = np.zeros(0)
+        point = _Point(empty, empty, 0.0, DEFAULT_TOL if tol is None else tol)
+        return _result(point, LCPStatus.SOLVED, empty.astype(bool), 0, "cold", cap)
+    prob = _ScaledLCP.build(M, q, d)
+
+    pivots = 0
+    start = "cold"
+    if basis is not None:
+        warm_budget = min(cap, max(50, int(_WARM_PIVOT_SHARE * n)))
+        point, active, used, note = _from_complementary(prob, basis.active, tol, warm_budget)
+        pivots += used
+        if point is not None:
+            return _result(point, LCPStatus.SOLVED, active, pivots, f"warm: {note}", cap)
+        start = f"warm: fell back to cold ({note})"
+
+    tab = _Tableau.cold(prob)
+    end = _follow_path(tab, cap - pivots)
+    pivots += end.pivots
+    active = _active_set(prob, tab)
+    if end.kind is LCPStatus.SOLVED:
+        try:
+            point = _polish(prob, active, tol)
+        except _SingularBasis as exc:
+            point, _ = _path_point(prob, tab, tol)
+            return _result(
+                point, LCPStatus.NUMERICAL_FAILURE, active, pivots, start, cap,
+                detail=f"final complementary basis is singular: {exc}",
+            )  # fmt: skip
+        if point.error > point.tol and cap > pivots:
+            # Tie tolerances may leave the final basis slightly infeasible: repair it by
+            # pivoting from it, as from a warm start.
+            repaired, rep_active, used, _ = _from_complementary(
+                prob, active, tol, min(cap - pivots, max(50, n))
+            )
+            pivots += used
+            if repaired is not None:
+                point, active = repaired, rep_active
+        return _result(point, LCPStatus.SOLVED, active, pivots, start, cap)
+
+    point, z0 = _path_point(prob, tab, tol)
+    ray = None
+    if end.ray_scaled is not None:
+        ray = prob.z_original(end.ray_scaled[n : 2 * n])
+        ray /= max(float(np.abs(ray).max()), np.finfo(float).tiny)
+    return _result(
+        point, end.kind, active, pivots, start, cap,
+        z0=z0, ray=ray, detail=end.detail,
+    )  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------
+# Siconos test files
+# ---------------------------------------------------------------------------------------
+
+
+def read_siconos(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Read an LCP from a Siconos Numerics test file (``numerics/src/LCP/test/data``).
+
+    Format (text, whitespace-separated): ``n``; storage type (0 = dense); rows; columns;
+    rows and columns again; the ``n * n`` entries of M **column by column**; the ``n``
+    entries of q. Anything after q (a comment naming the source) is ignored.
+
+    Args:
+        path: The ``.dat`` file.
+
+    Returns:
+        ``(M, q)`` as float arrays of shapes (n, n) and (n,).
+
+    Raises:
+        ValueError: if the header is not that of a dense square problem or numbers are
+            missing.
+    """
+    with open(path, encoding="utf-8") as handle:
+        tokens = handle.read().split()
+    try:
+        header = [int(tok) for tok in tokens[:6]]
+    except ValueError as exc:
+        raise ValueError(f"{path}: bad Siconos header: {exc}") from exc
+    if len(header) < 6:
+        raise ValueError(f"{path}: Siconos header needs 6 integers")
+    n, storage, rows, cols, rows2, cols2 = header
+    if storage != 0:
+        raise ValueError(f"{path}: only dense storage (type 0) is supported, got {storage}")
+    if not (n == rows == cols == rows2 == cols2) or n < 0:
+        raise ValueError(f"{path}: inconsistent sizes in header {header}")
+    numbers = tokens[6 : 6 + n * n + n]
+    if len(numbers) < n * n + n:
+        raise ValueError(f"{path}: expected {n * n + n} numbers after the header")
+    values = np.array([float(tok) for tok in numbers])
+    M = values[: n * n].reshape((n, n), order="F")
+    return np.ascontiguousarray(M), values[n * n :].copy()

@@ -1,0 +1,432 @@
+"""The multi-body model: mesh, bodies, joints, loads and boundary conditions.
+
+All bodies live in one DOLFINx mesh as disconnected components (METHOD.md
+section 2): cell tags are body ids, facet tags name boundary parts. A model
+is built from a gmsh model or ``.msh`` file (:meth:`Model.from_gmsh`), from a
+user's DOLFINx mesh with tags (:meth:`Model.from_mesh`), or by a layout
+helper of :mod:`dda_fenicsx.geometry`. The model is a description: it does
+not change during an analysis (the analysis moves the mesh coordinates).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from mpi4py import MPI
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from dolfinx import mesh as dmesh
+
+from dda_fenicsx._compat import gmsh_io
+from dda_fenicsx.materials import Elastic, Joint
+
+Name = str | int
+
+
+@dataclass
+class Body:
+    """One body of the model.
+
+    Attributes:
+        name: The body's name (a gmsh physical surface name, or given by the user).
+        tag: Its cell tag value.
+        material: Its bulk material.
+        cells: Indices of its cells in the mesh.
+    """
+
+    name: str
+    tag: int
+    material: Elastic | None
+    cells: np.ndarray
+
+
+@dataclass(frozen=True)
+class Traction:
+    """A traction (Pa, force per unit length in 2D) on a tagged boundary part.
+
+    Attributes:
+        boundary: Facet tag value.
+        value: Traction vector (tx, ty).
+        scaled: True if multiplied by the analysis' load factor.
+    """
+
+    boundary: int
+    value: tuple[float, float]
+    scaled: bool
+
+
+@dataclass(frozen=True)
+class PrescribedDisplacement:
+    """A Dirichlet condition on a tagged boundary part.
+
+    Attributes:
+        boundary: Facet tag value.
+        value: Displacement (ux, uy) per unit load factor, None for a free component.
+        scaled: True if the displacement is ``load_factor * value``; False if it is
+            ``value`` from the first increment on (e.g. a fixed support, value 0).
+    """
+
+    boundary: int
+    value: tuple[float | None, float | None]
+    scaled: bool
+
+
+def _finite_vector(name: str, value: Sequence[float | None], allow_none: bool = False) -> tuple:
+    """Check a 2-vector of loads or displacements for NaN/inf and length."""
+    values = tuple(value)
+    if len(values) != 2:
+        raise ValueError(f"{name} must have 2 components (x, y), got {value!r}")
+    checked = []
+    for component in values:
+        if component is None and allow_none:
+            checked.append(None)
+            continue
+        try:
+            number = float(component)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{name} must be numbers, got {value!r}") from error
+        if not math.isfinite(number):
+            raise ValueError(f"{name} = {value!r} contains NaN or inf; give finite values")
+        checked.append(number)
+    return tuple(checked)
+
+
+@dataclass
+class Model:
+    """A 2D multi-body system for discontinuous deformation analysis.
+
+    Args:
+        mesh: A 2D DOLFINx mesh whose connected components are the bodies.
+        cell_tags: Cell tags: one value per body.
+        facet_tags: Facet tags naming boundary parts (for loads, supports, joints).
+        body_names: Map from body name to cell tag value; by default ``"body<tag>"``.
+        boundary_names: Map from boundary name to facet tag value; by default
+            ``"boundary<tag>"``.
+        degree: Lagrange degree of the displacement (1 or 2).
+
+    Raises:
+        ValueError: If the mesh is not 2D, cells are untagged, or a named tag has no cells.
+        RuntimeError: With more than one MPI rank (the analysis is serial for now).
+    """
+
+    mesh: dmesh.Mesh
+    cell_tags: dmesh.MeshTags
+    facet_tags: dmesh.MeshTags | None = None
+    body_names: dict[str, int] | None = None
+    boundary_names: dict[str, int] | None = None
+    degree: int = 1
+    bodies: dict[str, Body] = field(init=False)
+    joints: list[tuple[tuple[str, int], tuple[str, int], Joint]] = field(init=False)
+    default_joint: Joint | None = field(init=False, default=None)
+    gravity_vector: tuple[float, float] = field(init=False, default=(0.0, 0.0))
+    gravity_scaled: bool = field(init=False, default=False)
+    tractions: list[Traction] = field(init=False)
+    displacements: list[PrescribedDisplacement] = field(init=False)
+
+    def __post_init__(self) -> None:
+        if self.mesh.comm.size > 1:
+            raise RuntimeError(
+                f"dda-fenicsx runs in serial for now, but the mesh lives on {self.mesh.comm.size} "
+                "MPI ranks; run without mpirun (parallel contact is not implemented, and running "
+                "it would give wrong results)"
+            )
+        if self.mesh.geometry.dim != 2 and self.mesh.topology.dim != 2:
+            raise ValueError("dda-fenicsx models are 2D: give a mesh of triangles in the plane")
+        if self.degree not in (1, 2):
+            raise ValueError(f"degree must be 1 or 2, got {self.degree!r}")
+        tdim = self.mesh.topology.dim
+        num_cells = self.mesh.topology.index_map(tdim).size_local
+        tagged = np.zeros(num_cells, dtype=bool)
+        tagged[self.cell_tags.indices] = True
+        if not tagged.all():
+            raise ValueError(
+                f"{int((~tagged).sum())} cells have no cell tag: every cell must belong to a body "
+                "(one physical surface per body in gmsh)"
+            )
+        tag_values = sorted(int(v) for v in np.unique(self.cell_tags.values))
+        names = dict(self.body_names or {f"body{tag}": tag for tag in tag_values})
+        for name, tag in names.items():
+            if int(tag) not in tag_values:
+                raise ValueError(
+                    f"body {name!r} (cell tag {tag}) has no cells in the mesh; "
+                    f"cell tags present: {tag_values}"
+                )
+        unnamed = set(tag_values) - {int(t) for t in names.values()}
+        for tag in sorted(unnamed):
+            names[f"body{tag}"] = tag
+        self.body_names = {str(k): int(v) for k, v in names.items()}
+        if self.facet_tags is not None:
+            facet_values = sorted(int(v) for v in np.unique(self.facet_tags.values))
+            boundary = dict(self.boundary_names or {f"boundary{t}": t for t in facet_values})
+        else:
+            boundary = dict(self.boundary_names or {})
+        self.boundary_names = {str(k): int(v) for k, v in boundary.items()}
+        self.bodies = {
+            name: Body(name, tag, None, self.cell_tags.find(tag).astype(np.int32))
+            for name, tag in self.body_names.items()
+        }
+        self.joints = []
+        self.tractions = []
+        self.displacements = []
+        self._function_space: fem.FunctionSpace | None = None
+
+    # -- construction -----------------------------------------------------
+    @classmethod
+    def from_gmsh(cls, source, *, degree: int = 1, comm: MPI.Comm = MPI.COMM_WORLD) -> Model:
+        """Build a model from a live gmsh model or a ``.msh`` file.
+
+        One physical surface per body (its name is the body name) and physical
+        curves for boundary parts (their names are boundary names).
+
+        Args:
+            source: ``gmsh.model`` (meshed) or the path of a ``.msh`` file.
+            degree: Lagrange degree of the displacement (1 or 2).
+            comm: MPI communicator (serial only for now).
+
+        Returns:
+            The model, with no materials assigned yet.
+        """
+        io = gmsh_io()
+        if isinstance(source, str | Path):
+            path = Path(source)
+            if not path.exists():
+                raise FileNotFoundError(f"no such mesh file: {path}")
+            data = io.read_from_msh(str(path), comm, 0, gdim=2)
+        else:
+            data = io.model_to_mesh(source, comm, 0, gdim=2)
+        groups = data.physical_groups
+        bodies = {name: group.tag for name, group in groups.items() if group.dim == 2}
+        boundaries = {name: group.tag for name, group in groups.items() if group.dim == 1}
+        if data.cell_tags is None or not bodies:
+            raise ValueError(
+                "the gmsh model has no physical surfaces: add one physical surface per body"
+            )
+        return cls(data.mesh, data.cell_tags, data.facet_tags, bodies, boundaries, degree)
+
+    @classmethod
+    def from_mesh(
+        cls,
+        mesh: dmesh.Mesh,
+        cell_tags: dmesh.MeshTags,
+        facet_tags: dmesh.MeshTags | None = None,
+        body_names: dict[str, int] | None = None,
+        boundary_names: dict[str, int] | None = None,
+        degree: int = 1,
+    ) -> Model:
+        """Build a model from an existing DOLFINx mesh with cell (and facet) tags.
+
+        Args:
+            mesh: The mesh; its connected components are the bodies.
+            cell_tags: One cell tag value per body.
+            facet_tags: Facet tags for boundary parts.
+            body_names: Optional names of the cell tag values.
+            boundary_names: Optional names of the facet tag values.
+            degree: Lagrange degree of the displacement (1 or 2).
+        """
+        return cls(mesh, cell_tags, facet_tags, body_names, boundary_names, degree)
+
+    # -- names --------------------------------------------------------------
+    def body_tag(self, name: Name) -> int:
+        """Return the cell tag of a body given by name or tag; raise ValueError if unknown."""
+        assert self.body_names is not None
+        if isinstance(name, str) and name in self.body_names:
+            return self.body_names[name]
+        if isinstance(name, int | np.integer) and int(name) in self.body_names.values():
+            return int(name)
+        raise ValueError(f"unknown body {name!r}; the model's bodies are {sorted(self.body_names)}")
+
+    def body_name(self, tag: int) -> str:
+        """Return the name of the body with cell tag ``tag``."""
+        assert self.body_names is not None
+        for name, value in self.body_names.items():
+            if value == tag:
+                return name
+        raise ValueError(f"no body has cell tag {tag}")
+
+    def boundary_tag(self, name: Name) -> int:
+        """Return the facet tag of a boundary part; raise ValueError if unknown."""
+        assert self.boundary_names is not None
+        if isinstance(name, str) and name in self.boundary_names:
+            tag = self.boundary_names[name]
+        elif isinstance(name, int | np.integer) and int(name) in self.boundary_names.values():
+            tag = int(name)
+        else:
+            raise ValueError(
+                f"unknown boundary {name!r}; the model's boundary parts are "
+                f"{sorted(self.boundary_names)}"
+            )
+        if self.facet_tags is None or len(self.facet_tags.find(tag)) == 0:
+            raise ValueError(f"boundary {name!r} (facet tag {tag}) has no facets in the mesh")
+        return tag
+
+    # -- definitions --------------------------------------------------------
+    def body(self, name: Name, material: Elastic, *, fixed: Name | Sequence[Name] | None = None):
+        """Assign a material to a body, optionally fixing boundary parts of it.
+
+        Args:
+            name: Body name or cell tag.
+            material: Its bulk material, e.g. :class:`dda_fenicsx.Elastic`.
+            fixed: Boundary part(s) where the displacement is zero.
+
+        Returns:
+            The :class:`Body`.
+        """
+        if not isinstance(material, Elastic):
+            raise TypeError(f"material must be a dda_fenicsx.Elastic, got {type(material)!r}")
+        body = self.bodies[self.body_name(self.body_tag(name))]
+        body.material = material
+        if fixed is not None:
+            for part in [fixed] if isinstance(fixed, str | int) else fixed:
+                self.fix(part)
+        return body
+
+    def joint(self, first: Name, second: Name, joint: Joint) -> None:
+        """Define the joint between two bodies, or between two boundary parts.
+
+        A joint given for boundary parts takes precedence over one for their bodies.
+
+        Args:
+            first: A body or boundary-part name (or tag).
+            second: A body or boundary-part name (or tag).
+            joint: The interface's :class:`dda_fenicsx.Joint`.
+        """
+        if not isinstance(joint, Joint):
+            raise TypeError(f"joint must be a dda_fenicsx.Joint, got {type(joint)!r}")
+        self.joints.append((self._joint_side(first), self._joint_side(second), joint))
+
+    def _joint_side(self, name: Name) -> tuple[str, int]:
+        """Resolve a joint end to ('body', tag) or ('boundary', tag)."""
+        assert self.body_names is not None and self.boundary_names is not None
+        if isinstance(name, str):
+            if name in self.body_names:
+                return ("body", self.body_names[name])
+            if name in self.boundary_names:
+                return ("boundary", self.boundary_tag(name))
+        else:
+            try:
+                return ("body", self.body_tag(name))
+            except ValueError:
+                pass
+        raise ValueError(
+            f"unknown body or boundary {name!r}; bodies: {sorted(self.body_names)}, "
+            f"boundary parts: {sorted(self.boundary_names)}"
+        )
+
+    def gravity(self, vector: Sequence[float] = (0.0, -9.81), *, scaled: bool = False) -> None:
+        """Set the gravitational acceleration (m/s^2) acting on every body's density.
+
+        Args:
+            vector: (gx, gy).
+            scaled: Multiply by the load factor (default: a dead load, always full).
+        """
+        self.gravity_vector = _finite_vector("gravity", vector)
+        self.gravity_scaled = scaled
+
+    def traction(self, boundary: Name, value: Sequence[float], *, scaled: bool = True) -> None:
+        """Apply a traction (force per unit length) on a boundary part.
+
+        Args:
+            boundary: Boundary-part name or facet tag.
+            value: (tx, ty) in Pa.
+            scaled: Multiply by the analysis' load factor (default True).
+        """
+        self.tractions.append(
+            Traction(self.boundary_tag(boundary), _finite_vector("traction", value), scaled)
+        )
+
+    def fix(self, boundary: Name, components: Sequence[int] = (0, 1)) -> None:
+        """Hold a boundary part fixed (zero displacement) in the given components."""
+        value = tuple(0.0 if c in components else None for c in (0, 1))
+        self.displacements.append(
+            PrescribedDisplacement(self.boundary_tag(boundary), value, scaled=False)
+        )
+
+    def prescribe(
+        self, boundary: Name, value: Sequence[float | None], *, scaled: bool = True
+    ) -> None:
+        """Prescribe the displacement of a boundary part.
+
+        Args:
+            boundary: Boundary-part name or facet tag.
+            value: (ux, uy) per unit load factor; None leaves a component free.
+            scaled: If True (default) the displacement is ``load_factor * value``, so
+                each increment prescribes ``(load_factor - previous) * value``.
+        """
+        self.displacements.append(
+            PrescribedDisplacement(
+                self.boundary_tag(boundary),
+                _finite_vector("prescribed displacement", value, allow_none=True),
+                scaled,
+            )
+        )
+
+    # -- derived ------------------------------------------------------------
+    @property
+    def function_space(self) -> fem.FunctionSpace:
+        """The vector Lagrange space of the displacement on all bodies."""
+        if self._function_space is None:
+            self._function_space = fem.functionspace(self.mesh, ("Lagrange", self.degree, (2,)))
+        return self._function_space
+
+    def measure(self, body: Name | None = None) -> ufl.Measure:
+        """Return ``dx`` over the whole mesh, or ``dx(tag)`` over one body."""
+        dx = ufl.Measure("dx", domain=self.mesh, subdomain_data=self.cell_tags)
+        return dx if body is None else dx(self.body_tag(body))
+
+    def joint_between(
+        self, body_a: int, body_b: int, boundary_a: int | None, boundary_b: int | None
+    ) -> Joint | None:
+        """Return the joint for a pair between two bodies, or None if none was defined.
+
+        Boundary-part joints take precedence over body joints; the last definition wins.
+        """
+        sides_a = {("body", body_a)} | ({("boundary", boundary_a)} if boundary_a else set())
+        sides_b = {("body", body_b)} | ({("boundary", boundary_b)} if boundary_b else set())
+        best, best_rank = None, -1
+        for first, second, joint in self.joints:
+            for x, y in ((first, second), (second, first)):
+                if x in sides_a and y in sides_b:
+                    rank = (x[0] == "boundary") + (y[0] == "boundary")
+                    if rank >= best_rank:
+                        best, best_rank = joint, rank
+        return best
+
+    def check(self) -> None:
+        """Check the model is complete and consistent before an analysis.
+
+        Raises:
+            ValueError: If a body has no material, or two bodies share nodes.
+        """
+        missing = [name for name, body in self.bodies.items() if body.material is None]
+        if missing:
+            raise ValueError(
+                f"bodies {missing} have no material: call model.body(name, dda.Elastic(...))"
+            )
+        tdim = self.mesh.topology.dim
+        self.mesh.topology.create_connectivity(tdim, 0)
+        cell_to_vertex = self.mesh.topology.connectivity(tdim, 0).array.reshape(-1, 3)
+        num_vertices = self.mesh.topology.index_map(0).size_local
+        owner = np.full(num_vertices, -1, dtype=np.int64)
+        for body in self.bodies.values():
+            vertices = np.unique(cell_to_vertex[body.cells])
+            shared = vertices[(owner[vertices] >= 0) & (owner[vertices] != body.tag)]
+            if len(shared):
+                other = self.body_name(int(owner[shared[0]]))
+                raise ValueError(
+                    f"bodies {other!r} and {body.name!r} share {len(shared)} mesh nodes; touching "
+                    "bodies must not share nodes: build each body from its own gmsh points and "
+                    "curves (no fragment / coherence / removeDuplicateNodes)"
+                )
+            owner[vertices] = body.tag
+        if self.default_joint is None and not self.joints and len(self.bodies) > 1:
+            warnings.warn(
+                "no joints defined: contacts between bodies use a frictionless, cohesionless "
+                "joint; define them with model.joint(a, b, dda.Joint(...))",
+                stacklevel=2,
+            )

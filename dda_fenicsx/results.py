@@ -1,0 +1,191 @@
+"""Per-increment results and the files ParaView opens.
+
+Mesh fields (displacement, cell-wise stress) go to an XDMF file that is
+reopened and closed at every increment, so an interrupted run keeps every
+finished increment readable. Contact pairs go to a ParaView collection
+(``.pvd``) of point clouds (``.vtp``), one file per increment, carrying the
+pair fields (forces, stresses, state, slip, opening).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from dolfinx import fem
+from dolfinx import io as dio
+
+from dda_fenicsx.contact import PairState
+
+
+@dataclass
+class ContactResults:
+    """Contact pairs at the end of an increment (arrays of length P).
+
+    Attributes:
+        position: (P, 2) pair positions.
+        normal: (P, 2) unit normals n (outward of the segment body).
+        normal_force: p, compression-positive (N per unit thickness).
+        shear_force: tau (on the segment body, along t = (-n_y, n_x)).
+        normal_stress: p / l (Pa), NaN where the pair has no tributary length.
+        shear_stress: tau / l (Pa).
+        state: :class:`PairState` codes (0 open, 1 stick, 2 slip).
+        slip: Tangential relative displacement of the increment.
+        accumulated_slip: Tangential relative displacement since the pair first appeared.
+        opening: Normal gap at the end of the increment (separation-positive).
+        tributary: Contact length l of each pair.
+        point_body: Body tag of each pair's point.
+        segment_body: Body tag of each pair's segment.
+    """
+
+    position: np.ndarray
+    normal: np.ndarray
+    normal_force: np.ndarray
+    shear_force: np.ndarray
+    normal_stress: np.ndarray
+    shear_stress: np.ndarray
+    state: np.ndarray
+    slip: np.ndarray
+    accumulated_slip: np.ndarray
+    opening: np.ndarray
+    tributary: np.ndarray
+    point_body: np.ndarray
+    segment_body: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.state.shape[0])
+
+    def states(self) -> dict[str, int]:
+        """Count of pairs per state, e.g. ``{"open": 2, "stick": 10, "slip": 0}``."""
+        return {s.name.lower(): int(np.sum(self.state == s)) for s in PairState}
+
+    def between(self, body_a: int, body_b: int) -> np.ndarray:
+        """Boolean mask of the pairs joining bodies with tags ``body_a`` and ``body_b``."""
+        return ((self.point_body == body_a) & (self.segment_body == body_b)) | (
+            (self.point_body == body_b) & (self.segment_body == body_a)
+        )
+
+    def force_on(self, body: int) -> np.ndarray:
+        """Total contact force (fx, fy) that the other bodies exert on body ``body``."""
+        t = np.column_stack([-self.normal[:, 1], self.normal[:, 0]])
+        on_segment = -self.normal_force[:, None] * self.normal + self.shear_force[:, None] * t
+        total = np.zeros(2)
+        total += on_segment[self.segment_body == body].sum(axis=0)
+        total -= on_segment[self.point_body == body].sum(axis=0)
+        return total
+
+
+@dataclass
+class IncrementResult:
+    """The state of the system at the end of an accepted increment.
+
+    Attributes:
+        increment: 1-based increment number.
+        load_factor: The load factor reached.
+        displacement: Total displacement since the start (a DOLFINx Function).
+        stress: Cell-wise stress tensor (a DOLFINx Function, tension-positive).
+        contacts: The contact pairs.
+        reaction: Nodal reaction forces at prescribed dofs (zero elsewhere), scalar dofs.
+        lcp_size: Number of LCP unknowns.
+        pivots: Lemke pivots spent in the increment (all its iterations).
+        lcp_error: Complementarity error of the last LCP.
+        iterations: Equilibrium iterations of the static increment.
+        out_of_balance: Relative out-of-balance force at acceptance.
+        timings: Seconds per phase ('assembly', 'factorization', 'schur', 'lcp', 'update').
+        coordinates: Mesh geometry coordinates at the end of the increment.
+    """
+
+    increment: int
+    load_factor: float
+    displacement: fem.Function
+    stress: fem.Function
+    contacts: ContactResults
+    reaction: np.ndarray
+    lcp_size: int
+    pivots: int
+    lcp_error: float
+    iterations: int
+    out_of_balance: float
+    timings: dict[str, float] = field(default_factory=dict)
+    coordinates: np.ndarray | None = None
+
+    def reaction_on(self, dofs: np.ndarray) -> np.ndarray:
+        """Total reaction (Rx, Ry) over the scalar dofs ``dofs`` (e.g. a support)."""
+        dofs = np.asarray(dofs)
+        return np.array([self.reaction[dofs[dofs % 2 == c]].sum() for c in (0, 1)])
+
+
+class ResultsWriter:
+    """Write increments as they are accepted: ``<stem>.xdmf`` and ``<stem>_contacts.pvd``.
+
+    Args:
+        path: Output stem, e.g. ``"results/pull"`` (a suffix such as ``.xdmf`` is dropped).
+        mesh: The model's mesh (written once, in the reference configuration).
+    """
+
+    def __init__(self, path: str | Path, mesh) -> None:
+        path = Path(path)
+        self.stem = path.with_suffix("") if path.suffix else path
+        self.stem.parent.mkdir(parents=True, exist_ok=True)
+        self.mesh_file = self.stem.with_suffix(".xdmf")
+        self.contact_dir = self.stem.parent / f"{self.stem.name}_contacts"
+        self.contact_dir.mkdir(exist_ok=True)
+        self.collection = self.stem.parent / f"{self.stem.name}_contacts.pvd"
+        self._entries: list[tuple[float, str]] = []
+        with dio.XDMFFile(mesh.comm, str(self.mesh_file), "w") as xdmf:
+            xdmf.write_mesh(mesh)
+        self._output_space = None
+
+    def write(self, result: IncrementResult) -> None:
+        """Append one increment to both files (each file is closed again afterwards)."""
+        u = result.displacement
+        if u.function_space.element.basix_element.degree != 1:
+            if self._output_space is None:
+                mesh = u.function_space.mesh
+                self._output_space = fem.functionspace(mesh, ("Lagrange", 1, (2,)))
+            output = fem.Function(self._output_space, name="displacement")
+            output.interpolate(u)
+            u = output
+        with dio.XDMFFile(u.function_space.mesh.comm, str(self.mesh_file), "a") as xdmf:
+            xdmf.write_function(u, float(result.increment))
+            xdmf.write_function(result.stress, float(result.increment))
+        self._write_contacts(result)
+
+    def _write_contacts(self, result: IncrementResult) -> None:
+        import pyvista
+
+        c = result.contacts
+        points = np.zeros((len(c), 3))
+        points[:, :2] = c.position
+        cloud = pyvista.PolyData(points)
+        normal = np.zeros((len(c), 3))
+        normal[:, :2] = c.normal
+        for name, values in (
+            ("normal", normal),
+            ("normal_force", c.normal_force),
+            ("shear_force", c.shear_force),
+            ("normal_stress", c.normal_stress),
+            ("shear_stress", c.shear_stress),
+            ("state", c.state.astype(np.int32)),
+            ("slip", c.slip),
+            ("accumulated_slip", c.accumulated_slip),
+            ("opening", c.opening),
+        ):
+            cloud.point_data[name] = values
+        name = f"{result.increment:06d}.vtp"
+        cloud.save(str(self.contact_dir / name))
+        self._entries.append((float(result.increment), f"{self.contact_dir.name}/{name}"))
+        lines = [
+            '<?xml version="1.0"?>',
+            '<VTKFile type="Collection" version="0.1">',
+            "  <Collection>",
+        ]
+        lines += [
+            f'    <DataSet timestep="{t:.12g}" part="0" file="{f}"/>' for t, f in self._entries
+        ]
+        lines += ["  </Collection>", "</VTKFile>", ""]
+        temporary = self.collection.with_suffix(".pvd.tmp")
+        temporary.write_text("\n".join(lines))
+        os.replace(temporary, self.collection)

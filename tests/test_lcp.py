@@ -1,0 +1,607 @@
+"""Tests of the bundled Lemke LCP solver (issue 3; METHOD.md eq. 18, §7).
+
+Every acceptance item of the issue has a test here; see the section comments.
+"""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dda_fenicsx import lcp
+from dda_fenicsx.lcp import LCPBasis, LCPError, LCPResult, LCPStatus, lemke, read_siconos
+
+SICONOS_DIR = Path(__file__).resolve().parents[2] / "shared" / "lcp-data" / "siconos"
+needs_siconos = pytest.mark.skipif(
+    not SICONOS_DIR.is_dir(),
+    reason=f"Siconos LCP test data not found at {SICONOS_DIR} (shared/ beside the repo)",
+)
+
+
+# ---------------------------------------------------------------------------------------
+# helpers
+# ---------------------------------------------------------------------------------------
+
+
+def check_invariants(result: LCPResult, M: np.ndarray, q: np.ndarray) -> None:
+    """What every result must satisfy, whatever its status."""
+    n = q.size
+    assert result.z.shape == (n,) and result.w.shape == (n,)
+    assert np.all(result.z >= 0.0)
+    np.testing.assert_allclose(result.w, M @ result.z + q, rtol=0, atol=1e-12 * (1 + abs(q).max()))
+    error = np.linalg.norm(np.minimum(result.z, result.w)) / max(1.0, np.linalg.norm(q))
+    assert result.error == pytest.approx(error, rel=1e-6, abs=1e-300)
+    assert isinstance(result.pivots, int) and result.pivots >= 0
+    assert result.basis.n == n
+    if result.status is LCPStatus.SOLVED:
+        assert result.error <= result.tol, result
+
+
+def solve(M, q, **kwargs) -> LCPResult:
+    M = np.asarray(M, dtype=float)
+    q = np.asarray(q, dtype=float)
+    result = lemke(M, q, **kwargs)
+    check_invariants(result, M, q)
+    return result
+
+
+def brute_force_solutions(M: np.ndarray, q: np.ndarray, feas_tol: float = 1e-10) -> list:
+    """All solutions at complementary bases, by enumerating the 2^n index sets."""
+    n = q.size
+    found = []
+    for mask in itertools.product([False, True], repeat=n):
+        active = np.array(mask, dtype=bool)
+        z = np.zeros(n)
+        if active.any():
+            block = M[np.ix_(active, active)]
+            if np.linalg.cond(block) > 1e12:
+                continue
+            z[active] = np.linalg.solve(block, -q[active])
+        w = M @ z + q
+        scale = 1.0 + abs(q).max()
+        if z.min() >= -feas_tol * scale and w.min() >= -feas_tol * scale:
+            found.append(z)
+    return found
+
+
+def principal_minors_positive(M: np.ndarray) -> bool:
+    n = M.shape[0]
+    for size in range(1, n + 1):
+        for idx in itertools.combinations(range(n), size):
+            if np.linalg.det(M[np.ix_(idx, idx)]) <= 1e-9:
+                return False
+    return True
+
+
+def random_p_matrix(rng: np.random.Generator, n: int, kind: str) -> np.ndarray:
+    if kind == "pd-nonsymmetric":
+        B = rng.standard_normal((n, n))
+        C = rng.standard_normal((n, n))
+        return B @ B.T / n + 0.1 * np.eye(n) + (C - C.T)
+    if kind == "triangular":  # permuted triangular: a P-matrix, usually far from PD
+        U = np.triu(3 * rng.standard_normal((n, n)), 1) + np.diag(rng.uniform(0.5, 2.0, n))
+        perm = rng.permutation(n)
+        return U[np.ix_(perm, perm)]
+    if kind == "row-dominant":  # strictly row diagonally dominant, positive diagonal
+        M = rng.standard_normal((n, n))
+        np.fill_diagonal(M, 0.0)
+        M += np.diag(np.abs(M).sum(axis=1) + rng.uniform(0.1, 1.0, n))
+        return M
+    raise ValueError(kind)
+
+
+def murty(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Murty's U_n (1 on the diagonal, 2 above) and q_i = -sum_{j=i..n} 2^j (i = 1..n)."""
+    U = np.eye(n) + 2.0 * np.triu(np.ones((n, n)), 1)
+    q = -np.array([sum(2.0**j for j in range(i, n + 1)) for i in range(1, n + 1)])
+    return U, q
+
+
+def psd_family(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The benchmark's anchor family M = A A^T / n + 0.05 I, q standard normal."""
+    A = rng.standard_normal((n, n))
+    return A @ A.T / n + 0.05 * np.eye(n), rng.standard_normal(n)
+
+
+# ---------------------------------------------------------------------------------------
+# read_siconos
+# ---------------------------------------------------------------------------------------
+
+
+@needs_siconos
+def test_read_siconos_is_column_major():
+    M, q = read_siconos(SICONOS_DIR / "lcp_CPS_2.dat")
+    np.testing.assert_array_equal(M, [[0, -1, 2], [2, 0, -2], [-1, 1, 0]])
+    np.testing.assert_array_equal(q, [-3, 6, -1])
+
+
+def test_read_siconos_roundtrip_and_errors(tmp_path):
+    path = tmp_path / "p.dat"
+    path.write_text("2\n0\n2\n2\n2 2\n1 2\n3 4\n-1 -2\n\ncomment line\n")
+    M, q = read_siconos(path)
+    np.testing.assert_array_equal(M, [[1, 3], [2, 4]])
+    np.testing.assert_array_equal(q, [-1, -2])
+    path.write_text("2\n1\n2\n2\n2 2\n1 2 3 4 -1 -2\n")
+    with pytest.raises(ValueError, match="dense"):
+        read_siconos(path)
+    path.write_text("2\n0\n2\n2\n2 2\n1 2 3\n")
+    with pytest.raises(ValueError, match="expected 6 numbers"):
+        read_siconos(path)
+
+
+# ---------------------------------------------------------------------------------------
+# Acceptance 1: the Siconos test problems
+# ---------------------------------------------------------------------------------------
+
+# file -> (status, known z or None, unique?)
+SICONOS_EXPECTED = {
+    "lcp_deudeu.dat": (LCPStatus.SOLVED, [4 / 3, 7 / 3]),
+    "lcp_CPS_1.dat": (LCPStatus.SOLVED, None),  # solution set z1 + z2 = 1
+    "lcp_CPS_2.dat": (LCPStatus.SOLVED, [0, 1, 3]),
+    "lcp_CPS_5.dat": (LCPStatus.SOLVED, [0, 1]),
+    "lcp_ortiz.dat": (LCPStatus.SOLVED, "brute-force"),
+    "lcp_trivial.dat": (LCPStatus.SOLVED, [1 / k for k in range(1, 10)]),
+    "lcp_exp_murty.dat": (LCPStatus.SOLVED, "brute-force"),
+    "lcp_Pang_isolated_sol.dat": (LCPStatus.SOLVED, [1, 0, 0]),
+    "lcp_Pang_isolated_sol_perturbed.dat": (LCPStatus.SECONDARY_RAY, None),
+}
+
+
+@needs_siconos
+def test_every_siconos_file_has_an_expected_outcome():
+    assert {p.name for p in SICONOS_DIR.glob("*.dat")} == set(SICONOS_EXPECTED)
+
+
+@needs_siconos
+@pytest.mark.parametrize("name", sorted(SICONOS_EXPECTED))
+def test_siconos_problem(name):
+    status, known = SICONOS_EXPECTED[name]
+    M, q = read_siconos(SICONOS_DIR / name)
+    result = solve(M, q)
+    assert result.status is status, result.message
+    if status is not LCPStatus.SOLVED:
+        assert result.ray is not None
+        return
+    assert result.error <= 1e-12
+    if known == "brute-force":
+        solutions = brute_force_solutions(M, q)
+        assert len(solutions) == 1  # unique: compare with it
+        known = solutions[0]
+    if known is not None:
+        np.testing.assert_allclose(result.z, known, rtol=0, atol=1e-9)
+    if name == "lcp_CPS_1.dat":
+        assert result.z.sum() == pytest.approx(1.0, abs=1e-12)
+    if name == "lcp_Pang_isolated_sol.dat":
+        np.testing.assert_allclose(result.w, 0.0, atol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------
+# Acceptance 2: textbook cases
+# ---------------------------------------------------------------------------------------
+
+KOSTREVA_M = np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 2.0], [2.0, 0.0, 1.0]])
+
+
+def test_kostreva_example_1():
+    result = solve(KOSTREVA_M, -np.ones(3))
+    assert result.status is LCPStatus.SOLVED
+    np.testing.assert_allclose(result.z, [1 / 3, 1 / 3, 1 / 3], rtol=0, atol=1e-12)
+    assert result.pivots <= 6
+
+
+def test_kostreva_cycles_when_ties_go_to_the_first_index(monkeypatch):
+    # The lexicographic rule is what saves Kostreva's example: with ties broken by first
+    # index instead, the same code cycles until the pivot cap.
+    monkeypatch.setattr(lcp._Tableau, "lexmin", lambda self, rows, denom: int(rows[0]))
+    result = solve(KOSTREVA_M, -np.ones(3), max_pivots=200)
+    assert result.status is LCPStatus.MAX_PIVOTS
+    assert result.pivots == 200
+    assert "max_pivots=200" in result.message
+
+
+def test_cps_4_4_16_is_no_false_ray():
+    # Lemke's path reaches a tie between z0 and w1 on the second pivot: z0 must win.
+    result = solve([[1, -1], [-1, 1]], [1, -1])
+    assert result.status is LCPStatus.SOLVED
+    np.testing.assert_allclose(result.z, [0, 1], atol=1e-12)
+
+
+@pytest.mark.parametrize("n", range(1, 13))
+def test_murty_exponential_family(n):
+    U, q = murty(n)
+    result = solve(U, q)
+    assert result.status is LCPStatus.SOLVED
+    expected = np.zeros(n)
+    expected[-1] = 2.0**n  # rows i < n: w_i = 2^i > 0; row n: w_n = z_n - 2^n = 0
+    np.testing.assert_allclose(result.z, expected, rtol=1e-12)
+    assert result.pivots == 2**n  # Lemke's path on U_n has exactly 2^n pivots
+
+
+def test_murty_12_fits_default_pivot_cap():
+    assert lcp.default_max_pivots(12) >= 2**12
+
+
+def test_infeasible_copositive_plus_gives_secondary_ray():
+    M = np.array([[1.0, -1.0], [-1.0, 1.0]])
+    result = solve(M, [-1, -1])
+    assert result.status is LCPStatus.SECONDARY_RAY
+    assert result.z0 > 0
+    assert "secondary ray" in result.message and "infeasible" in result.message
+    assert not result.success
+    with pytest.raises(LCPError, match="secondary ray") as info:
+        result.raise_for_status()
+    assert info.value.result is result
+    # The ray is an unbounded direction of the augmented system: M r >= 0 on it.
+    assert result.ray is not None and np.abs(result.ray).max() == pytest.approx(1.0)
+    assert np.all(M @ result.ray >= -1e-12)
+
+
+# ---------------------------------------------------------------------------------------
+# Acceptance 3: property tests
+# ---------------------------------------------------------------------------------------
+
+P_CASES = [
+    (n, kind, seed)
+    for n in range(1, 9)
+    for kind in ("pd-nonsymmetric", "triangular", "row-dominant")
+    for seed in range(3)
+]
+
+
+@pytest.mark.parametrize(("n", "kind", "seed"), P_CASES)
+def test_random_p_matrix_matches_brute_force(n, kind, seed):
+    rng = np.random.default_rng(1000 * n + seed)
+    M = random_p_matrix(rng, n, kind)
+    assert principal_minors_positive(M)
+    q = rng.standard_normal(n)
+    solutions = brute_force_solutions(M, q)
+    assert len(solutions) == 1  # P-matrix: exactly one solution
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED
+    np.testing.assert_allclose(result.z, solutions[0], rtol=1e-9, atol=1e-9)
+
+
+def test_p_matrix_with_a_nonuniform_covering_vector():
+    rng = np.random.default_rng(7)
+    M = random_p_matrix(rng, 6, "triangular")
+    q = rng.standard_normal(6)
+    reference = solve(M, q)
+    other = solve(M, q, d=rng.uniform(0.1, 10.0, 6))
+    assert other.status is LCPStatus.SOLVED
+    np.testing.assert_allclose(other.z, reference.z, rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize("n", [5, 50, 200, 500])
+@pytest.mark.parametrize(("rows", "eps"), [("full", 1e-6), ("full", 1e-2), ("half", 1e-2)])
+def test_random_psd(n, rows, eps):
+    rng = np.random.default_rng(n)
+    A = rng.standard_normal((n if rows == "full" else n // 2 + 1, n))
+    M = A.T @ A + eps * np.eye(n)  # "half": A^T A is singular, M has condition ~ 1/eps
+    q = rng.standard_normal(n)
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED
+    assert result.error <= 1e-10
+
+
+@pytest.mark.parametrize("n", [5, 200, 500])
+def test_random_psd_near_singular_is_solved_to_rounding_level(n):
+    # A^T A singular and eps = 1e-6: z ~ 1e6, so merely evaluating w = M z + q in double
+    # precision costs eps_mach * || |M| |z| || ~ 1e-9 of error, for the exact z too.
+    # The solver must reach that floor (and its relative default tolerance must hold).
+    rng = np.random.default_rng(n)
+    A = rng.standard_normal((n // 2 + 1, n))
+    M = A.T @ A + 1e-6 * np.eye(n)
+    q = rng.standard_normal(n)
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED
+    floor = np.finfo(float).eps * np.linalg.norm(np.abs(M) @ result.z) / np.linalg.norm(q)
+    assert floor > 1e-10  # the absolute 1e-10 is out of reach here
+    assert result.error <= floor
+
+
+@pytest.mark.parametrize("n", [5, 50, 200, 500])
+def test_random_nonsymmetric_positive_definite(n):
+    rng = np.random.default_rng(10 + n)
+    A = rng.standard_normal((n, n))
+    B = rng.standard_normal((n, n))
+    M = A @ A.T / n + 0.05 * np.eye(n) + (B - B.T) / np.sqrt(n)
+    q = rng.standard_normal(n)
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED
+    assert result.error <= 1e-10
+
+
+def test_badly_scaled_problem():
+    # R M C q with row/column scalings over 12 orders of magnitude.
+    rng = np.random.default_rng(3)
+    n = 40
+    M0, q0 = psd_family(rng, n)
+    row = 10.0 ** rng.uniform(-6, 6, n)
+    col = 10.0 ** rng.uniform(-6, 6, n)
+    M = row[:, None] * M0 * col[None, :]
+    q = row * q0
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED
+    # same solution as the unscaled problem, mapped back: z = C^-1 z0
+    reference = solve(M0, q0)
+    np.testing.assert_allclose(result.z * col, reference.z, rtol=1e-8, atol=1e-10)
+
+
+def test_degenerate_q_with_many_zeros():
+    # Singular PSD M and a q built from a known solution z* >= 0: q_i = 0 wherever z*_i = 0
+    # and (M z*)_i >= 0, so most q_i vanish and most ratio tests tie at zero.
+    rng = np.random.default_rng(11)
+    n = 120
+    A = rng.standard_normal((n // 3, n))
+    M = A.T @ A
+    z_star = np.where(rng.random(n) < 0.2, rng.random(n), 0.0)
+    Mz = M @ z_star
+    q = np.where(z_star > 0, -Mz, np.where(Mz >= 0, 0.0, -Mz))
+    assert np.mean(q == 0.0) > 0.3
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED
+    assert result.error <= 1e-10
+    assert result.pivots < 5 * n  # no cycling (a cycle runs to the 10_000 cap)
+
+
+def test_sparse_q_with_positive_definite_m():
+    rng = np.random.default_rng(14)
+    n = 150
+    M, q = psd_family(rng, n)
+    q[rng.random(n) < 0.7] = 0.0
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED
+    assert result.error <= 1e-10
+    assert result.pivots < 5 * n
+
+
+def test_secondary_ray_on_psd_is_a_certificate_of_infeasibility():
+    # For copositive-plus M a secondary ray r satisfies r >= 0, M r >= 0, r^T M r = 0 and
+    # q^T r < 0, which proves that no z >= 0 has M z + q >= 0.
+    rng = np.random.default_rng(11)
+    n = 120
+    A = rng.standard_normal((n // 3, n))
+    M = A.T @ A
+    q = np.where(rng.random(n) < 0.7, 0.0, -np.abs(rng.standard_normal(n)))
+    result = solve(M, q)
+    assert result.status is LCPStatus.SECONDARY_RAY
+    r = result.ray
+    assert r.min() >= 0.0
+    assert (M @ r).min() >= -1e-10
+    assert abs(r @ M @ r) <= 1e-10
+    assert q @ r < -1e-3
+
+
+def test_degenerate_duplicated_rows():
+    # Redundant contacts: every contact constraint appears three times, so M = E W E^T
+    # has triplicated rows and columns and q triplicated entries (many ratio ties).
+    rng = np.random.default_rng(12)
+    m = 40
+    G = rng.standard_normal((m, 2 * m))
+    W = G @ G.T / m
+    E = np.repeat(np.eye(m), 3, axis=0)
+    M = E @ W @ E.T
+    q = E @ rng.standard_normal(m)
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED
+    assert result.error <= 1e-10
+    assert result.pivots < 5 * M.shape[0]
+    # the contact forces of each triplet add up to the unique force of the reduced LCP
+    reduced = solve(W, E.T @ q / 3)
+    np.testing.assert_allclose(E.T @ result.z, reduced.z, rtol=1e-8, atol=1e-9)
+
+
+def test_degenerate_duplicated_rows_nonsymmetric():
+    rng = np.random.default_rng(13)
+    m = 30
+    A = rng.standard_normal((m, m))
+    B = rng.standard_normal((m, m))
+    W = A @ A.T / m + 0.1 * np.eye(m) + (B - B.T) / np.sqrt(m)
+    E = np.repeat(np.eye(m), 2, axis=0)
+    M = E @ W @ E.T
+    q = E @ rng.standard_normal(m)
+    q[rng.random(2 * m) < 0.3] = 0.0
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED
+    assert result.pivots < 5 * M.shape[0]
+
+
+def test_zero_q_and_nonnegative_q_need_no_pivot():
+    M = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    for q in ([0.0, 0.0], [1.0, 0.0]):
+        result = solve(M, q)
+        assert result.status is LCPStatus.SOLVED and result.pivots == 0
+        np.testing.assert_array_equal(result.z, 0.0)
+
+
+def test_empty_problem():
+    result = lemke(np.zeros((0, 0)), np.zeros(0))
+    assert result.status is LCPStatus.SOLVED and result.z.shape == (0,)
+
+
+def test_refactorization_at_every_check_changes_nothing(monkeypatch):
+    # Force a full refactorization from the data A after every pivot: the path (pivot
+    # count) and the solution must be those of the pure rank-1 path.
+    rng = np.random.default_rng(21)
+    M, q = psd_family(rng, 150)
+    reference = solve(M, q)
+    monkeypatch.setattr(lcp, "_CHECK_EVERY", 1)
+    monkeypatch.setattr(lcp, "_DRIFT_TOL", -1.0)
+    calls = []
+    original = lcp._Tableau.refactor
+
+    def counting_refactor(self, factor=None):
+        calls.append(1)
+        original(self, factor)
+
+    monkeypatch.setattr(lcp._Tableau, "refactor", counting_refactor)
+    again = solve(M, q)
+    assert len(calls) >= again.pivots - 1
+    assert again.pivots == reference.pivots
+    np.testing.assert_allclose(again.z, reference.z, rtol=1e-10, atol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------
+# Acceptance 4: warm start
+# ---------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def psd_1000():
+    rng = np.random.default_rng(1000)
+    M, q = psd_family(rng, 1000)
+    return M, q, solve(M, q), rng
+
+
+def test_warm_start_same_problem_is_direct(psd_1000):
+    M, q, cold, _ = psd_1000
+    assert cold.status is LCPStatus.SOLVED and cold.pivots > 300
+    warm = solve(M, q, basis=cold.basis)
+    assert warm.status is LCPStatus.SOLVED
+    assert warm.pivots == 0 and warm.start == "warm: direct"
+    np.testing.assert_allclose(warm.z, cold.z, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_warm_start_after_five_percent_change_of_q(psd_1000, seed):
+    M, q, previous, _ = psd_1000
+    rng = np.random.default_rng(seed)
+    q_new = q + 0.05 * np.linalg.norm(q) / np.sqrt(q.size) * rng.standard_normal(q.size)
+    cold = solve(M, q_new)
+    warm = solve(M, q_new, basis=previous.basis)
+    assert cold.status is LCPStatus.SOLVED and warm.status is LCPStatus.SOLVED
+    assert warm.start == "warm: pivoted"
+    assert warm.pivots <= 0.10 * cold.pivots, (warm.pivots, cold.pivots)
+    np.testing.assert_allclose(warm.z, cold.z, rtol=1e-9, atol=1e-10)
+
+
+def test_stale_and_unrelated_bases_give_the_correct_answer():
+    rng = np.random.default_rng(5)
+    n = 200
+    M, q = psd_family(rng, n)
+    reference = solve(M, q)
+    other_M, other_q = psd_family(rng, n)
+    bases = [
+        LCPBasis(np.zeros(n, dtype=bool)),
+        LCPBasis(np.ones(n, dtype=bool)),
+        LCPBasis(rng.random(n) < 0.5),
+        LCPBasis(~reference.basis.active),
+        solve(other_M, other_q).basis,
+    ]
+    for basis in bases:
+        warm = solve(M, q, basis=basis)
+        assert warm.status is LCPStatus.SOLVED, warm.message
+        np.testing.assert_allclose(warm.z, reference.z, rtol=1e-9, atol=1e-10)
+
+
+def test_singular_or_hopeless_basis_falls_back_to_cold():
+    # M has a zero diagonal entry: the basis {z_0} is singular, so it cannot be used.
+    M = np.array([[0.0, 1.0, 0.0], [-1.0, 2.0, 0.0], [0.0, 0.0, 1.0]])
+    q = np.array([1.0, -1.0, -1.0])
+    reference = solve(M, q)
+    assert reference.status is LCPStatus.SOLVED
+    warm = solve(M, q, basis=LCPBasis([True, False, False]))
+    assert warm.status is LCPStatus.SOLVED
+    assert warm.start.startswith("warm: fell back to cold (given basis unusable")
+    np.testing.assert_allclose(warm.z, reference.z, atol=1e-12)
+
+
+def test_warm_start_on_an_infeasible_problem_still_reports_the_ray():
+    M = np.array([[1.0, -1.0], [-1.0, 1.0]])
+    for active in ([False, False], [True, False], [True, True]):
+        result = solve(M, [-1, -1], basis=LCPBasis(active))
+        assert result.status is LCPStatus.SECONDARY_RAY
+
+
+def test_basis_of_the_wrong_size_or_type_is_refused():
+    M, q = np.eye(3), -np.ones(3)
+    with pytest.raises(ValueError, match="basis is for an LCP of size 2"):
+        lemke(M, q, basis=LCPBasis([True, False]))
+    with pytest.raises(TypeError, match="LCPBasis"):
+        lemke(M, q, basis=[True, False, True])
+
+
+# ---------------------------------------------------------------------------------------
+# input checks
+# ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("M", "q", "kwargs", "match"),
+    [
+        (np.ones((2, 3)), np.ones(2), {}, "M must be square"),
+        (np.ones(3), np.ones(3), {}, "M must be a square matrix"),
+        (np.eye(3), np.ones(2), {}, "shape mismatch: M is \\(3, 3\\) but q"),
+        (np.eye(3), np.ones((3, 1)), {}, "q must be a vector"),
+        (np.array([[1.0, np.nan], [0.0, 1.0]]), np.ones(2), {}, "M contains NaN or inf"),
+        (np.eye(2), np.array([1.0, np.inf]), {}, "q contains NaN or inf"),
+        (np.eye(2), np.ones(2), {"d": np.array([1.0, 0.0])}, "d must be positive"),
+        (np.eye(2), np.ones(2), {"d": np.array([1.0, -2.0])}, "d must be positive"),
+        (np.eye(2), np.ones(2), {"d": np.ones(3)}, "but d has shape"),
+        (np.eye(2), np.ones(2), {"d": np.array([1.0, np.nan])}, "d contains NaN"),
+        (np.eye(2), np.ones(2), {"tol": 0.0}, "tol must be positive"),
+        (np.eye(2), np.ones(2), {"max_pivots": -1}, "max_pivots must be >= 0"),
+        (np.array([["a", "b"], ["c", "d"]]), np.ones(2), {}, "M must be a real array"),
+    ],
+)
+def test_input_checks(M, q, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        lemke(M, q, **kwargs)
+
+
+def test_inputs_are_not_modified():
+    rng = np.random.default_rng(8)
+    M, q = psd_family(rng, 30)
+    M_copy, q_copy = M.copy(), q.copy()
+    solve(M, q)
+    np.testing.assert_array_equal(M, M_copy)
+    np.testing.assert_array_equal(q, q_copy)
+
+
+# ---------------------------------------------------------------------------------------
+# SOLVED is never returned with an error above the tolerance
+# ---------------------------------------------------------------------------------------
+
+
+def test_unreachable_tolerance_gives_numerical_failure_not_solved():
+    rng = np.random.default_rng(9)
+    failures = 0
+    for n in (3, 20, 100):
+        M, q = psd_family(rng, n)
+        result = solve(M, q, tol=1e-300)  # check_invariants: SOLVED => error <= tol
+        if result.error > 1e-300:
+            assert result.status is LCPStatus.NUMERICAL_FAILURE
+            assert "exceeds tol" in result.message
+            with pytest.raises(LCPError, match="failed numerically"):
+                result.raise_for_status()
+            failures += 1
+    assert failures >= 2
+
+
+def test_ill_conditioned_problems_never_claim_a_bad_solution():
+    rng = np.random.default_rng(10)
+    for n in (6, 10, 14):
+        hilbert = 1.0 / (np.arange(n)[:, None] + np.arange(n)[None, :] + 1.0)
+        for _ in range(3):
+            result = solve(hilbert, rng.standard_normal(n))  # invariants checked inside
+            assert result.status in (LCPStatus.SOLVED, LCPStatus.NUMERICAL_FAILURE)
+
+
+def test_pivot_cap_is_reported():
+    U, q = murty(10)
+    result = solve(U, q, max_pivots=100)
+    assert result.status is LCPStatus.MAX_PIVOTS
+    assert result.pivots == 100
+    assert "pivot cap" in result.message
+    assert repr(result).startswith("LCPResult(status=MAX_PIVOTS, n=10, pivots=100")
+
+
+def test_result_message_and_repr_when_solved():
+    result = solve(np.eye(2), [-1.0, 2.0])
+    assert result.success and result.raise_for_status() is result
+    assert result.message.startswith("LCP solved after 2 pivots (cold start)")  # z0, z_1
+    np.testing.assert_allclose(result.z, [1.0, 0.0])
+    assert "SOLVED" in repr(result) and repr(result.basis) == "LCPBasis(n=2, basic_z=1)"
