@@ -8,7 +8,7 @@ SHELL := /bin/bash
 VENV ?= .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.dda-installed
-DEMO ?= demos/demo_elastic_column.py
+DEMO ?= demos/demo_block_pull.py
 PYTEST_ARGS ?=
 
 ifeq ($(SYSTEM_DOLFINX),1)

@@ -113,3 +113,22 @@ def gmsh_io() -> ModuleType:
     import dolfinx.io
 
     return dolfinx.io.gmsh
+
+
+def geometry_dofmap(mesh):
+    """Return the (cells x nodes) geometry dofmap of a single-cell-type mesh.
+
+    DOLFINx 0.11 deprecates ``geometry.dofmap`` for ``geometry.dofmaps[0]``; 0.10 has
+    only the former.
+    """
+    geometry = mesh.geometry
+    if hasattr(type(geometry), "dofmaps"):
+        return geometry.dofmaps[0]
+    return geometry.dofmap
+
+
+def coordinate_degree(mesh) -> int:
+    """Return the polynomial degree of the mesh's coordinate element (``cmaps[0]`` in 0.11)."""
+    geometry = mesh.geometry
+    cmap = geometry.cmaps[0] if hasattr(type(geometry), "cmaps") else geometry.cmap
+    return int(cmap.degree)

@@ -41,6 +41,7 @@ import scipy.sparse
 from dolfinx import mesh as dmesh
 from scipy.spatial import cKDTree
 
+from dda_fenicsx import _compat
 from dda_fenicsx.materials import Joint
 from dda_fenicsx.model import Model
 
@@ -92,7 +93,7 @@ class BoundaryTopology:
     def build(cls, model: Model) -> BoundaryTopology:
         """Extract the boundary of every body from the model's mesh and space."""
         msh = model.mesh
-        if msh.geometry.cmap.degree != 1:
+        if _compat.coordinate_degree(msh) != 1:
             raise ValueError(
                 "contact needs straight-sided (degree-1 geometry) triangles; mesh with gmsh "
                 "order 1 and use Model(..., degree=2) for quadratic displacements"
@@ -104,7 +105,7 @@ class BoundaryTopology:
         facet_to_cell = msh.topology.connectivity(tdim - 1, tdim)
         cell_to_facet = msh.topology.connectivity(tdim, tdim - 1).array.reshape(-1, 3)
         cells = np.array([facet_to_cell.links(f)[0] for f in facets], dtype=np.int32)
-        geometry_dofmap = msh.geometry.dofmap
+        geometry_dofmap = _compat.geometry_dofmap(msh)
         nodes = dmesh.entities_to_geometry(msh, tdim - 1, facets).reshape(-1, 2)
         x = msh.geometry.x[:, :2]
         # orient: the third node of the cell must lie to the left of (a -> b)
@@ -569,6 +570,7 @@ def _tributary(
         2: {0.0: (0.0, 1 / 6), 1.0: (5 / 6, 1.0), 0.5: (1 / 6, 5 / 6)},
     }[degree]
     weight = {1: {0.0: 0.5, 1.0: 0.5}, 2: {0.0: 1 / 6, 1.0: 1 / 6, 0.5: 2 / 3}}[degree]
+    paired_nodes = set(topology.node_of_point[found["point"]].tolist())
     result = np.zeros(len(found["point"]))
     for k, point in enumerate(found["point"]):
         first, second = topology.point_facets[point]
@@ -581,8 +583,15 @@ def _tributary(
                 near = master_facets[tree.query_ball_point(mid, reach)]
                 cache[facet] = _coverage(facet, near, a_all, b_all, facet_normal, search_distance)
             lo, hi = share[position]
+            part = weight[position]
+            if degree == 1:
+                # the facet's other end is not paired (it is beside the other body): this
+                # point represents all of the facet's covered part
+                other = topology.facet_nodes[facet, 1 if position == 0.0 else 0]
+                if int(other) not in paired_nodes:
+                    lo, hi, part = 0.0, 1.0, 1.0
             fraction = _covered(cache[facet], lo, hi) / (hi - lo)
-            result[k] += weight[position] * facet_length[facet] * fraction
+            result[k] += part * facet_length[facet] * fraction
     return result
 
 

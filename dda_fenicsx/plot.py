@@ -165,10 +165,12 @@ def plot_result(
 
 def _vertex_values(u) -> np.ndarray:
     """Displacement at the mesh geometry nodes, (num_nodes, 2)."""
+    from dda_fenicsx._compat import geometry_dofmap
+
     mesh = u.function_space.mesh
     values = np.zeros((mesh.geometry.x.shape[0], 2))
     dofs = u.function_space.dofmap.list[:, :3]
-    nodes = mesh.geometry.dofmap[:, :3]
+    nodes = geometry_dofmap(mesh)[:, :3]
     array = u.x.array.reshape(-1, 2)
     values[nodes.ravel()] = array[dofs.ravel()]
     return values

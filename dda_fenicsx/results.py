@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import ufl
 from dolfinx import fem
 from dolfinx import io as dio
 
@@ -137,6 +138,7 @@ class ResultsWriter:
         with dio.XDMFFile(mesh.comm, str(self.mesh_file), "w") as xdmf:
             xdmf.write_mesh(mesh)
         self._output_space = None
+        self._stress_space = None
 
     def write(self, result: IncrementResult) -> None:
         """Append one increment to both files (each file is closed again afterwards)."""
@@ -150,8 +152,24 @@ class ResultsWriter:
             u = output
         with dio.XDMFFile(u.function_space.mesh.comm, str(self.mesh_file), "a") as xdmf:
             xdmf.write_function(u, float(result.increment))
-            xdmf.write_function(result.stress, float(result.increment))
+            xdmf.write_function(self._stress_tensor(result.stress), float(result.increment))
         self._write_contacts(result)
+
+    def _stress_tensor(self, stress: fem.Function) -> fem.Function:
+        """The in-plane stress as a cell-wise 3 x 3 tensor (zz = 0), as ParaView reads it."""
+        if self._stress_space is None:
+            mesh = stress.function_space.mesh
+            self._stress_space = fem.functionspace(mesh, ("DG", 0, (3, 3)))
+            self._stress_output = fem.Function(self._stress_space, name="stress")
+            points = self._stress_space.element.interpolation_points
+
+            s = self._stress_source = fem.Function(stress.function_space)
+            embedded = ufl.as_matrix([[s[0, 0], s[0, 1], 0.0], [s[1, 0], s[1, 1], 0.0],
+                                      [0.0, 0.0, 0.0]])
+            self._stress_expression = fem.Expression(embedded, points)
+        self._stress_source.x.array[:] = stress.x.array
+        self._stress_output.interpolate(self._stress_expression)
+        return self._stress_output
 
     def _write_contacts(self, result: IncrementResult) -> None:
         import pyvista

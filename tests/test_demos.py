@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -13,15 +14,22 @@ DEMOS = Path(__file__).resolve().parents[1] / "demos"
 # demo file -> largest relative error accepted against its analytical reference
 CASES = {
     "demo_elastic_column.py": 1e-10,
+    "demo_block_on_block.py": 1e-8,  # total normal force = weight (issue 4, acceptance 1)
+    "demo_block_pull.py": 0.01,  # gross sliding within 1 % of c l + W tan(phi)
+    "demo_hertz.py": 0.03,  # p0 within 3 % on the finest mesh
 }
 
 
-@pytest.mark.parametrize("name, tolerance", sorted(CASES.items()))
-def test_demo_matches_reference(name, tolerance, tmp_path):
+@cache
+def run_demo(name: str) -> tuple[dict, tuple[str, ...]]:
+    """Run a demo in a fresh folder; return its JSON line and the pictures it wrote."""
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(prefix="demo-"))
     env = dict(os.environ, MPLBACKEND="Agg")
     result = subprocess.run(
         [sys.executable, str(DEMOS / name)],
-        cwd=tmp_path,
+        cwd=folder,
         capture_output=True,
         text=True,
         env=env,
@@ -29,7 +37,33 @@ def test_demo_matches_reference(name, tolerance, tmp_path):
     )
     assert result.returncode == 0, result.stderr[-3000:]
     last = json.loads(result.stdout.strip().splitlines()[-1])
+    return last, tuple(str(p) for p in folder.glob("output/*.png"))
+
+
+@pytest.mark.parametrize("name, tolerance", sorted(CASES.items()))
+def test_demo_matches_reference(name, tolerance):
+    last, pictures = run_demo(name)
     assert set(last) >= {"case", "quantity", "computed", "reference", "rel_error", "params"}
     assert abs(last["computed"] - last["reference"]) <= tolerance * abs(last["reference"])
     assert last["rel_error"] <= tolerance
-    assert list(tmp_path.glob("output/*.png")), "the demo wrote no picture"
+    assert pictures, "the demo wrote no picture"
+
+
+def test_hertz_half_width_and_convergence():
+    """Issue 4, acceptance 3: a within 3 % too, and both errors fall under refinement."""
+    params = run_demo("demo_hertz.py")[0]["params"]
+    assert len(params["contact_sizes"]) >= 3
+    assert params["half_width_rel_error"] <= 0.03
+    for errors in (params["p0_rel_errors"], params["half_width_rel_errors"]):
+        assert all(fine < coarse for coarse, fine in zip(errors, errors[1:], strict=False))
+
+
+def test_pull_demo_frictional_and_brittle_cases():
+    """Issue 4, acceptance 2: c = 0 limit within 1 %; brittle residual W tan(phi) within 1 %."""
+    params = run_demo("demo_block_pull.py")[0]["params"]
+    frictional = params["frictional_limit_N"] / params["frictional_reference_N"]
+    assert abs(frictional - 1.0) <= 0.01
+    residual = params["brittle_residual_N"] / params["brittle_residual_reference_N"]
+    assert abs(residual - 1.0) <= 0.01
+    assert params["brittle_peak_N"] > params["brittle_residual_N"]
+    assert params["max_equilibrium_error"] <= 1e-8

@@ -1,0 +1,120 @@
+"""Contact pairs and contact force elements (METHOD.md section 4)."""
+
+import numpy as np
+import pytest
+from conftest import HEIGHT, WIDTH
+
+import dda_fenicsx as dda
+from dda_fenicsx.condensation import condense
+from dda_fenicsx.contact import BoundaryTopology, contact_force_elements, search_pairs
+
+
+def _pairs(model, search_distance=0.05):
+    return search_pairs(model, BoundaryTopology.build(model), search_distance)
+
+
+@pytest.mark.parametrize("conforming", [True, False])
+def test_block_pairs_cover_the_contact_length(block_on_base, conforming):
+    model = block_on_base(dda.Joint(friction_angle=30.0), conforming=conforming)
+    pairs = _pairs(model)
+    loaded = pairs.tributary > 0
+    # every pair lies on the interface, closed, with the base's upward normal
+    assert np.all(np.abs(pairs.position[:, 1]) < 1e-12)
+    assert np.all(np.abs(pairs.position[:, 0]) <= WIDTH / 2 + 1e-12)
+    np.testing.assert_allclose(pairs.normal[loaded], np.tile([0.0, 1.0], (loaded.sum(), 1)),
+                               atol=1e-12)
+    assert np.all(np.abs(pairs.gap) < 1e-12)
+    # tributary lengths add up to the contact length exactly (cohesion c l is exact)
+    assert pairs.tributary.sum() == pytest.approx(WIDTH, rel=1e-12)
+
+
+def test_nodes_beside_a_block_corner_are_not_paired(rock):
+    """A finer base gives the points: its nodes just outside the block make no pairs."""
+    model = dda.geometry.block_on_base(
+        block_width=1.0, block_height=HEIGHT, mesh_size=0.05, block_mesh_size=0.13,
+        conforming=False,
+    ).to_model()
+    model.body("base", rock, fixed="base_bottom")
+    model.body("block", rock)
+    model.joint("block", "base", dda.Joint())
+    pairs = _pairs(model, search_distance=0.05)
+    base = model.body_tag("base")
+    from_base = pairs.point_body == base
+    assert from_base.sum() > 0
+    assert np.all(np.abs(pairs.position[from_base, 0]) <= 0.5 + 1e-12)
+    assert pairs.tributary.sum() == pytest.approx(1.0, rel=1e-12)
+
+
+def test_every_node_near_a_curved_contact_is_paired():
+    """Points facing a convex arc between two facets still find the arc (smooth node)."""
+    model = dda.geometry.cylinder_on_block(contact_mesh_size=0.0025, contact_zone=0.1).to_model()
+    model.body("block", dda.Elastic(E=1e9, nu=0.3), fixed="block_bottom")
+    model.body("cylinder", dda.Elastic(E=1e9, nu=0.3))
+    model.joint("block", "cylinder", dda.Joint())
+    topology = BoundaryTopology.build(model)
+    pairs = search_pairs(model, topology, 0.005)
+    points = pairs.point_body == pairs.point_body[0]
+    x = np.sort(pairs.position[points, 0])
+    spacing = np.diff(x)
+    # no point is skipped: the spacing of the pairs is the mesh spacing
+    assert spacing.max() < 1.5 * np.median(spacing)
+    # gaps follow the arc: vertical gap R - sqrt(R^2 - x^2), measured along the arc's normal
+    # (tilted by theta, cos theta = sqrt(1 - x^2) for R = 1), up to the facets' sagitta
+    gap = pairs.gap[points][np.argsort(pairs.position[points, 0])]
+    arc = (1.0 - np.sqrt(1.0 - x**2)) * np.sqrt(1.0 - x**2)
+    sagitta = 0.0025**2 / 8.0
+    assert np.all(np.abs(gap - arc) <= 2 * sagitta + 1e-12)
+
+
+def test_virtual_work_identity(block_on_base):
+    """R . (J G dU) = (C_R R) . dU to round-off, for random dU and R."""
+    model = block_on_base(dda.Joint(friction_angle=30.0), conforming=False)
+    pairs = _pairs(model)
+    num_dofs = 2 * model.function_space.dofmap.index_map.size_local
+    elements = contact_force_elements(pairs, num_dofs)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        dU = rng.standard_normal(num_dofs)
+        R = rng.standard_normal(2 * len(pairs))
+        J_dg = elements.G @ dU
+        J_dg[1::2] *= -1.0
+        left, right = R @ J_dg, (elements.C_R @ R) @ dU
+        assert abs(left - right) <= 1e-13 * (np.abs(R).sum() * np.abs(dU).max() * 2)
+
+
+def test_relative_displacement_is_body_j_minus_body_i(block_on_base):
+    """Moving the block up by d opens every pair by d; sliding it by s slips it by s."""
+    model = block_on_base(dda.Joint(friction_angle=30.0))
+    pairs = _pairs(model)
+    V = model.function_space
+    num_dofs = 2 * V.dofmap.index_map.size_local
+    elements = contact_force_elements(pairs, num_dofs)
+    block_dofs = np.unique(V.dofmap.list[model.bodies["block"].cells].ravel())
+    motion = np.zeros(num_dofs)
+    motion[2 * block_dofs + 1] = 1e-3  # lift the block
+    motion[2 * block_dofs] = 2e-3  # and slide it along +x = -t (t = (-1, 0) for n = (0, 1))
+    relative = (elements.G @ motion).reshape(-1, 2)
+    np.testing.assert_allclose(relative[:, 0], 1e-3, rtol=1e-12)
+    np.testing.assert_allclose(relative[:, 1], -2e-3, rtol=1e-12)
+
+
+def test_associated_joint_gives_a_symmetric_lcp(block_on_base):
+    """With psi = phi the paper's M = -M^c K_R H is symmetric positive semidefinite."""
+    import scipy.sparse
+
+    model = block_on_base(dda.Joint(friction_angle=25.0, dilation_angle=25.0))
+    pairs = _pairs(model)
+    V = model.function_space
+    num_dofs = 2 * V.dofmap.index_map.size_local
+    elements = contact_force_elements(pairs, num_dofs)
+    run = dda.StaticAnalysis(model, verbose=False)
+    stiffness = dda.analysis.matrix_to_scipy(
+        dda.analysis.fem.assemble_matrix(run._stiffness)
+    ).tocsr()
+    pseudo_mass = dda.analysis.matrix_to_scipy(
+        dda.analysis.fem.assemble_matrix(run._pseudo_mass)
+    ).tocsr()
+    system = condense(scipy.sparse.csr_matrix(stiffness + pseudo_mass), elements, run.free)
+    M = system.M
+    assert np.abs(M - M.T).max() <= 1e-10 * np.abs(M).max()
+    assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() >= -1e-9 * np.abs(M).max()
