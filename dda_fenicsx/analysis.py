@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -135,7 +136,7 @@ class StaticAnalysis:
         self._bonded: dict[tuple[int, int], bool] = {}
         self._accumulated_slip: dict[tuple[int, int], float] = {}
         self._writer = ResultsWriter(output, model.mesh) if output is not None else None
-        self._check_joints_come_near()
+        self._check_initial_contacts()
 
     # -- set-up -------------------------------------------------------------
     def _build_forms(self) -> None:
@@ -216,10 +217,12 @@ class StaticAnalysis:
         mask[fixed_dofs] = False
         self.free = np.flatnonzero(mask)
 
-    def _check_joints_come_near(self) -> None:
-        """Warn about joints between bodies whose boundaries are never near each other."""
-        import warnings
+    def _check_initial_contacts(self) -> None:
+        """Search the pairs of the start configuration once.
 
+        Raises ValueError if bodies overlap (from the search), and warns about joints
+        between parts whose boundaries are not near each other.
+        """
         pairs = search_pairs(self.model, self.topology, self.search_distance)
         touching = {
             tuple(sorted((int(a), int(b))))
@@ -241,7 +244,6 @@ class StaticAnalysis:
                     "pairs now (it will act if they come near)",
                     stacklevel=3,
                 )
-        self._initial_pairs = pairs
 
     def _side_name(self, side: tuple[str, int]) -> str:
         kind, tag = side
@@ -353,7 +355,7 @@ class StaticAnalysis:
         increment = np.zeros(self.num_dofs)
         increment[self.fixed] = self._prescribed_increment(load_factor)
         basis = self._warm_basis(pairs)
-        pivots, history, lost = 0, [], False
+        pivots, history, lost, settled = 0, [], False, 0
         bonded_now = np.array(
             [self._bonded.get(tuple(k), True) for k in pairs.key.tolist()], dtype=bool
         )
@@ -402,10 +404,14 @@ class StaticAnalysis:
                 )[newly]
             timings["update"] += time.perf_counter() - start
             if newly.any():
+                settled = 0  # strengths changed: the iteration restarts its convergence
                 continue
+            settled += 1
             if history[-1] <= self.tolerance:
                 break
-            if len(history) >= 3 and history[-1] > 0.5 * history[-2] > 0.25 * history[-3]:
+            # no static equilibrium: with unchanged strengths, the out-of-balance force
+            # stops decreasing (each iteration should cut it by about PSEUDO_INERTIA)
+            if settled >= 3 and history[-1] > 0.5 * history[-2] > 0.25 * history[-3]:
                 lost = True
                 break
         else:

@@ -109,3 +109,22 @@ def test_warm_start_reuses_the_previous_basis(block_on_base):
     assert run._basis, "no basis carried to the next increment"
     # increments with an unchanged contact state need no pivots from the warm basis
     assert min(r.pivots for r in results[1:]) == 0
+
+
+def test_brittle_joint_under_load_control_fails_progressively(block_on_base):
+    """Debonding pairs shed load to their neighbours at constant load; the run stops only
+    when no equilibrium is left, with every pair slipping (no false limit).
+    """
+    cohesion = 5e3
+    joint = dda.Joint(friction_angle=PHI, cohesion=cohesion)  # residual cohesion 0
+    strength = cohesion * WIDTH + friction_strength()
+    model = block_on_base(joint)
+    model.traction("block_left", (strength / HEIGHT, 0.0))
+    run = dda.StaticAnalysis(model, verbose=False)
+    results = run.run(np.linspace(0.1, 1.0, 10))
+    count = len(results[-1].contacts)
+    assert f"({count} of {count} pairs)" in run.limit.message
+    # the peak lies between the residual strength W tan(phi) and the peak c l + W tan(phi)
+    assert friction_strength() < run.limit.last_accepted * strength < strength
+    debonded = [r for r in results if 0 < r.contacts.states()["slip"] < count]
+    assert debonded, "no progressive debonding was seen"
