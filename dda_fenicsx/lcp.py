@@ -71,11 +71,12 @@ _PIVOT_RTOL = 1e-9  # entering-column entries below this x its max |entry| are n
 _PIVOT_ATOL = 1e-13  # ... nor are entries below this (scaled data have entries <= 1)
 _TIE_RTOL = 1e-11  # ratio-test ties: relative part of the tolerance
 _TIE_ATOL = 1e-13  # ratio-test ties: absolute part, times max(1, max |basic value|)
+_Z0_ATOL = 1e-9  # z0 leaves when a step takes it within this (x max(1, |rhs|)) of zero
 _LEX_RTOL = 1e-11  # lexicographic comparison of B^-1 rows, relative to their max |entry|
 _DRIFT_TOL = 1e-10  # relative residual of the tableau against A that triggers a refactor
 _CHECK_EVERY = 32  # pivots between two residual checks (each reads M~ once)
 _RUIZ_SWEEPS = 8  # at most this many equilibration sweeps
-_WARM_PIVOT_SHARE = 1.0  # warm-start path may use up to max(50, share * n) pivots
+_WARM_PIVOTS_PER_N = 1.0  # pivoting from a warm basis stops after max(50, this * n)
 
 
 class LCPStatus(enum.Enum):
@@ -295,17 +296,21 @@ class _ScaledLCP:
         n = q.size
         row = np.ones(n)
         col = np.ones(n)
-        for _ in range(_RUIZ_SWEEPS):
+        for sweep in range(_RUIZ_SWEEPS + 1):
             rmax = np.zeros(n)
             cmax = np.zeros(n)
+            row_sums = np.zeros(n)  # of |M C|, for the final norm
             for cols, block in _abs_column_blocks(M):
-                np.maximum(rmax, (block * col[cols]).max(axis=1, initial=0.0), out=rmax)
-                cmax[cols] = (block * row[:, None]).max(axis=0, initial=0.0)
+                by_col = block if sweep == 0 else block * col[cols]
+                np.maximum(rmax, by_col.max(axis=1, initial=0.0), out=rmax)
+                row_sums += by_col.sum(axis=1)
+                by_row = block if sweep == 0 else block * row[:, None]
+                cmax[cols] = by_row.max(axis=0, initial=0.0)
             rmax *= row
             cmax *= col
             rfix = _power_of_two(np.sqrt(np.where(rmax > 0, rmax, 1.0)))
             cfix = _power_of_two(np.sqrt(np.where(cmax > 0, cmax, 1.0)))
-            if np.all(rfix == 1.0) and np.all(cfix == 1.0):
+            if sweep == _RUIZ_SWEEPS or (np.all(rfix == 1.0) and np.all(cfix == 1.0)):
                 break
             row /= rfix
             col /= cfix
@@ -322,7 +327,7 @@ class _ScaledLCP:
             col_scale=col,
             q_scale=q_scale,
             d_scale=d_scale,
-            Ms_norm_inf=float((row * _abs_matvec(M, col)).max(initial=0.0)),
+            Ms_norm_inf=float((row * row_sums).max(initial=0.0)),
         )
 
     @property
@@ -427,9 +432,7 @@ class _BasisFactor:
         if self.lu is not None:
             y_s = scipy.linalg.lu_solve(self.lu, b[self.r_rows], check_finite=False)
             y[self.s_pos] = y_s
-            y[self.w_pos] -= self.prob.structural_matvec(self.s_codes, y_s, self.cover)[
-                self.w_rows
-            ]
+            y[self.w_pos] -= self.prob.structural_matvec(self.s_codes, y_s, self.cover)[self.w_rows]
         return y
 
     def fill_tableau(
@@ -494,7 +497,6 @@ class _Tableau:
         self.since_refactor = 0
         self.since_check = 0
         self.rhs_scale = 1.0
-        self.refactors = 0
 
     @classmethod
     def cold(cls, prob: _ScaledLCP) -> _Tableau:
@@ -547,7 +549,6 @@ class _Tableau:
         self.set_basis(*factor.fill_tableau(self.T, structural, self.cover))
         self.since_refactor = 0
         self.since_check = 0
-        self.refactors += 1
         self.rhs_scale = max(1.0, float(np.abs(self.rhs).max()))
 
     def pivot(self, row: int, col: int) -> None:
@@ -657,7 +658,9 @@ class _Tableau:
 
         ``x_B = rhs + T[:, s] t``: rows with ``a_i = -T[i, s] > tol`` block the step
         ``t = min rhs_i / a_i``. Rows within the tie tolerance of the minimum are tied;
-        the row of z0 wins a tie, else the lexicographic rule decides.
+        the row of z0 wins a tie, else the lexicographic rule decides. z0 also leaves if
+        the step takes it within ``_Z0_ATOL`` of zero: the path is then at a solution up
+        to rounding (polishing verifies it, and repairs the basis if it is not).
         """
         col = self.T[:, self.col_of[entering]]
         amax = float(np.abs(col).max())
@@ -670,12 +673,14 @@ class _Tableau:
         ratios = b / a
         step = ratios.min()
         slack = b - step * a
+        z0_row = int(self.row_of[2 * self.n])
+        if z0_row >= 0 and col[z0_row] < -tol:
+            z0_after = max(float(self.rhs[z0_row]), 0.0) + step * float(col[z0_row])
+            if z0_after <= _Z0_ATOL * self.rhs_scale:
+                return z0_row
         tied = cand[slack <= _TIE_RTOL * (b + step * a) + _TIE_ATOL * self.rhs_scale]
         if tied.size == 1:
             return int(tied[0])
-        z0_row = self.row_of[2 * self.n]
-        if z0_row >= 0 and np.any(tied == z0_row):
-            return int(z0_row)
         return self.lexmin(tied, -col[tied])
 
     def first_row(self) -> int | None:
@@ -778,7 +783,8 @@ def _point(prob: _ScaledLCP, z: np.ndarray, tol: float | None) -> _Point:
     q_norm = max(1.0, float(np.linalg.norm(prob.q)))
     error = float(np.linalg.norm(np.minimum(z, w))) / q_norm
     if tol is None:
-        terms = float(np.linalg.norm(_abs_matvec(prob.M, z)))
+        nz = np.flatnonzero(z)
+        terms = float(np.linalg.norm(_abs_matvec(np.take(prob.M, nz, axis=1), z[nz])))
         tol = DEFAULT_TOL * max(1.0, terms / q_norm)
     return _Point(z, w, error, tol)
 
@@ -897,6 +903,23 @@ def _result(
     )
 
 
+def _solution_on(
+    prob: _ScaledLCP, active: np.ndarray, tol: float | None
+) -> tuple[_Point | None, str]:
+    """Polished point of the complementary basis ``active`` and why it is not a solution.
+
+    Returns ``(point, "")`` if it solves the LCP to ``tol``; else the point (None if the
+    basis is singular) and the reason.
+    """
+    try:
+        point = _polish(prob, active, tol)
+    except _SingularBasis as exc:
+        return None, f"final complementary basis is singular: {exc}"
+    if point.error <= point.tol:
+        return point, ""
+    return point, f"error {point.error:.2e} of the complementary basis exceeds tol {point.tol:.2e}"
+
+
 def _from_complementary(
     prob: _ScaledLCP, active: np.ndarray, tol: float | None, budget: int
 ) -> tuple[_Point | None, np.ndarray, int, str]:
@@ -914,16 +937,13 @@ def _from_complementary(
         return point, active, 0, "direct"
     tab = _Tableau.from_complementary(prob, active, factor)
     end = _follow_path(tab, budget)
-    if end.kind is not LCPStatus.SOLVED:
-        return None, active, end.pivots, f"pivoting from it ended in {end.kind.value}"
     active = _active_set(prob, tab)
-    try:
-        point = _polish(prob, active, tol)
-    except _SingularBasis as exc:
-        return None, active, end.pivots, f"final basis singular: {exc}"
-    if point.error <= point.tol:
+    point, why_not = _solution_on(prob, active, tol)  # also after a ray with z0 ~ 0
+    if not why_not:
         return point, active, end.pivots, "pivoted"
-    return None, active, end.pivots, f"final error {point.error:.1e} above tol"
+    if end.kind is LCPStatus.SOLVED:
+        return None, active, end.pivots, why_not
+    return None, active, end.pivots, f"pivoting from it ended in {end.kind.value}"
 
 
 def lemke(
@@ -977,7 +997,7 @@ def lemke(
     pivots = 0
     start = "cold"
     if basis is not None:
-        warm_budget = min(cap, max(50, int(_WARM_PIVOT_SHARE * n)))
+        warm_budget = min(cap, max(50, int(_WARM_PIVOTS_PER_N * n)))
         point, active, used, note = _from_complementary(prob, basis.active, tol, warm_budget)
         pivots += used
         if point is not None:
@@ -988,25 +1008,26 @@ def lemke(
     end = _follow_path(tab, cap - pivots)
     pivots += end.pivots
     active = _active_set(prob, tab)
-    if end.kind is LCPStatus.SOLVED:
-        try:
-            point = _polish(prob, active, tol)
-        except _SingularBasis as exc:
-            point, _ = _path_point(prob, tab, tol)
-            return _result(
-                point, LCPStatus.NUMERICAL_FAILURE, active, pivots, start, cap,
-                detail=f"final complementary basis is singular: {exc}",
-            )  # fmt: skip
-        if point.error > point.tol and cap > pivots:
-            # Tie tolerances may leave the final basis slightly infeasible: repair it by
-            # pivoting from it, as from a warm start.
-            repaired, rep_active, used, _ = _from_complementary(
-                prob, active, tol, min(cap - pivots, max(50, n))
-            )
-            pivots += used
-            if repaired is not None:
-                point, active = repaired, rep_active
+    # Polish the final basis. After a ray or the cap this only helps if z0 is ~0 there;
+    # it is verified like any other candidate, so it is safe to try.
+    point, why_not = _solution_on(prob, active, tol)
+    if why_not and end.kind is LCPStatus.SOLVED and cap > pivots:
+        # Tie tolerances may leave the final basis slightly infeasible: repair it by
+        # pivoting from it, as from a warm start.
+        repaired, repaired_active, used, _ = _from_complementary(
+            prob, active, tol, min(cap - pivots, max(50, n))
+        )
+        pivots += used
+        if repaired is not None:
+            point, active, why_not = repaired, repaired_active, ""
+    if not why_not:
         return _result(point, LCPStatus.SOLVED, active, pivots, start, cap)
+    if end.kind is LCPStatus.SOLVED:
+        if point is None:
+            point, _ = _path_point(prob, tab, tol)
+        return _result(
+            point, LCPStatus.NUMERICAL_FAILURE, active, pivots, start, cap, detail=why_not
+        )
 
     point, z0 = _path_point(prob, tab, tol)
     ray = None

@@ -112,8 +112,9 @@ def test_warm_start_reuses_the_previous_basis(block_on_base):
 
 
 def test_brittle_joint_under_load_control_fails_progressively(block_on_base):
-    """Debonding pairs shed load to their neighbours at constant load; the run stops only
-    when no equilibrium is left, with every pair slipping (no false limit).
+    """Debonding pairs shed load to their neighbours at constant load.
+
+    The run stops only when no equilibrium is left, with every pair slipping.
     """
     cohesion = 5e3
     joint = dda.Joint(friction_angle=PHI, cohesion=cohesion)  # residual cohesion 0
