@@ -420,14 +420,28 @@ class StaticAnalysis:
             return pairs, delta, history
 
         start = time.perf_counter()
-        result = self._accept(
+        contacts, reaction = self._update_state(
             load_factor, pairs, elements, increment, R, delta, K, internal, external, bonded_now
         )
-        result.lcp_size = len(delta)
-        result.pivots = pivots
-        result.lcp_error = lcp_error
-        result.iterations = len(history)
-        result.out_of_balance = history[-1] if history else 0.0
+        displacement = self.displacement.copy()
+        displacement.name = "displacement"
+        stress = self.stress.copy()
+        stress.name = "stress"
+        result = IncrementResult(
+            increment=self.increment,
+            load_factor=load_factor,
+            displacement=displacement,
+            stress=stress,
+            contacts=contacts,
+            reaction=reaction,
+            lcp_size=len(delta),
+            pivots=pivots,
+            lcp_error=lcp_error,
+            iterations=len(history),
+            out_of_balance=history[-1] if history else 0.0,
+            timings=timings,
+            coordinates=self.model.mesh.geometry.x.copy(),
+        )
         self._basis = (
             {
                 tuple(key): basis.active.reshape(-1, 3)[k].copy()
@@ -437,7 +451,6 @@ class StaticAnalysis:
             else {}
         )
         timings["update"] += time.perf_counter() - start
-        result.timings = timings
         if self._writer is not None:
             self._writer.write(result)
         self.results.append(result)
@@ -452,10 +465,14 @@ class StaticAnalysis:
             )
         return result
 
-    def _accept(
+    def _update_state(
         self, load_factor, pairs, elements, increment, R, delta, K, internal, external, bonded_now
-    ) -> IncrementResult:
-        """Update stress, geometry and pair states; build the increment's result."""
+    ) -> tuple[ContactResults, np.ndarray]:
+        """Accept the increment: update stress, geometry and pair states (paper step 5).
+
+        Returns:
+            The contact results and the nodal reactions at the prescribed dofs.
+        """
         self.increment += 1
         self.load_factor = load_factor
         reaction = np.zeros(self.num_dofs)
@@ -476,24 +493,7 @@ class StaticAnalysis:
         contacts = self._contact_results(pairs, elements, increment, R, delta)
         for k, key in enumerate(map(tuple, pairs.key.tolist())):
             self._bonded[key] = bool(bonded_now[k])
-        displacement = self.displacement.copy()
-        displacement.name = "displacement"
-        stress = self.stress.copy()
-        stress.name = "stress"
-        return IncrementResult(
-            increment=self.increment,
-            load_factor=load_factor,
-            displacement=displacement,
-            stress=stress,
-            contacts=contacts,
-            reaction=reaction,
-            lcp_size=0,
-            pivots=0,
-            lcp_error=0.0,
-            iterations=0,
-            out_of_balance=0.0,
-            coordinates=self.model.mesh.geometry.x.copy(),
-        )
+        return contacts, reaction
 
     def _contact_results(self, pairs, elements, increment, R, delta) -> ContactResults:
         relative = (elements.G @ increment).reshape(-1, 2) if len(pairs) else np.zeros((0, 2))

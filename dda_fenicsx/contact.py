@@ -316,6 +316,19 @@ def search_pairs(
         tag: search_distance + 0.5 * float(facet_length[f].max()) for tag, f in facets_of.items()
     }
 
+    def pair_points(points: np.ndarray, facets: np.ndarray) -> dict[str, np.ndarray]:
+        return _pairs_from_points(
+            points,
+            facets,
+            point_xy,
+            point_normal,
+            facet_normal,
+            a_all,
+            b_all,
+            search_distance,
+            topology,
+        )
+
     rows: list[dict[str, np.ndarray]] = []
     for index, body_a in enumerate(bodies):
         for body_b in bodies[index + 1 :]:
@@ -334,31 +347,9 @@ def search_pairs(
                 topology,
                 model,
             )
-            found = _pairs_from_points(
-                points_of[slave],
-                facets_of[master],
-                point_xy,
-                point_normal,
-                facet_normal,
-                a_all,
-                b_all,
-                search_distance,
-                topology,
-            )
-            covered = np.zeros(len(point_xy), dtype=bool)
-            covered[found["point"]] = True
+            found = pair_points(points_of[slave], facets_of[master])
             corners = points_of[master][corner[points_of[master]]]
-            corner_found = _pairs_from_points(
-                corners,
-                facets_of[slave],
-                point_xy,
-                point_normal,
-                facet_normal,
-                a_all,
-                b_all,
-                search_distance,
-                topology,
-            )
+            corner_found = pair_points(corners, facets_of[slave])
             # drop corners that coincide with a point of the other body already paired
             if len(corner_found["point"]) and found["point"].size:
                 tree = cKDTree(point_xy[found["point"]])

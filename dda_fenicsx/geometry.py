@@ -41,6 +41,8 @@ from typing import Any
 import gmsh
 import numpy as np
 
+from dda_fenicsx._checks import finite_number, positive_number
+
 __all__ = [
     "NONMATCHING_RATIO",
     "Layout",
@@ -134,28 +136,6 @@ class Layout:
 # --------------------------------------------------------------------------- checks
 
 
-def _positive(name: str, value: float) -> float:
-    """Return ``value`` as a float, or raise ValueError unless finite and > 0."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a number, got {value!r}") from error
-    if not math.isfinite(number) or number <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return number
-
-
-def _finite(name: str, value: float) -> float:
-    """Return ``value`` as a float, or raise ValueError unless finite."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a number, got {value!r}") from error
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return number
-
-
 def _check_degree(degree: int) -> int:
     """Return ``degree`` if it is 1 or 2, else raise ValueError."""
     if degree not in (1, 2) or isinstance(degree, bool):
@@ -183,15 +163,15 @@ def _body_sizes(mesh_size: float | Sequence[float] | Mapping[str, float], names:
         missing = [name for name in names if name not in mesh_size]
         if missing:
             raise ValueError(f"mesh_size has no entry for bodies {missing}")
-        return [_positive(f"mesh_size[{name!r}]", mesh_size[name]) for name in names]
+        return [positive_number(f"mesh_size[{name!r}]", mesh_size[name]) for name in names]
     if isinstance(mesh_size, Sequence) and not isinstance(mesh_size, str):
         if len(mesh_size) != len(names):
             raise ValueError(
                 f"mesh_size has {len(mesh_size)} entries for {len(names)} bodies; "
                 "give one size, one per body, or a mapping name -> size"
             )
-        return [_positive(f"mesh_size[{i}]", size) for i, size in enumerate(mesh_size)]
-    return [_positive("mesh_size", mesh_size)] * len(names)
+        return [positive_number(f"mesh_size[{i}]", size) for i, size in enumerate(mesh_size)]
+    return [positive_number("mesh_size", mesh_size)] * len(names)
 
 
 def _segments_cross(p: np.ndarray, q: np.ndarray, r: np.ndarray, s: np.ndarray) -> bool:
@@ -663,10 +643,10 @@ def rectangles(
         checked.append(
             (
                 body,
-                _finite(f"{body}: x0", x0),
-                _finite(f"{body}: y0", y0),
-                _positive(f"{body}: width", width),
-                _positive(f"{body}: height", height),
+                finite_number(f"{body}: x0", x0),
+                finite_number(f"{body}: y0", y0),
+                positive_number(f"{body}: width", width),
+                positive_number(f"{body}: height", height),
             )
         )
     sizes = _body_sizes(mesh_size, [c[0] for c in checked])
@@ -767,15 +747,15 @@ def block_on_base(
         ValueError: For a non-positive dimension or size.
     """
     degree = _check_degree(degree)
-    bw = _positive("block_width", block_width)
-    bh = _positive("block_height", block_height)
-    sw = _positive("base_width", base_width)
-    sh = _positive("base_height", base_height)
-    h = _positive("mesh_size", mesh_size)
+    bw = positive_number("block_width", block_width)
+    bh = positive_number("block_height", block_height)
+    sw = positive_number("base_width", base_width)
+    sh = positive_number("base_height", base_height)
+    h = positive_number("mesh_size", mesh_size)
     if block_mesh_size is None:
         hb = h if conforming else NONMATCHING_RATIO * h
     else:
-        hb = _positive("block_mesh_size", block_mesh_size)
+        hb = positive_number("block_mesh_size", block_mesh_size)
     bodies = [
         _rectangle("base", -sw / 2, -sh, sw, sh, h),
         _rectangle("block", -bw / 2, 0.0, bw, bh, hb),
@@ -840,11 +820,11 @@ def stack(
     """
     degree = _check_degree(degree)
     n = _check_count("n_blocks", n_blocks)
-    w = _positive("width", width)
-    hgt = _positive("height", height)
-    h = _positive("mesh_size", mesh_size)
-    sw = 3.0 * w if base_width is None else _positive("base_width", base_width)
-    sh = hgt if base_height is None else _positive("base_height", base_height)
+    w = positive_number("width", width)
+    hgt = positive_number("height", height)
+    h = positive_number("mesh_size", mesh_size)
+    sw = 3.0 * w if base_width is None else positive_number("base_width", base_width)
+    sh = hgt if base_height is None else positive_number("base_height", base_height)
     ratios = [1.0, NONMATCHING_RATIO]
     bodies = []
     if base:
@@ -923,11 +903,11 @@ def brick_wall(
     degree = _check_degree(degree)
     n_rows = _check_count("rows", rows)
     n_cols = _check_count("bricks_per_row", bricks_per_row)
-    bw = _positive("brick_width", brick_width)
-    bh = _positive("brick_height", brick_height)
-    h = _positive("mesh_size", mesh_size)
-    sh = bh if base_height is None else _positive("base_height", base_height)
-    margin = bw if base_margin is None else _finite("base_margin", base_margin)
+    bw = positive_number("brick_width", brick_width)
+    bh = positive_number("brick_height", brick_height)
+    h = positive_number("mesh_size", mesh_size)
+    sh = bh if base_height is None else positive_number("base_height", base_height)
+    margin = bw if base_margin is None else finite_number("base_margin", base_margin)
     if margin < 0.0:
         raise ValueError(f"base_margin must be >= 0, got {base_margin!r}")
     wall = n_cols * bw
@@ -1014,13 +994,13 @@ def cylinder_on_block(
             mesh_size``, or a contact zone not inside both bodies.
     """
     degree = _check_degree(degree)
-    R = _positive("radius", radius)
-    bw = _positive("block_width", block_width)
-    bh = _positive("block_height", block_height)
-    h = _positive("mesh_size", mesh_size)
-    hc = _positive("contact_mesh_size", contact_mesh_size)
-    zone = _positive("contact_zone", contact_zone)
-    slope = _positive("grading", grading)
+    R = positive_number("radius", radius)
+    bw = positive_number("block_width", block_width)
+    bh = positive_number("block_height", block_height)
+    h = positive_number("mesh_size", mesh_size)
+    hc = positive_number("contact_mesh_size", contact_mesh_size)
+    zone = positive_number("contact_zone", contact_zone)
+    slope = positive_number("grading", grading)
     if hc > h:
         raise ValueError(
             f"contact_mesh_size ({hc}) must be <= mesh_size ({h}): the contact is refined"

@@ -14,18 +14,9 @@ from typing import Literal
 import numpy as np
 import ufl
 
+from dda_fenicsx._checks import finite_number
+
 PlaneCondition = Literal["strain", "stress"]
-
-
-def _require_finite(name: str, value: float) -> float:
-    """Return ``value`` as float, or raise ValueError naming the constant."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a number, got {value!r}") from error
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return number
 
 
 @dataclass(frozen=True)
@@ -49,9 +40,9 @@ class Elastic:
     plane: PlaneCondition = "strain"
 
     def __post_init__(self) -> None:
-        E = _require_finite("Young's modulus E", self.E)
-        nu = _require_finite("Poisson's ratio nu", self.nu)
-        density = _require_finite("density", self.density)
+        E = finite_number("Young's modulus E", self.E)
+        nu = finite_number("Poisson's ratio nu", self.nu)
+        density = finite_number("density", self.density)
         if E <= 0.0:
             raise ValueError(f"Young's modulus E must be > 0, got E = {self.E!r}")
         if self.plane not in ("strain", "stress"):
@@ -152,8 +143,8 @@ class Joint:
     shear_stiffness: float | None = None
 
     def __post_init__(self) -> None:
-        phi = _require_finite("friction_angle", self.friction_angle)
-        psi = _require_finite("dilation_angle", self.dilation_angle)
+        phi = finite_number("friction_angle", self.friction_angle)
+        psi = finite_number("dilation_angle", self.dilation_angle)
         if not 0.0 <= phi < 90.0:
             raise ValueError(
                 f"friction_angle must be in [0, 90) degrees, got {self.friction_angle!r}"
@@ -169,7 +160,7 @@ class Joint:
             "residual_cohesion",
             "residual_tensile_strength",
         ):
-            value = _require_finite(name, getattr(self, name))
+            value = finite_number(name, getattr(self, name))
             if value < 0.0:
                 raise ValueError(f"{name} must be >= 0, got {value!r}")
             object.__setattr__(self, name, value)
@@ -179,7 +170,7 @@ class Joint:
             raise ValueError("residual_tensile_strength must not exceed the peak tensile_strength")
         for name in ("normal_stiffness", "shear_stiffness"):
             value = getattr(self, name)
-            if value is not None and not _require_finite(name, value) > 0.0:
+            if value is not None and not finite_number(name, value) > 0.0:
                 raise ValueError(f"{name} must be > 0 (or None for a rigid joint), got {value!r}")
         object.__setattr__(self, "friction_angle", phi)
         object.__setattr__(self, "dilation_angle", psi)

@@ -10,7 +10,6 @@ not change during an analysis (the analysis moves the mesh coordinates).
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -23,6 +22,7 @@ import ufl
 from dolfinx import fem
 from dolfinx import mesh as dmesh
 
+from dda_fenicsx._checks import finite_vector
 from dda_fenicsx._compat import gmsh_io
 from dda_fenicsx.materials import Elastic, Joint
 
@@ -75,26 +75,6 @@ class PrescribedDisplacement:
     boundary: int
     value: tuple[float | None, float | None]
     scaled: bool
-
-
-def _finite_vector(name: str, value: Sequence[float | None], allow_none: bool = False) -> tuple:
-    """Check a 2-vector of loads or displacements for NaN/inf and length."""
-    values = tuple(value)
-    if len(values) != 2:
-        raise ValueError(f"{name} must have 2 components (x, y), got {value!r}")
-    checked = []
-    for component in values:
-        if component is None and allow_none:
-            checked.append(None)
-            continue
-        try:
-            number = float(component)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"{name} must be numbers, got {value!r}") from error
-        if not math.isfinite(number):
-            raise ValueError(f"{name} = {value!r} contains NaN or inf; give finite values")
-        checked.append(number)
-    return tuple(checked)
 
 
 @dataclass
@@ -325,7 +305,7 @@ class Model:
             vector: (gx, gy).
             scaled: Multiply by the load factor (default: a dead load, always full).
         """
-        self.gravity_vector = _finite_vector("gravity", vector)
+        self.gravity_vector = finite_vector("gravity", vector)
         self.gravity_scaled = scaled
 
     def traction(self, boundary: Name, value: Sequence[float], *, scaled: bool = True) -> None:
@@ -337,7 +317,7 @@ class Model:
             scaled: Multiply by the analysis' load factor (default True).
         """
         self.tractions.append(
-            Traction(self.boundary_tag(boundary), _finite_vector("traction", value), scaled)
+            Traction(self.boundary_tag(boundary), finite_vector("traction", value), scaled)
         )
 
     def fix(self, boundary: Name, components: Sequence[int] = (0, 1)) -> None:
@@ -361,7 +341,7 @@ class Model:
         self.displacements.append(
             PrescribedDisplacement(
                 self.boundary_tag(boundary),
-                _finite_vector("prescribed displacement", value, allow_none=True),
+                finite_vector("prescribed displacement", value, allow_none=True),
                 scaled,
             )
         )
