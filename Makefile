@@ -35,6 +35,7 @@ install: $(STAMP)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 
 test: lint
 	$(VPY) -m pytest $(PYTEST_ARGS)
@@ -43,7 +44,9 @@ demo: $(STAMP)
 	cd demos && MPLBACKEND=Agg ../$(VPY) $(notdir $(DEMO))
 
 bench: $(STAMP)
+	$(VPY) -m pip install --quiet lemkelcp quadprog
 	$(VPY) benchmarks/bench_lcp.py
+	$(VPY) benchmarks/bench_increment.py
 
 clean:
 	rm -rf $(VENV) demos/output build *.egg-info

@@ -42,15 +42,22 @@ def main() -> None:
     args = parser.parse_args()
     hertz_increment(0.05)  # JIT-compile the forms outside the timings
     phases = ("assembly", "factorization", "schur", "lcp", "update")
-    print("| h at contact | dofs | pairs | LCP unknowns | pivots | iterations | "
-          + " | ".join(f"{p} (s)" for p in phases) + " | total (s) |")
+    print(
+        "| h at contact | dofs | pairs | LCP unknowns | pivots | iterations | "
+        + " | ".join(f"{p} (s)" for p in phases)
+        + " | total (s) |"
+    )
     print("|" + "---|" * (7 + len(phases)))
     for size in args.sizes:
         result, dofs, total = hertz_increment(size)
         t = result.timings
-        print(f"| {size:g} | {dofs} | {len(result.contacts)} | {result.lcp_size} | "
-              f"{result.pivots} | {result.iterations} | "
-              + " | ".join(f"{t[p]:.3f}" for p in phases) + f" | {total:.3f} |", flush=True)
+        print(
+            f"| {size:g} | {dofs} | {len(result.contacts)} | {result.lcp_size} | "
+            f"{result.pivots} | {result.iterations} | "
+            + " | ".join(f"{t[p]:.3f}" for p in phases)
+            + f" | {total:.3f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -18,9 +18,9 @@ TESTED_DOLFINX: tuple[int, int] = (0, 11)
 """DOLFINx release the test suite runs against."""
 
 _FIX = (
-    "Fix: pip users run `pip install \"dda-fenicsx[dolfinx]\"`, which brings DOLFINx 0.11 "
+    'Fix: pip users run `pip install "dda-fenicsx[dolfinx]"`, which brings DOLFINx 0.11 '
     "as the PyPI wheel `dolfinx-solver-real` (needs Python >= 3.12); conda users run "
-    "`conda install -c conda-forge \"fenics-dolfinx>=0.10\"` and then `pip install dda-fenicsx` "
+    '`conda install -c conda-forge "fenics-dolfinx>=0.10"` and then `pip install dda-fenicsx` '
     "(which leaves their DOLFINx alone); from a clone, `make test` sets all of this up in .venv. "
     "Distribution packages such as Debian 12's python3-dolfinx (0.5.2) are too old."
 )

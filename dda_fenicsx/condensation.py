@@ -106,7 +106,9 @@ def condense(
     # A is symmetric positive definite: a symmetric ordering and diagonal pivots keep the
     # factors sparse (40 % fewer nonzeros than the default COLAMD on the Hertz meshes)
     factor = scipy.sparse.linalg.splu(
-        A_free, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+        A_free,
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=0.0,
         options={"SymmetricMode": True},
     )
     timings["factorization"] = time.perf_counter() - start

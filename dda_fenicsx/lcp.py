@@ -23,24 +23,32 @@ Implementation, in the order of METHOD.md §7:
   of one row and one column: no Python loop over rows.
 * **Lexicographic minimum-ratio test** with relative tolerances. Ties in the ratio are
   broken by comparing the rows of ``[B^-1 q~, B^-1] / a_i`` column by column (only among
-  the tied rows); ``z0`` is preferred whenever its row ties, which ends the path. This
-  rule cannot cycle (it is Lemke's method applied to the perturbation
-  ``q~ + (eps, eps^2, ...)``).
+  the tied rows); ``z0`` is preferred whenever its row ties, which ends the path (also
+  when a step takes z0 below ``_Z0_RTOL`` times its first value: rounding must not turn
+  the end of the path into a false ray). The rule cannot cycle: it is Lemke's method on the
+  perturbed ``q~ + (eps, eps^2, ...)``. The first pivot (z0 entering) uses the same
+  rule, so every row stays lexicographically positive.
 * **Pivot tolerance**: entries below ``_PIVOT_RTOL`` times the column's largest entry are
   no pivot candidates.
 * **Refactorization.** Every ``_CHECK_EVERY`` pivots the basic solution and the next
   entering column are checked against the original (scaled) data ``A`` with one
   ``n x 2`` matrix product; when they drift, and at least every ``max(n, 50)`` pivots, the
-  tableau is rebuilt from ``A`` through an LU factorization of the basis.
+  tableau is rebuilt from ``A`` through an LU factorization of the basis (only its
+  block of basic z columns is factorized: basic w columns are unit vectors). A ray is
+  only reported after such a rebuild has confirmed it.
 * **Polishing.** On the final complementary basis ``a = {i : z_i basic}`` the solution is
   recomputed from the data, ``M_aa z_a = -q_a`` (with one step of iterative refinement),
   ``w = M z + q`` with the original ``M, q``, and the error
   ``||min(z, w)||_2 / max(1, ||q||_2)`` is checked against the tolerance. ``SOLVED`` is
-  never returned with an error above it.
+  never returned with an error above it. A basis that misses the tolerance is repaired
+  by pivoting from it (as in a warm start) before a failure is reported.
 * **Warm start** (:class:`LCPBasis`): the previous complementary basis is tried directly
   (one LU factorization); if its solution is infeasible, Lemke's method is started from
   that basis with the covering vector ``B e`` (so the artificial column is all ones in
   the basis frame); if that path does not end in a solution, a cold start follows.
+
+All matrix products go through scipy's BLAS, never numpy's: the two wheels bundle
+separate OpenBLAS builds whose thread pools would otherwise compete for the cores.
 """
 
 from __future__ import annotations
@@ -71,7 +79,7 @@ _PIVOT_RTOL = 1e-9  # entering-column entries below this x its max |entry| are n
 _PIVOT_ATOL = 1e-13  # ... nor are entries below this (scaled data have entries <= 1)
 _TIE_RTOL = 1e-11  # ratio-test ties: relative part of the tolerance
 _TIE_ATOL = 1e-13  # ratio-test ties: absolute part, times max(1, max |basic value|)
-_Z0_ATOL = 1e-9  # z0 leaves when a step takes it within this (x max(1, |rhs|)) of zero
+_Z0_RTOL = 1e-9  # z0 leaves when a step takes it below this x its first value
 _LEX_RTOL = 1e-11  # lexicographic comparison of B^-1 rows, relative to their max |entry|
 _DRIFT_TOL = 1e-10  # relative residual of the tableau against A that triggers a refactor
 _CHECK_EVERY = 32  # pivots between two residual checks (each reads M~ once)
@@ -497,6 +505,7 @@ class _Tableau:
         self.since_refactor = 0
         self.since_check = 0
         self.rhs_scale = 1.0
+        self.z0_start = 0.0  # value of z0 after the first pivot
 
     @classmethod
     def cold(cls, prob: _ScaledLCP) -> _Tableau:
@@ -659,29 +668,42 @@ class _Tableau:
         ``x_B = rhs + T[:, s] t``: rows with ``a_i = -T[i, s] > tol`` block the step
         ``t = min rhs_i / a_i``. Rows within the tie tolerance of the minimum are tied;
         the row of z0 wins a tie, else the lexicographic rule decides. z0 also leaves if
-        the step takes it within ``_Z0_ATOL`` of zero: the path is then at a solution up
-        to rounding (polishing verifies it, and repairs the basis if it is not).
+        the step takes it below ``_Z0_RTOL`` times its first value: the path is then at a
+        solution up to rounding (polishing verifies it, and repairs the basis if not).
         """
         col = self.T[:, self.col_of[entering]]
-        amax = float(np.abs(col).max())
-        tol = max(_PIVOT_RTOL * amax, _PIVOT_ATOL)
-        cand = np.flatnonzero(col < -tol)
-        if cand.size == 0:
+        col_min = float(col.min())
+        tol = max(_PIVOT_RTOL * max(-col_min, float(col.max())), _PIVOT_ATOL)
+        if col_min >= -tol:
             return None
-        a = -col[cand]
-        b = np.maximum(self.rhs[cand], 0.0)
-        ratios = b / a
-        step = ratios.min()
-        slack = b - step * a
+        cand = (col < -tol).nonzero()[0]
+        a = col[cand]  # negative: these basic variables decrease
+        b = self.rhs[cand]
+        np.maximum(b, 0.0, out=b)
+        ratios = b / a  # minus the step at which each one reaches zero
+        k = int(ratios.argmax())
+        step = -float(ratios[k])
         z0_row = int(self.row_of[2 * self.n])
         if z0_row >= 0 and col[z0_row] < -tol:
             z0_after = max(float(self.rhs[z0_row]), 0.0) + step * float(col[z0_row])
-            if z0_after <= _Z0_ATOL * self.rhs_scale:
+            if z0_after <= _Z0_RTOL * self.z0_start:
                 return z0_row
-        tied = cand[slack <= _TIE_RTOL * (b + step * a) + _TIE_ATOL * self.rhs_scale]
-        if tied.size == 1:
-            return int(tied[0])
-        return self.lexmin(tied, -col[tied])
+        slack = a * step  # value of each basic variable after the step: b + step * a
+        slack += b
+        tied = self.tied(slack, b)
+        if tied.size <= 1:
+            return int(cand[k])
+        return self.lexmin(cand[tied], -a[tied])
+
+    def tied(self, slack: np.ndarray, size: np.ndarray) -> np.ndarray:
+        """Indices of the basic variables that a step leaves at zero up to rounding.
+
+        ``slack`` are their values after the step, ``size`` their values before (>= 0):
+        tied means ``slack <= 2 _TIE_RTOL size + _TIE_ATOL max(1, max |rhs|)``.
+        """
+        limit = size * (2.0 * _TIE_RTOL)
+        limit += _TIE_ATOL * self.rhs_scale
+        return (slack <= limit).nonzero()[0]
 
     def first_row(self) -> int | None:
         """Row that z0 replaces first: the lexicographic most infeasible row.
@@ -697,8 +719,8 @@ class _Tableau:
         cand = np.flatnonzero(usable)
         rhs, tc = self.rhs[cand], t[cand]
         step = float(np.max(-rhs / tc))
-        slack = rhs + step * tc
-        tied = cand[slack <= _TIE_RTOL * (np.abs(rhs) + step * tc) + _TIE_ATOL * self.rhs_scale]
+        self.z0_start = step
+        tied = cand[self.tied(rhs + step * tc, np.abs(rhs))]
         if tied.size == 1:
             return int(tied[0])
         return self.lexmin(tied, t[tied])
@@ -920,6 +942,30 @@ def _solution_on(
     return point, f"error {point.error:.2e} of the complementary basis exceeds tol {point.tol:.2e}"
 
 
+def _solution_at_end(
+    prob: _ScaledLCP, tab: _Tableau, tol: float | None
+) -> tuple[_Point | None, np.ndarray, str]:
+    """Polished point of the complementary basis where a path ended, if it is a solution.
+
+    If the path ended with z0 still basic (a ray or the cap, z0 possibly ~0 there), one
+    pair has neither member basic; both completions are tried. Returns the point (None
+    if singular), the active set and, if it is no solution, why.
+    """
+    n = prob.n
+    active = _active_set(prob, tab)
+    options = [active]
+    missing = np.flatnonzero((tab.row_of[:n] < 0) & (tab.row_of[n : 2 * n] < 0))
+    if missing.size:
+        with_z = active.copy()
+        with_z[missing] = True
+        options = [with_z, active]
+    for option in options:
+        point, why_not = _solution_on(prob, option, tol)
+        if not why_not:
+            break
+    return point, option, why_not
+
+
 def _from_complementary(
     prob: _ScaledLCP, active: np.ndarray, tol: float | None, budget: int
 ) -> tuple[_Point | None, np.ndarray, int, str]:
@@ -937,8 +983,7 @@ def _from_complementary(
         return point, active, 0, "direct"
     tab = _Tableau.from_complementary(prob, active, factor)
     end = _follow_path(tab, budget)
-    active = _active_set(prob, tab)
-    point, why_not = _solution_on(prob, active, tol)  # also after a ray with z0 ~ 0
+    point, active, why_not = _solution_at_end(prob, tab, tol)
     if not why_not:
         return point, active, end.pivots, "pivoted"
     if end.kind is LCPStatus.SOLVED:
@@ -1007,10 +1052,9 @@ def lemke(
     tab = _Tableau.cold(prob)
     end = _follow_path(tab, cap - pivots)
     pivots += end.pivots
-    active = _active_set(prob, tab)
     # Polish the final basis. After a ray or the cap this only helps if z0 is ~0 there;
     # it is verified like any other candidate, so it is safe to try.
-    point, why_not = _solution_on(prob, active, tol)
+    point, active, why_not = _solution_at_end(prob, tab, tol)
     if why_not and end.kind is LCPStatus.SOLVED and cap > pivots:
         # Tie tolerances may leave the final basis slightly infeasible: repair it by
         # pivoting from it, as from a warm start.

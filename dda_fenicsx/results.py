@@ -164,8 +164,9 @@ class ResultsWriter:
             points = self._stress_space.element.interpolation_points
 
             s = self._stress_source = fem.Function(stress.function_space)
-            embedded = ufl.as_matrix([[s[0, 0], s[0, 1], 0.0], [s[1, 0], s[1, 1], 0.0],
-                                      [0.0, 0.0, 0.0]])
+            embedded = ufl.as_matrix(
+                [[s[0, 0], s[0, 1], 0.0], [s[1, 0], s[1, 1], 0.0], [0.0, 0.0, 0.0]]
+            )
             self._stress_expression = fem.Expression(embedded, points)
         self._stress_source.x.array[:] = stress.x.array
         self._stress_output.interpolate(self._stress_expression)

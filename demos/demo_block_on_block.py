@@ -64,22 +64,38 @@ for conforming in (True, False):
     )
 
 # %% Picture of the non-matching case (deformed shape coloured by stress)
-picture = plot_result(rows[-1][4], Path("output") / "block_on_block.png",
-                      component="yy", title="Block on block, non-matching interface")
+picture = plot_result(
+    rows[-1][4],
+    Path("output") / "block_on_block.png",
+    component="yy",
+    title="Block on block, non-matching interface",
+)
 print(f"picture: {picture}")
 
 # %% Comparison with the reference
 worst = max(rows, key=lambda row: abs(row[1] - weight))
-print(json.dumps({
-    "case": "block_on_block",
-    "quantity": "total normal contact force (N)",
-    "computed": worst[1],
-    "reference": weight,
-    "rel_error": abs(worst[1] - weight) / weight,
-    "params": {"E": rock.E, "nu": rock.nu, "density": rho, "g": g, "block_width": width,
-               "block_height": height, "friction_angle": joint.friction_angle,
-               "plane": rock.plane,
-               "largest_shear_sum_N": max(abs(row[2]) for row in rows),
-               "all_closed_and_sticking": all(row[3]["stick"] == sum(row[3].values())
-                                              for row in rows)},
-}))
+print(
+    json.dumps(
+        {
+            "case": "block_on_block",
+            "quantity": "total normal contact force (N)",
+            "computed": worst[1],
+            "reference": weight,
+            "rel_error": abs(worst[1] - weight) / weight,
+            "params": {
+                "E": rock.E,
+                "nu": rock.nu,
+                "density": rho,
+                "g": g,
+                "block_width": width,
+                "block_height": height,
+                "friction_angle": joint.friction_angle,
+                "plane": rock.plane,
+                "largest_shear_sum_N": max(abs(row[2]) for row in rows),
+                "all_closed_and_sticking": all(
+                    row[3]["stick"] == sum(row[3].values()) for row in rows
+                ),
+            },
+        }
+    )
+)

@@ -53,8 +53,9 @@ friction_strength = weight * np.tan(np.radians(phi))
 output = Path("output")
 
 # load factors: coarse to 0.95 of the strength, then fine across it
-ramp = np.concatenate([np.linspace(0.1, 0.95, 18), [0.97, 0.98, 0.99, 0.995, 0.9999,
-                                                    1.005, 1.01, 1.05]])
+ramp = np.concatenate(
+    [np.linspace(0.1, 0.95, 18), [0.97, 0.98, 0.99, 0.995, 0.9999, 1.005, 1.01, 1.05]]
+)
 
 
 def block_on_base(joint: dda.Joint, conforming: bool = True):
@@ -88,19 +89,31 @@ def pull_under_load_control(name: str, joint: dda.Joint):
 summary = {}
 for name, joint in (
     ("frictional", dda.Joint(friction_angle=phi)),
-    ("ductile", dda.Joint(friction_angle=phi, cohesion=cohesion, tensile_strength=tension,
-                          residual_cohesion=cohesion, residual_tensile_strength=tension)),
+    (
+        "ductile",
+        dda.Joint(
+            friction_angle=phi,
+            cohesion=cohesion,
+            tensile_strength=tension,
+            residual_cohesion=cohesion,
+            residual_tensile_strength=tension,
+        ),
+    ),
 ):
     strength, run, curve = pull_under_load_control(name, joint)
     equilibrium_error = np.max(np.abs(curve[:, 1] - curve[:, 0]) / curve[:, 0])
     first_slip = curve[np.argmax(curve[:, 2] > 0), 0] if (curve[:, 2] > 0).any() else None
     limit = run.limit
     print(f"\n{name} joint: c l + W tan(phi) = {strength:.6g} N")
-    print(f"  static equilibrium below the limit: max |total shear - P| / P = "
-          f"{equilibrium_error:.2e} over {len(curve)} increments")
+    print(
+        f"  static equilibrium below the limit: max |total shear - P| / P = "
+        f"{equilibrium_error:.2e} over {len(curve)} increments"
+    )
     if first_slip is not None:
-        print(f"  partial slip from P = {first_slip:.6g} N ({first_slip / strength:.3f} of the "
-              "strength): edge pairs slip first")
+        print(
+            f"  partial slip from P = {first_slip:.6g} N ({first_slip / strength:.3f} of the "
+            "strength): edge pairs slip first"
+        )
     print(f"  {limit.message if limit else 'no limit reached'}")
     summary[name] = {
         "strength": strength,
@@ -122,30 +135,41 @@ block = model.body_tag("block")
 for result in run.steps(np.linspace(0.02, 1.0, 50)):
     shear = -result.contacts.force_on(block)[0]
     states = result.contacts.states()
-    brittle_curve.append((result.load_factor * pull_displacement, shear, states["slip"],
-                          len(result.contacts)))
+    brittle_curve.append(
+        (result.load_factor * pull_displacement, shear, states["slip"], len(result.contacts))
+    )
 brittle_curve = np.array(brittle_curve)
 peak = float(brittle_curve[:, 1].max())
 residual = float(brittle_curve[-5:, 1].mean())
 brittle_strength = cohesion * width + friction_strength
 residual_error = abs(residual - friction_strength) / friction_strength
-print(f"\nbrittle joint: peak pull {peak:.6g} N ({peak / brittle_strength:.3f} of c l + W tan phi "
-      f"= {brittle_strength:.6g} N); after debonding the interface carries {residual:.6g} N, "
-      f"W tan(phi) = {friction_strength:.6g} N (rel. error {residual_error:.2e})")
+print(
+    f"\nbrittle joint: peak pull {peak:.6g} N ({peak / brittle_strength:.3f} of c l + W tan phi "
+    f"= {brittle_strength:.6g} N); after debonding the interface carries {residual:.6g} N, "
+    f"W tan(phi) = {friction_strength:.6g} N (rel. error {residual_error:.2e})"
+)
 
 # %% Table
 print("\n| joint | c l + W tan phi (N) | last equilibrium (N) | limit (N) | error of the limit |")
 print("|---|---|---|---|---|")
 for name, row in summary.items():
     error = abs(row["limit"] - row["strength"]) / row["strength"] if row["limit"] else float("nan")
-    print(f"| {name} | {row['strength']:.6g} | {row['last_equilibrium']:.6g} | "
-          f"{row['limit']:.6g} | {error:.2%} |")
-print(f"| brittle (displacement control) | {brittle_strength:.6g} | peak {peak:.6g} | "
-      f"residual {residual:.6g} | residual vs W tan phi {residual_error:.2%} |")
+    print(
+        f"| {name} | {row['strength']:.6g} | {row['last_equilibrium']:.6g} | "
+        f"{row['limit']:.6g} | {error:.2%} |"
+    )
+print(
+    f"| brittle (displacement control) | {brittle_strength:.6g} | peak {peak:.6g} | "
+    f"residual {residual:.6g} | residual vs W tan phi {residual_error:.2%} |"
+)
 
 # %% Pictures: the ductile block just before sliding, and the pull curves
-picture = plot_result(summary["ductile"]["result"], output / "block_pull.png", component="xy",
-                      title="Ductile joint just before gross sliding")
+picture = plot_result(
+    summary["ductile"]["result"],
+    output / "block_pull.png",
+    component="xy",
+    title="Ductile joint just before gross sliding",
+)
 figure, axes = plt.subplots(figsize=(7, 4.5))
 for name, row in summary.items():
     axes.plot(row["curve"][:, 0], row["curve"][:, 1], "o-", ms=3, label=f"{name} (load control)")
@@ -154,8 +178,14 @@ axes.set_xlabel("pull P (N)")
 axes.set_ylabel("total interface shear (N)")
 axes.legend()
 twin = axes.twiny()
-twin.plot(brittle_curve[:, 0] * 1e3, brittle_curve[:, 1], "s-", ms=3, color="C3",
-          label="brittle (displacement control)")
+twin.plot(
+    brittle_curve[:, 0] * 1e3,
+    brittle_curve[:, 1],
+    "s-",
+    ms=3,
+    color="C3",
+    label="brittle (displacement control)",
+)
 twin.set_xlabel("prescribed pull displacement (mm), brittle case")
 twin.axhline(friction_strength, color="C3", ls=":", lw=1)
 twin.legend(loc="lower right")
@@ -165,18 +195,32 @@ print(f"pictures: {picture}, {output / 'block_pull_curves.png'}")
 
 # %% Comparison with the reference (the ductile joint's gross-sliding load)
 ductile = summary["ductile"]
-print(json.dumps({
-    "case": "block_pull",
-    "quantity": "gross sliding load of the ductile joint (N)",
-    "computed": ductile["limit"],
-    "reference": ductile["strength"],
-    "rel_error": abs(ductile["limit"] - ductile["strength"]) / ductile["strength"],
-    "params": {"E": rock.E, "nu": rock.nu, "density": rho, "g": g, "block_width": width,
-               "block_height": height, "contact_length": width, "friction_angle": phi,
-               "cohesion": cohesion, "tensile_strength": tension,
-               "frictional_limit_N": summary["frictional"]["limit"],
-               "frictional_reference_N": summary["frictional"]["strength"],
-               "brittle_peak_N": peak, "brittle_residual_N": residual,
-               "brittle_residual_reference_N": friction_strength,
-               "max_equilibrium_error": max(r["equilibrium_error"] for r in summary.values())},
-}))
+print(
+    json.dumps(
+        {
+            "case": "block_pull",
+            "quantity": "gross sliding load of the ductile joint (N)",
+            "computed": ductile["limit"],
+            "reference": ductile["strength"],
+            "rel_error": abs(ductile["limit"] - ductile["strength"]) / ductile["strength"],
+            "params": {
+                "E": rock.E,
+                "nu": rock.nu,
+                "density": rho,
+                "g": g,
+                "block_width": width,
+                "block_height": height,
+                "contact_length": width,
+                "friction_angle": phi,
+                "cohesion": cohesion,
+                "tensile_strength": tension,
+                "frictional_limit_N": summary["frictional"]["limit"],
+                "frictional_reference_N": summary["frictional"]["strength"],
+                "brittle_peak_N": peak,
+                "brittle_residual_N": residual,
+                "brittle_residual_reference_N": friction_strength,
+                "max_equilibrium_error": max(r["equilibrium_error"] for r in summary.values()),
+            },
+        }
+    )
+)

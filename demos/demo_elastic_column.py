@@ -74,19 +74,32 @@ uh.x.array[:] = scipy.sparse.linalg.spsolve(A, b.array)
 settlement = -float(uh.x.array.reshape(-1, 2)[:, 1].min())
 reference = material.density * g * height**2 / (2.0 * material.constrained_modulus)
 rel_error = abs(settlement - reference) / reference
-print(f"top settlement: computed {settlement:.6e} m, exact {reference:.6e} m, "
-      f"relative error {rel_error:.2e}")
+print(
+    f"top settlement: computed {settlement:.6e} m, exact {reference:.6e} m, "
+    f"relative error {rel_error:.2e}"
+)
 
 out = Path("output")
 picture = plot_deformed(uh, out / "elastic_column.png", title="Elastic column, self-weight")
 print(f"picture: {picture}")
 
-print(json.dumps({
-    "case": "elastic_column_self_weight",
-    "quantity": "top settlement (m)",
-    "computed": settlement,
-    "reference": reference,
-    "rel_error": rel_error,
-    "params": {"E": material.E, "nu": material.nu, "density": material.density, "g": g,
-               "width": width, "height": height, "plane": material.plane},
-}))
+print(
+    json.dumps(
+        {
+            "case": "elastic_column_self_weight",
+            "quantity": "top settlement (m)",
+            "computed": settlement,
+            "reference": reference,
+            "rel_error": rel_error,
+            "params": {
+                "E": material.E,
+                "nu": material.nu,
+                "density": material.density,
+                "g": g,
+                "width": width,
+                "height": height,
+                "plane": material.plane,
+            },
+        }
+    )
+)

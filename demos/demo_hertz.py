@@ -50,15 +50,20 @@ output = Path("output")
 def hertz(contact_size: float):
     """Solve the cylinder on the block with a given element size at the contact."""
     model = dda.geometry.cylinder_on_block(
-        radius=radius, block_width=8.0 * radius, block_height=4.0 * radius,
-        mesh_size=0.5 * radius, contact_mesh_size=contact_size, contact_zone=0.3 * radius,
+        radius=radius,
+        block_width=8.0 * radius,
+        block_height=4.0 * radius,
+        mesh_size=0.5 * radius,
+        contact_mesh_size=contact_size,
+        contact_zone=0.3 * radius,
     ).to_model()
     model.body("block", material, fixed="block_bottom")
     model.body("cylinder", material)
     model.joint("block", "cylinder", dda.Joint(friction_angle=30.0))
     model.traction("cylinder_top", (0.0, -load / (2.0 * radius)))  # total P on the flat face
-    run = dda.StaticAnalysis(model, search_distance=0.2 * a_reference,
-                             output=output / f"hertz_{contact_size:g}")
+    run = dda.StaticAnalysis(
+        model, search_distance=0.2 * a_reference, output=output / f"hertz_{contact_size:g}"
+    )
     return run.run([1.0])[-1]
 
 
@@ -82,42 +87,71 @@ for size in contact_sizes:
 print("\n| h at contact | a/h | pairs | LCP unknowns | p0 (Pa) | p0 error | a (m) | a error |")
 print("|---|---|---|---|---|---|---|---|")
 for size, count, unknowns, p0, a, *_ in rows:
-    print(f"| {size:g} | {a_reference / size:.0f} | {count} | {unknowns} | {p0:.5e} | "
-          f"{abs(p0 - p0_reference) / p0_reference:.2%} | {a:.5f} | "
-          f"{abs(a - a_reference) / a_reference:.2%} |")
+    print(
+        f"| {size:g} | {a_reference / size:.0f} | {count} | {unknowns} | {p0:.5e} | "
+        f"{abs(p0 - p0_reference) / p0_reference:.2%} | {a:.5f} | "
+        f"{abs(a - a_reference) / a_reference:.2%} |"
+    )
 print(f"reference: p0 = {p0_reference:.5e} Pa, a = {a_reference:.5f} m, P = {load:.5e} N/m")
 
 # %% Pictures: pressure profile against Hertz, and the deformed bodies
 figure, axes = plt.subplots(figsize=(7, 4))
 xs = np.linspace(-1.3 * a_reference, 1.3 * a_reference, 400)
-axes.plot(xs / a_reference, p0_reference * np.sqrt(np.clip(1 - xs**2 / a_reference**2, 0, 1))
-          / p0_reference, "k-", label="Hertz")
+axes.plot(
+    xs / a_reference,
+    p0_reference * np.sqrt(np.clip(1 - xs**2 / a_reference**2, 0, 1)) / p0_reference,
+    "k-",
+    label="Hertz",
+)
 for size, _, _, _, _, x, pressure, _, _ in rows:
     order = np.argsort(x)
-    axes.plot(x[order] / a_reference, np.nan_to_num(pressure[order]) / p0_reference, "o",
-              ms=3, label=f"h = {size:g}")
+    axes.plot(
+        x[order] / a_reference,
+        np.nan_to_num(pressure[order]) / p0_reference,
+        "o",
+        ms=3,
+        label=f"h = {size:g}",
+    )
 axes.set_xlim(-1.3, 1.3)
 axes.set_xlabel("x / a")
 axes.set_ylabel("p / p0")
 axes.legend()
 figure.tight_layout()
 figure.savefig(output / "hertz_pressure.png", dpi=120)
-picture = plot_result(rows[-1][-1], output / "hertz.png", component="von_mises",
-                      title="Hertz contact, finest mesh", focus=(0.0, 0.0), zoom=25.0, scale=1.0)
+picture = plot_result(
+    rows[-1][-1],
+    output / "hertz.png",
+    component="von_mises",
+    title="Hertz contact, finest mesh",
+    focus=(0.0, 0.0),
+    zoom=25.0,
+    scale=1.0,
+)
 print(f"pictures: {picture}, {output / 'hertz_pressure.png'}")
 
 # %% Comparison with the reference (finest mesh)
 _, _, _, p0, a, *_ = rows[-1]
-print(json.dumps({
-    "case": "hertz_cylinder_on_block",
-    "quantity": "peak contact pressure p0 (Pa), finest mesh",
-    "computed": p0,
-    "reference": p0_reference,
-    "rel_error": abs(p0 - p0_reference) / p0_reference,
-    "params": {"E": E, "nu": nu, "radius": radius, "load_per_thickness": load,
-               "plane": "strain", "contact_sizes": contact_sizes,
-               "half_width": a, "half_width_reference": a_reference,
-               "half_width_rel_error": abs(a - a_reference) / a_reference,
-               "p0_rel_errors": [abs(r[3] - p0_reference) / p0_reference for r in rows],
-               "half_width_rel_errors": [abs(r[4] - a_reference) / a_reference for r in rows]},
-}))
+print(
+    json.dumps(
+        {
+            "case": "hertz_cylinder_on_block",
+            "quantity": "peak contact pressure p0 (Pa), finest mesh",
+            "computed": p0,
+            "reference": p0_reference,
+            "rel_error": abs(p0 - p0_reference) / p0_reference,
+            "params": {
+                "E": E,
+                "nu": nu,
+                "radius": radius,
+                "load_per_thickness": load,
+                "plane": "strain",
+                "contact_sizes": contact_sizes,
+                "half_width": a,
+                "half_width_reference": a_reference,
+                "half_width_rel_error": abs(a - a_reference) / a_reference,
+                "p0_rel_errors": [abs(r[3] - p0_reference) / p0_reference for r in rows],
+                "half_width_rel_errors": [abs(r[4] - a_reference) / a_reference for r in rows],
+            },
+        }
+    )
+)

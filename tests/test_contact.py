@@ -21,8 +21,9 @@ def test_block_pairs_cover_the_contact_length(block_on_base, conforming):
     # every pair lies on the interface, closed, with the base's upward normal
     assert np.all(np.abs(pairs.position[:, 1]) < 1e-12)
     assert np.all(np.abs(pairs.position[:, 0]) <= WIDTH / 2 + 1e-12)
-    np.testing.assert_allclose(pairs.normal[loaded], np.tile([0.0, 1.0], (loaded.sum(), 1)),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        pairs.normal[loaded], np.tile([0.0, 1.0], (loaded.sum(), 1)), atol=1e-12
+    )
     assert np.all(np.abs(pairs.gap) < 1e-12)
     # tributary lengths add up to the contact length exactly (cohesion c l is exact)
     assert pairs.tributary.sum() == pytest.approx(WIDTH, rel=1e-12)
@@ -31,7 +32,10 @@ def test_block_pairs_cover_the_contact_length(block_on_base, conforming):
 def test_nodes_beside_a_block_corner_are_not_paired(rock):
     """A finer base gives the points: its nodes just outside the block make no pairs."""
     model = dda.geometry.block_on_base(
-        block_width=1.0, block_height=HEIGHT, mesh_size=0.05, block_mesh_size=0.13,
+        block_width=1.0,
+        block_height=HEIGHT,
+        mesh_size=0.05,
+        block_mesh_size=0.13,
         conforming=False,
     ).to_model()
     model.body("base", rock, fixed="base_bottom")

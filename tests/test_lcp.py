@@ -5,6 +5,7 @@ Every acceptance item of the issue has a test here; see the section comments.
 
 from __future__ import annotations
 
+import importlib.util
 import itertools
 from pathlib import Path
 
@@ -31,7 +32,8 @@ def check_invariants(result: LCPResult, M: np.ndarray, q: np.ndarray) -> None:
     n = q.size
     assert result.z.shape == (n,) and result.w.shape == (n,)
     assert np.all(result.z >= 0.0)
-    np.testing.assert_allclose(result.w, M @ result.z + q, rtol=0, atol=1e-12 * (1 + abs(q).max()))
+    terms = 1.0 + abs(q).max() + (abs(M) @ result.z).max()  # size of the terms of M z + q
+    np.testing.assert_allclose(result.w, M @ result.z + q, rtol=0, atol=1e-13 * terms)
     error = np.linalg.norm(np.minimum(result.z, result.w)) / max(1.0, np.linalg.norm(q))
     assert result.error == pytest.approx(error, rel=1e-6, abs=1e-300)
     assert isinstance(result.pivots, int) and result.pivots >= 0
@@ -100,6 +102,15 @@ def murty(n: int) -> tuple[np.ndarray, np.ndarray]:
     return U, q
 
 
+def contact_problem(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The benchmark's frictional contact LCP (punch on an elastic strip, Stewart-Trinkle)."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_lcp.py"
+    spec = importlib.util.spec_from_file_location("bench_lcp", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.contact_problem(n)
+
+
 def psd_family(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
     """The benchmark's anchor family M = A A^T / n + 0.05 I, q standard normal."""
     A = rng.standard_normal((n, n))
@@ -136,12 +147,12 @@ def test_read_siconos_roundtrip_and_errors(tmp_path):
 # Acceptance 1: the Siconos test problems
 # ---------------------------------------------------------------------------------------
 
-# file -> (status, known z or None, unique?)
+# file -> (status, known z: a vector, "brute-force" (unique, found by enumeration) or None)
 SICONOS_EXPECTED = {
     "lcp_deudeu.dat": (LCPStatus.SOLVED, [4 / 3, 7 / 3]),
     "lcp_CPS_1.dat": (LCPStatus.SOLVED, None),  # solution set z1 + z2 = 1
     "lcp_CPS_2.dat": (LCPStatus.SOLVED, [0, 1, 3]),
-    "lcp_CPS_5.dat": (LCPStatus.SOLVED, [0, 1]),
+    "lcp_CPS_5.dat": (LCPStatus.SOLVED, [0, 1]),  # solutions (t, 1 + t); (0, 1) the vertex
     "lcp_ortiz.dat": (LCPStatus.SOLVED, "brute-force"),
     "lcp_trivial.dat": (LCPStatus.SOLVED, [1 / k for k in range(1, 10)]),
     "lcp_exp_murty.dat": (LCPStatus.SOLVED, "brute-force"),
@@ -442,6 +453,44 @@ def test_refactorization_at_every_check_changes_nothing(monkeypatch):
     assert len(calls) >= again.pivots - 1
     assert again.pivots == reference.pivots
     np.testing.assert_allclose(again.z, reference.z, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [400, 1000])
+def test_frictional_contact_lcp(n):
+    M, q = contact_problem(n)
+    n_c = n // 4
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED, result.message
+    assert result.error <= 1e-12
+    normal, friction = result.z[:n_c], result.z[n_c : 3 * n_c].reshape(2, n_c).sum(axis=0)
+    assert np.all(friction <= 0.3 * normal + 1e-12)  # Coulomb cone (w_beta >= 0)
+    assert 0.2 * n_c < np.count_nonzero(normal) < 0.8 * n_c  # a real contact zone
+    # next increment: the punch goes 2 % deeper; warm start from this basis
+    q_next = q.copy()
+    q_next[:n_c] -= 0.02 * 0.025
+    cold = solve(M, q_next)
+    warm = solve(M, q_next, basis=result.basis)
+    assert warm.status is LCPStatus.SOLVED and warm.pivots <= 0.1 * cold.pivots
+    np.testing.assert_allclose(warm.z, cold.z, rtol=1e-9, atol=1e-12)
+
+
+def test_end_of_degenerate_path_is_no_false_ray(monkeypatch):
+    # On the contact LCP (n = 400) rounding leaves z0 at ~1e-13 instead of 0 where the
+    # path ends, and the next entering column has no pivot: a false ray. Two safeguards
+    # catch it: z0 leaves once it falls below 1e-9 of its first value, and a path that
+    # ends with z0 still basic is completed to a complementary basis and verified.
+    M, q = contact_problem(400)
+    assert solve(M, q).status is LCPStatus.SOLVED
+    monkeypatch.setattr(lcp, "_Z0_RTOL", 0.0)
+    assert solve(M, q).status is LCPStatus.SOLVED  # the completion alone
+
+    def no_completion(prob, tab, tol):  # polish only the z-basic set, as it is
+        active = lcp._active_set(prob, tab)
+        point, why_not = lcp._solution_on(prob, active, tol)
+        return point, active, why_not
+
+    monkeypatch.setattr(lcp, "_solution_at_end", no_completion)
+    assert solve(M, q).status is LCPStatus.SECONDARY_RAY  # the trap is real
 
 
 # ---------------------------------------------------------------------------------------

@@ -39,7 +39,9 @@ def test_model_from_a_users_dolfinx_mesh(rock):
     data = gmsh_io().model_to_mesh(gmsh.model, MPI.COMM_WORLD, 0, gdim=2)
     tags = {name: group.tag for name, group in data.physical_groups.items()}
     model = dda.Model.from_mesh(
-        data.mesh, data.cell_tags, data.facet_tags,
+        data.mesh,
+        data.cell_tags,
+        data.facet_tags,
         body_names={"base": tags["base"], "block": tags["block"]},
         boundary_names={n: t for n, t in tags.items() if n in layout.boundaries},
     )
@@ -72,8 +74,9 @@ def test_finite_joint_stiffness_closes_by_p_over_kn(block_on_base):
     assert c.states()["slip"] == 0
     # the flow relation holds to round-off of the condensed solve: 1e-8 of the displacement
     roundoff = 1e-8 * np.abs(result.displacement.x.array).max()
-    np.testing.assert_allclose(c.opening, -c.normal_force / (kn * c.tributary), rtol=0,
-                               atol=roundoff)
+    np.testing.assert_allclose(
+        c.opening, -c.normal_force / (kn * c.tributary), rtol=0, atol=roundoff
+    )
     np.testing.assert_allclose(c.slip, c.shear_force / (ks * c.tributary), rtol=0, atol=roundoff)
     assert (c.opening * c.tributary).sum() == pytest.approx(-WEIGHT / kn, rel=1e-6)
 
@@ -88,8 +91,9 @@ def test_dilatant_joint_opens_by_tan_psi_times_slip(block_on_base):
     sliding = c.state == dda.PairState.SLIP
     assert sliding.all()
     roundoff = 1e-8 * np.abs(result.displacement.x.array).max()
-    np.testing.assert_allclose(c.opening, np.tan(np.radians(psi)) * np.abs(c.slip), rtol=0,
-                               atol=roundoff)
+    np.testing.assert_allclose(
+        c.opening, np.tan(np.radians(psi)) * np.abs(c.slip), rtol=0, atol=roundoff
+    )
     assert np.abs(c.slip).min() > 1e3 * roundoff
 
 
@@ -104,7 +108,11 @@ def test_more_than_one_rank_stops_with_a_clear_message(tmp_path):
         "from mpi4py import MPI\nimport dda_fenicsx as dda\n"
         "dda.geometry.block_on_base().to_model()\n"
     )
-    result = subprocess.run([str(mpiexec), "-n", "2", sys.executable, str(script)],
-                            capture_output=True, text=True, timeout=300)
+    result = subprocess.run(
+        [str(mpiexec), "-n", "2", sys.executable, str(script)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert result.returncode != 0
     assert "runs in serial for now" in result.stderr

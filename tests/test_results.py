@@ -39,8 +39,9 @@ def test_interrupted_run_keeps_every_finished_increment(block_on_base, tmp_path)
             stored = h5[f"/Function/stress/{result.increment}"][:].reshape(-1, 3, 3)
             computed = result.stress.x.array.reshape(-1, 2, 2)
             for i, j in ((0, 0), (0, 1), (1, 1)):
-                np.testing.assert_allclose(np.sort(stored[:, i, j]), np.sort(computed[:, i, j]),
-                                           rtol=1e-12, atol=1e-9)
+                np.testing.assert_allclose(
+                    np.sort(stored[:, i, j]), np.sort(computed[:, i, j]), rtol=1e-12, atol=1e-9
+                )
             assert np.all(stored[:, 2, :] == 0) and np.all(stored[:, :, 2] == 0)
 
     # contact pairs: a point cloud per increment in a ParaView collection
@@ -50,8 +51,7 @@ def test_interrupted_run_keeps_every_finished_increment(block_on_base, tmp_path)
         reader.set_active_time_point(index)
         cloud = reader.read()[0]
         assert cloud.n_points == len(result.contacts)
-        np.testing.assert_allclose(cloud.point_data["normal_force"],
-                                   result.contacts.normal_force)
+        np.testing.assert_allclose(cloud.point_data["normal_force"], result.contacts.normal_force)
         np.testing.assert_array_equal(cloud.point_data["state"], result.contacts.state)
         for name in ("shear_force", "normal_stress", "shear_stress", "slip", "opening"):
             assert name in cloud.point_data
@@ -62,8 +62,9 @@ def test_result_holds_the_pair_fields(block_on_base):
     result = dda.StaticAnalysis(model, verbose=False).run([1.0])[-1]
     contacts = result.contacts
     assert contacts.position.shape == (len(contacts), 2)
-    np.testing.assert_allclose(contacts.normal_stress * contacts.tributary,
-                               contacts.normal_force, rtol=1e-12)
+    np.testing.assert_allclose(
+        contacts.normal_stress * contacts.tributary, contacts.normal_force, rtol=1e-12
+    )
     assert np.all(contacts.opening < 1e-12)
     num_dofs = 2 * model.function_space.dofmap.index_map.size_local
     assert result.displacement.x.array.shape == (num_dofs,)

@@ -34,8 +34,13 @@ def _pull(block_on_base, joint, conforming):
 
 JOINTS = {
     "c=0": dda.Joint(friction_angle=PHI),
-    "ductile": dda.Joint(friction_angle=PHI, cohesion=4e3, tensile_strength=4e3,
-                         residual_cohesion=4e3, residual_tensile_strength=4e3),
+    "ductile": dda.Joint(
+        friction_angle=PHI,
+        cohesion=4e3,
+        tensile_strength=4e3,
+        residual_cohesion=4e3,
+        residual_tensile_strength=4e3,
+    ),
 }
 
 
