@@ -39,6 +39,91 @@ class RedundantContactError(RuntimeError):
     """Raised when S = G A^{-1} C_R is singular: the contact constraints are redundant."""
 
 
+class SparseCholesky:
+    """Factorization of a sparse symmetric positive definite matrix, with multi-column solves.
+
+    Uses MUMPS (Cholesky, through petsc4py) when PETSc has it: its solves with many
+    right-hand sides run at BLAS-3 speed, about 3x faster than SuperLU's on the Hertz
+    meshes. Otherwise SciPy's SuperLU with a symmetric ordering and diagonal pivots.
+
+    Args:
+        A: The matrix (CSR).
+        backend: ``"auto"`` (MUMPS if available), ``"mumps"`` or ``"superlu"``.
+    """
+
+    def __init__(self, A: scipy.sparse.csr_matrix, backend: str = "auto") -> None:
+        if backend not in ("auto", "mumps", "superlu"):
+            raise ValueError(f"backend must be 'auto', 'mumps' or 'superlu', got {backend!r}")
+        self.shape = A.shape
+        self._ksp = None
+        mumps = False
+        if backend != "superlu":
+            try:
+                from petsc4py import PETSc
+
+                mumps = PETSc.Sys.hasExternalPackage("mumps")
+            except ImportError:  # DOLFINx built without petsc4py
+                pass
+            if backend == "mumps" and not mumps:
+                raise RuntimeError("MUMPS is not available in this PETSc build")
+        self.backend = "mumps" if mumps else "superlu"
+        if mumps:
+            matrix = PETSc.Mat().createAIJ(
+                A.shape,
+                csr=(
+                    A.indptr.astype(PETSc.IntType),
+                    A.indices.astype(PETSc.IntType),
+                    A.data.astype(PETSc.ScalarType),
+                ),
+                comm=PETSc.COMM_SELF,
+            )
+            matrix.setOption(PETSc.Mat.Option.SPD, True)
+            ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+            ksp.setOperators(matrix)
+            ksp.setType("preonly")
+            pc = ksp.getPC()
+            pc.setType("cholesky")
+            pc.setFactorSolverType("mumps")
+            ksp.setUp()
+            self._ksp, self._matrix, self._petsc = ksp, matrix, PETSc
+            self._factor = pc.getFactorMatrix()
+        else:
+            self._superlu = scipy.sparse.linalg.splu(
+                A.tocsc(),
+                permc_spec="MMD_AT_PLUS_A",
+                diag_pivot_thresh=0.0,
+                options={"SymmetricMode": True},
+            )
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """Return A^{-1} b for a vector or a dense matrix of columns."""
+        if self._ksp is None:
+            return self._superlu.solve(b)
+        PETSc = self._petsc
+        if b.ndim == 1:
+            rhs = PETSc.Vec().createWithArray(np.ascontiguousarray(b), comm=PETSc.COMM_SELF)
+            x = rhs.duplicate()
+            self._ksp.solve(rhs, x)
+            result = x.getArray().copy()
+            rhs.destroy()
+            x.destroy()
+            return result
+        columns = np.asfortranarray(b, dtype=PETSc.ScalarType)
+        rhs = PETSc.Mat().createDense(columns.shape, array=columns, comm=PETSc.COMM_SELF)
+        x = PETSc.Mat().createDense(columns.shape, comm=PETSc.COMM_SELF)
+        x.setUp()
+        self._factor.matSolve(rhs, x)
+        result = x.getDenseArray().copy()
+        rhs.destroy()
+        x.destroy()
+        return result
+
+    def __del__(self) -> None:
+        if self._ksp is not None:
+            self._ksp.destroy()
+            self._matrix.destroy()
+
+
 @dataclass
 class CondensedSystem:
     """The factorized operators of one increment (everything that does not depend on F).
@@ -55,7 +140,7 @@ class CondensedSystem:
     """
 
     free: np.ndarray
-    factor: scipy.sparse.linalg.SuperLU
+    factor: SparseCholesky
     G: scipy.sparse.csr_matrix
     G_free: scipy.sparse.csr_matrix
     influence: np.ndarray
@@ -102,15 +187,7 @@ def condense(
     """
     timings = {}
     start = time.perf_counter()
-    A_free = A[free][:, free].tocsc()
-    # A is symmetric positive definite: a symmetric ordering and diagonal pivots keep the
-    # factors sparse (40 % fewer nonzeros than the default COLAMD on the Hertz meshes)
-    factor = scipy.sparse.linalg.splu(
-        A_free,
-        permc_spec="MMD_AT_PLUS_A",
-        diag_pivot_thresh=0.0,
-        options={"SymmetricMode": True},
-    )
+    factor = SparseCholesky(A[free][:, free].tocsr())
     timings["factorization"] = time.perf_counter() - start
 
     start = time.perf_counter()
@@ -123,6 +200,9 @@ def condense(
         W = 0.5 * (W + W.T)
         try:
             cholesky = scipy.linalg.cho_factor(W, lower=False, check_finite=False)
+            pivots = np.abs(np.diag(cholesky[0]))
+            if pivots.min() < 1e-7 * pivots.max():  # condition number of W above 1e14
+                raise np.linalg.LinAlgError("W is numerically singular")
         except np.linalg.LinAlgError as error:
             raise RedundantContactError(
                 "the contact constraints are redundant (S = G A^-1 C_R is singular): two pairs "

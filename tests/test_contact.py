@@ -122,3 +122,27 @@ def test_associated_joint_gives_a_symmetric_lcp(block_on_base):
     M = system.M
     assert np.abs(M - M.T).max() <= 1e-10 * np.abs(M).max()
     assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() >= -1e-9 * np.abs(M).max()
+
+
+def test_sparse_cholesky_backends_agree(block_on_base):
+    """MUMPS (through PETSc) and SuperLU give the same A^-1 B on a real stiffness."""
+    from dda_fenicsx.condensation import SparseCholesky
+
+    model = block_on_base(dda.Joint(friction_angle=30.0))
+    run = dda.StaticAnalysis(model, verbose=False)
+    K = dda.analysis.matrix_to_scipy(dda.analysis.fem.assemble_matrix(run._stiffness)).tocsr()
+    pseudo_mass = dda.analysis.matrix_to_scipy(
+        dda.analysis.fem.assemble_matrix(run._pseudo_mass)
+    ).tocsr()
+    A = (K + pseudo_mass)[run.free][:, run.free].tocsr()
+    B = np.random.default_rng(3).standard_normal((A.shape[0], 7))
+    superlu = SparseCholesky(A, backend="superlu")
+    X = superlu.solve(B)
+    assert np.abs(A @ X - B).max() <= 1e-8 * np.abs(B).max()
+    try:
+        mumps = SparseCholesky(A, backend="mumps")
+    except RuntimeError:
+        pytest.skip("this PETSc has no MUMPS")
+    np.testing.assert_allclose(mumps.solve(B), X, rtol=0, atol=1e-8 * np.abs(X).max())
+    np.testing.assert_allclose(mumps.solve(B[:, 0]), X[:, 0], rtol=0, atol=1e-8 * np.abs(X).max())
+    assert mumps.backend == "mumps" and superlu.backend == "superlu"
