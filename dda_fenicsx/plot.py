@@ -28,10 +28,9 @@ def plot_deformed(
     Returns:
         The path written.
     """
-    import pyvista
+    pyvista = _offscreen_pyvista()
     from dolfinx import plot
 
-    pyvista.OFF_SCREEN = True
     space = displacement.function_space
     cells, cell_types, points = plot.vtk_mesh(space)
     grid = pyvista.UnstructuredGrid(cells, cell_types, points)
@@ -92,10 +91,9 @@ def plot_result(
     Returns:
         The path written.
     """
-    import pyvista
+    pyvista = _offscreen_pyvista()
     from dolfinx import plot
 
-    pyvista.OFF_SCREEN = True
     u = result.displacement
     space = u.function_space
     cells, cell_types, points = plot.vtk_mesh(space.mesh)
@@ -185,3 +183,15 @@ def _pair_displacement(result, contacts) -> np.ndarray:
     tree = cKDTree(coordinates[:, :2])
     _, nearest = tree.query(contacts.position)
     return _vertex_values(result.displacement)[nearest]
+
+
+def _offscreen_pyvista():
+    """Import pyvista for offscreen rendering (no display needed).
+
+    Without a display, VTK's wheels first try X, print "bad X server connection", and
+    fall back to EGL or OSMesa: the warning is harmless.
+    """
+    import pyvista
+
+    pyvista.OFF_SCREEN = True
+    return pyvista
