@@ -601,7 +601,13 @@ def _assemble_pairs(rows, model, topology, point_xy, a_all, b_all, degree, bonde
         normal = np.zeros((0, 2))
     point_body = topology.point_body[point]
     segment_body = topology.facet_body[facet]
-    point_tag = topology.facet_tag[topology.point_facets[point, 0]]
+    # the point's boundary part is that of its facet facing the segment (at a corner the
+    # two facets of the point may belong to different parts)
+    own = topology.point_facets[point]  # (P, 2)
+    tangent = b_all[own] - a_all[own]  # (P, 2, 2)
+    own_normal = np.stack([tangent[..., 1], -tangent[..., 0]], axis=-1)
+    facing = np.argmin(np.einsum("pkc,pc->pk", own_normal, normal), axis=1)
+    point_tag = topology.facet_tag[own[np.arange(len(point)), facing]]
     segment_tag = topology.facet_tag[facet]
     count = len(point)
     props = np.zeros((count, 8))

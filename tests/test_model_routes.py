@@ -116,3 +116,18 @@ def test_more_than_one_rank_stops_with_a_clear_message(tmp_path):
     )
     assert result.returncode != 0
     assert "runs in serial for now" in result.stderr
+
+
+def test_joint_between_boundary_parts_takes_precedence(rock):
+    """A joint given for two facet tags overrides the joint of their bodies."""
+    model = dda.geometry.block_on_base(block_width=WIDTH, block_height=HEIGHT).to_model()
+    model.body("base", rock, fixed="base_bottom")
+    model.body("block", rock)
+    model.joint("block", "base", dda.Joint(friction_angle=40.0))
+    model.joint("block_bottom", "base_top", dda.Joint(friction_angle=10.0))
+    model.gravity((0.0, -9.81))
+    strength = WEIGHT * np.tan(np.radians(10.0))
+    model.traction("block_left", (strength / HEIGHT, 0.0))
+    run = dda.StaticAnalysis(model, verbose=False)
+    run.run([0.5, 0.9, 0.99, 1.01, 1.1])
+    assert 0.99 <= run.limit.last_accepted < run.limit.load_factor <= 1.01
