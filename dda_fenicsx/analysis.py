@@ -45,7 +45,7 @@ from dda_fenicsx.contact import (
     contact_force_elements,
     search_pairs,
 )
-from dda_fenicsx.elements import gravity_form, stiffness_form, strain
+from dda_fenicsx.elements import gravity_form, mass_form, stiffness_form, strain
 from dda_fenicsx.lcp import LCPBasis, LCPStatus, lemke
 from dda_fenicsx.model import Model
 from dda_fenicsx.results import ContactResults, IncrementResult, ResultsWriter
@@ -75,26 +75,19 @@ class LimitReached:
     interfaces: tuple[tuple[str, str, str], ...]
 
 
-class StaticAnalysis:
-    """Static analysis of a multi-body system over load increments.
+class IncrementalAnalysis:
+    """What static and dynamic analyses share: set-up, one LCP per increment, updates.
+
+    Not used directly: see :class:`StaticAnalysis` and
+    :class:`dda_fenicsx.dynamics.DynamicAnalysis`.
 
     Args:
         model: The model (materials, joints, loads and supports defined).
         search_distance: Pairs with a gap up to this distance enter an increment; default:
             the median boundary facet length.
-        tolerance: Relative out-of-balance force at which an increment is in equilibrium.
-        max_iterations: Equilibrium iterations per increment before giving up.
         output: Optional output stem, e.g. ``"results/pull"``: writes ``pull.xdmf``
             (displacement, stress) and ``pull_contacts.pvd`` as the run goes.
-        verbose: Print one progress line per increment.
-
-    Example::
-
-        run = dda.StaticAnalysis(model, output="results/pull")
-        for result in run.steps(np.linspace(0, 1, 11)):
-            print(result.load_factor, result.contacts.states())
-        if run.limit:
-            print(run.limit.message)
+        verbose: Print progress lines.
     """
 
     def __init__(
@@ -102,15 +95,11 @@ class StaticAnalysis:
         model: Model,
         *,
         search_distance: float | None = None,
-        tolerance: float = 1e-11,
-        max_iterations: int = 30,
         output: str | Path | None = None,
         verbose: bool = True,
     ) -> None:
         model.check()
         self.model = model
-        self.tolerance = tolerance
-        self.max_iterations = max_iterations
         self.verbose = verbose
         self.topology = BoundaryTopology.build(model)
         x = model.mesh.geometry.x[:, :2]
@@ -130,7 +119,6 @@ class StaticAnalysis:
         self.displacement = fem.Function(self.V, name="displacement")
         self.load_factor = 0.0
         self.increment = 0
-        self.limit: LimitReached | None = None
         self.results: list[IncrementResult] = []
         self._basis: dict[tuple[int, int], np.ndarray] = {}
         self._bonded: dict[tuple[int, int], bool] = {}
@@ -177,6 +165,20 @@ class StaticAnalysis:
             self._unit_loads.append((kind, traction, vectors))
         self._stiffness = fem.form(stiffness)
         self._pseudo_mass = fem.form(pseudo_mass)
+        mass = sum(
+            (
+                mass_form(u, v, body.material, model.measure(body.tag))
+                for body in model.bodies.values()
+                if body.material.density > 0.0
+            ),
+            start=0,
+        )
+        # the consistent mass, on the reference configuration (mass is conserved)
+        self.mass = (
+            matrix_to_scipy(fem.assemble_matrix(fem.form(mass))).tocsr().copy()
+            if isinstance(mass, ufl.Form)
+            else None
+        )
         self._internal = fem.form(ufl.inner(self.stress, strain(v)) * model.measure())
         # stress increment expressions per body
         self._increment_function = fem.Function(V)
@@ -283,165 +285,8 @@ class StaticAnalysis:
                 active[k] = previous
         return LCPBasis(active.ravel())
 
-    def steps(
-        self, load_factors: Sequence[float], *, limit_tolerance: float | None = 1e-3
-    ) -> Iterator[IncrementResult]:
-        """Run the increments to the given load factors, yielding each accepted result.
-
-        When equilibrium is lost, the load step is halved between the last accepted
-        load factor and the failed one until the bracket is narrower than
-        ``limit_tolerance`` (relative); then :attr:`limit` is set, its message printed,
-        and the run stops. No increment past the limit is accepted.
-
-        Args:
-            load_factors: The load factors of the increments, in order.
-            limit_tolerance: Relative width to which the limit load is bracketed; None
-                stops at the first failed increment.
-
-        Raises:
-            ValueError: For a NaN or infinite load factor.
-            AnalysisError: If an LCP cannot be solved (the cause is named).
-        """
-        for value in load_factors:
-            load_factor = float(value)
-            if not math.isfinite(load_factor):
-                raise ValueError(f"load factor {value!r} is not finite")
-            outcome = self._solve_increment(load_factor)
-            if isinstance(outcome, IncrementResult):
-                yield outcome
-                continue
-            failed = load_factor
-            while limit_tolerance is not None:
-                accepted = self.load_factor
-                if abs(failed - accepted) <= limit_tolerance * max(abs(failed), 1e-300):
-                    break
-                trial = 0.5 * (accepted + failed)
-                attempt = self._solve_increment(trial)
-                if isinstance(attempt, IncrementResult):
-                    yield attempt
-                else:
-                    failed, outcome = trial, attempt
-            self._report_limit(failed, *outcome)
-            return
-
-    def run(self, load_factors: Sequence[float]) -> list[IncrementResult]:
-        """Run all increments and return the accepted results (see :meth:`steps`)."""
-        return list(self.steps(load_factors))
-
-    def _solve_increment(self, load_factor: float) -> IncrementResult | tuple:
-        """Solve one increment.
-
-        Returns:
-            Its result, or (pairs, flows, history) if no static equilibrium was found.
-        """
-        timings = dict.fromkeys(("assembly", "factorization", "schur", "lcp", "update"), 0.0)
-        start = time.perf_counter()
-        pairs = search_pairs(self.model, self.topology, self.search_distance, bonded=self._bonded)
-        elements = contact_force_elements(pairs, self.num_dofs)
-        K = matrix_to_scipy(fem.assemble_matrix(self._stiffness)).tocsr()
-        pseudo_mass = matrix_to_scipy(fem.assemble_matrix(self._pseudo_mass)).tocsr()
-        external = self._loads(load_factor)
-        internal = fem.assemble_vector(self._internal).array.copy()
-        if not (np.all(np.isfinite(external)) and np.all(np.isfinite(internal))):
-            raise ValueError("the loads contain NaN or inf: check gravity, tractions and density")
-        timings["assembly"] = time.perf_counter() - start
-
-        system = condense(K + pseudo_mass, elements, self.free)
-        timings["factorization"] += system.timings["factorization"]
-        timings["schur"] += system.timings["schur"]
-
-        free = self.free
-        pseudo_mass_free = pseudo_mass[free][:, free]
-        increment = np.zeros(self.num_dofs)
-        increment[self.fixed] = self._prescribed_increment(load_factor)
-        basis = self._warm_basis(pairs)
-        pivots, history, lost, settled = 0, [], False, 0
-        bonded_now = np.array(
-            [self._bonded.get(tuple(k), True) for k in pairs.key.tolist()], dtype=bool
-        )
-        R = np.zeros(2 * len(pairs))
-        delta = np.zeros(3 * len(pairs))
-        lcp_error = 0.0
-        scale = max(np.linalg.norm(external), np.linalg.norm(internal), 1e-300)
-        for _ in range(self.max_iterations):
-            start = time.perf_counter()
-            out_of_balance = external - internal - K @ increment
-            displacement_load = system.solve(out_of_balance[free])
-            free_gap = elements.gap + system.G @ increment + system.G_free @ displacement_load
-            q = system.lcp_vector(free_gap)
-            timings["update"] += time.perf_counter() - start
-            start = time.perf_counter()
-            solution = lemke(system.M, q, basis=basis) if len(q) else None
-            timings["lcp"] += time.perf_counter() - start
-            start = time.perf_counter()
-            if solution is not None:
-                if solution.status is not LCPStatus.SOLVED:
-                    raise AnalysisError(
-                        f"increment {self.increment + 1} (load factor {load_factor:.6g}): the LCP "
-                        f"of {len(q)} unknowns was not solved: {solution.message}"
-                    )
-                pivots += solution.pivots
-                lcp_error = solution.error
-                basis = solution.basis
-                delta = solution.z
-                R = system.contact_forces(delta, free_gap)
-            correction = system.displacement(displacement_load, R)
-            increment[free] += correction
-            residual = np.linalg.norm(pseudo_mass_free @ correction)
-            scale = max(scale, float(np.linalg.norm(elements.C_R @ R)))
-            history.append(residual / scale)
-            # joints debond once a pair slips or opens: cohesion and tension fall to residual
-            failed = (
-                (delta.reshape(-1, 3) > self.state_tolerance).any(axis=1)
-                if len(pairs)
-                else np.zeros(0, dtype=bool)
-            )
-            newly = failed & bonded_now
-            if newly.any():
-                bonded_now &= ~failed
-                elements.K_fc.reshape(-1, 3)[newly] = np.column_stack(
-                    [pairs.residual_cohesion, pairs.residual_cohesion, pairs.residual_tension]
-                )[newly]
-            timings["update"] += time.perf_counter() - start
-            if newly.any():
-                settled = 0  # strengths changed: the iteration restarts its convergence
-                continue
-            settled += 1
-            if history[-1] <= self.tolerance:
-                break
-            # no static equilibrium: with unchanged strengths, the out-of-balance force
-            # stops decreasing (each iteration should cut it by about PSEUDO_INERTIA)
-            if settled >= 3 and history[-1] > 0.5 * history[-2] > 0.25 * history[-3]:
-                lost = True
-                break
-        else:
-            lost = True
-        if lost:
-            return pairs, delta, history
-
-        start = time.perf_counter()
-        contacts, reaction = self._update_state(
-            load_factor, pairs, elements, increment, R, delta, K, internal, external, bonded_now
-        )
-        displacement = self.displacement.copy()
-        displacement.name = "displacement"
-        stress = self.stress.copy()
-        stress.name = "stress"
-        result = IncrementResult(
-            increment=self.increment,
-            load_factor=load_factor,
-            displacement=displacement,
-            stress=stress,
-            contacts=contacts,
-            reaction=reaction,
-            lcp_size=len(delta),
-            pivots=pivots,
-            lcp_error=lcp_error,
-            iterations=len(history),
-            out_of_balance=history[-1] if history else 0.0,
-            timings=timings,
-            coordinates=self.model.mesh.geometry.x.copy(),
-        )
+    def _store_basis(self, pairs: ContactPairs, basis: LCPBasis | None) -> None:
+        """Keep the LCP basis per pair key, to warm-start the next increment."""
         self._basis = (
             {
                 tuple(key): basis.active.reshape(-1, 3)[k].copy()
@@ -450,20 +295,95 @@ class StaticAnalysis:
             if basis is not None and len(pairs)
             else {}
         )
-        timings["update"] += time.perf_counter() - start
+
+    def _assemble(self, load_factor: float):
+        """Search the pairs and assemble the increment's operators (paper steps 1-2).
+
+        Returns:
+            (pairs, contact force elements, K, external force, internal force f_int(sigma_t)).
+        """
+        pairs = search_pairs(self.model, self.topology, self.search_distance, bonded=self._bonded)
+        elements = contact_force_elements(pairs, self.num_dofs)
+        K = matrix_to_scipy(fem.assemble_matrix(self._stiffness)).tocsr()
+        external = self._loads(load_factor)
+        internal = fem.assemble_vector(self._internal).array.copy()
+        if not (np.all(np.isfinite(external)) and np.all(np.isfinite(internal))):
+            raise ValueError("the loads contain NaN or inf: check gravity, tractions and density")
+        return pairs, elements, K, external, internal
+
+    def _solve_lcp(self, system, elements, force_free, increment, basis, where: str):
+        """Solve the increment's LCP (eq. 18) for a right-hand side, and recover (eq. 17).
+
+        Args:
+            system: The condensed system.
+            elements: Its contact force elements.
+            force_free: F of eq. (16a) on the free dofs, less A times ``increment``.
+            increment: The displacement increment so far (prescribed part, earlier iterates).
+            basis: Warm-start basis or None.
+            where: Description of the increment for error messages.
+
+        Returns:
+            (displacement correction on the free dofs, R, delta, Lemke result or None).
+
+        Raises:
+            AnalysisError: If Lemke ends without a solution (the cause is named).
+        """
+        displacement_load = system.solve(force_free)
+        free_gap = elements.gap + system.G @ increment + system.G_free @ displacement_load
+        q = system.lcp_vector(free_gap)
+        if not len(q):
+            return displacement_load, np.zeros(0), np.zeros(0), None
+        solution = lemke(system.M, q, basis=basis)
+        if solution.status is not LCPStatus.SOLVED:
+            raise AnalysisError(
+                f"{where}: the LCP of {len(q)} unknowns was not solved: {solution.message}"
+            )
+        R = system.contact_forces(solution.z, free_gap)
+        return system.displacement(displacement_load, R), R, solution.z, solution
+
+    def _publish(self, result: IncrementResult, line: str | None) -> None:
+        """Write the result, keep it, and print its progress line."""
         if self._writer is not None:
             self._writer.write(result)
         self.results.append(result)
-        if self.verbose:
-            counts = result.contacts.states()
-            print(
-                f"increment {result.increment:4d}  load factor {load_factor:<10.6g} pairs "
-                f"{len(pairs):4d} (stick {counts['stick']}, slip {counts['slip']}, open "
-                f"{counts['open']})  LCP {len(delta)} unknowns, {pivots} pivots, error "
-                f"{lcp_error:.1e}  iterations {len(history)}  {sum(timings.values()):.2f} s",
-                flush=True,
-            )
-        return result
+        if self.verbose and line:
+            print(line, flush=True)
+
+    def _debond(self, pairs, elements, delta, bonded_now) -> bool:
+        """Pairs that slipped or opened lose their cohesion and tensile strength.
+
+        Updates ``bonded_now`` and the strengths K^fc in place.
+
+        Returns:
+            True if some pair debonded now.
+        """
+        if not len(pairs):
+            return False
+        failed = (delta.reshape(-1, 3) > self.state_tolerance).any(axis=1)
+        newly = failed & bonded_now
+        if newly.any():
+            bonded_now &= ~failed
+            elements.K_fc.reshape(-1, 3)[newly] = np.column_stack(
+                [pairs.residual_cohesion, pairs.residual_cohesion, pairs.residual_tension]
+            )[newly]
+        return bool(newly.any())
+
+    def _result(self, contacts, reaction, **fields) -> IncrementResult:
+        """The accepted increment's result, with copies of the current fields."""
+        displacement = self.displacement.copy()
+        displacement.name = "displacement"
+        stress = self.stress.copy()
+        stress.name = "stress"
+        return IncrementResult(
+            increment=self.increment,
+            load_factor=self.load_factor,
+            displacement=displacement,
+            stress=stress,
+            contacts=contacts,
+            reaction=reaction,
+            coordinates=self.model.mesh.geometry.x.copy(),
+            **fields,
+        )
 
     def _update_state(
         self, load_factor, pairs, elements, increment, R, delta, K, internal, external, bonded_now
@@ -532,6 +452,178 @@ class StaticAnalysis:
     def _point_motion(pairs: ContactPairs, increment: np.ndarray) -> np.ndarray:
         blocks = pairs.point_dof
         return np.column_stack([increment[2 * blocks], increment[2 * blocks + 1]])
+
+
+class StaticAnalysis(IncrementalAnalysis):
+    """Static analysis of a multi-body system over load increments.
+
+    Args:
+        model: The model (materials, joints, loads and supports defined).
+        search_distance: Pairs with a gap up to this distance enter an increment; default:
+            the median boundary facet length.
+        tolerance: Relative out-of-balance force at which an increment is in equilibrium.
+        max_iterations: Equilibrium iterations per increment before giving up.
+        output: Optional output stem, e.g. ``"results/pull"``: writes ``pull.xdmf``
+            (displacement, stress) and ``pull_contacts.pvd`` as the run goes.
+        verbose: Print one progress line per increment.
+
+    Example::
+
+        run = dda.StaticAnalysis(model, output="results/pull")
+        for result in run.steps(np.linspace(0, 1, 11)):
+            print(result.load_factor, result.contacts.states())
+        if run.limit:
+            print(run.limit.message)
+    """
+
+    def __init__(
+        self,
+        model: Model,
+        *,
+        search_distance: float | None = None,
+        tolerance: float = 1e-11,
+        max_iterations: int = 30,
+        output: str | Path | None = None,
+        verbose: bool = True,
+    ) -> None:
+        super().__init__(model, search_distance=search_distance, output=output, verbose=verbose)
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        self.limit: LimitReached | None = None
+
+    def steps(
+        self, load_factors: Sequence[float], *, limit_tolerance: float | None = 1e-3
+    ) -> Iterator[IncrementResult]:
+        """Run the increments to the given load factors, yielding each accepted result.
+
+        When equilibrium is lost, the load step is halved between the last accepted
+        load factor and the failed one until the bracket is narrower than
+        ``limit_tolerance`` (relative); then :attr:`limit` is set, its message printed,
+        and the run stops. No increment past the limit is accepted.
+
+        Args:
+            load_factors: The load factors of the increments, in order.
+            limit_tolerance: Relative width to which the limit load is bracketed; None
+                stops at the first failed increment.
+
+        Raises:
+            ValueError: For a NaN or infinite load factor.
+            AnalysisError: If an LCP cannot be solved (the cause is named).
+        """
+        for value in load_factors:
+            load_factor = float(value)
+            if not math.isfinite(load_factor):
+                raise ValueError(f"load factor {value!r} is not finite")
+            outcome = self._solve_increment(load_factor)
+            if isinstance(outcome, IncrementResult):
+                yield outcome
+                continue
+            failed = load_factor
+            while limit_tolerance is not None:
+                accepted = self.load_factor
+                if abs(failed - accepted) <= limit_tolerance * max(abs(failed), 1e-300):
+                    break
+                trial = 0.5 * (accepted + failed)
+                attempt = self._solve_increment(trial)
+                if isinstance(attempt, IncrementResult):
+                    yield attempt
+                else:
+                    failed, outcome = trial, attempt
+            self._report_limit(failed, *outcome)
+            return
+
+    def run(self, load_factors: Sequence[float]) -> list[IncrementResult]:
+        """Run all increments and return the accepted results (see :meth:`steps`)."""
+        return list(self.steps(load_factors))
+
+    def _solve_increment(self, load_factor: float) -> IncrementResult | tuple:
+        """Solve one increment.
+
+        Returns:
+            Its result, or (pairs, flows, history) if no static equilibrium was found.
+        """
+        timings = dict.fromkeys(("assembly", "factorization", "schur", "lcp", "update"), 0.0)
+        start = time.perf_counter()
+        pairs, elements, K, external, internal = self._assemble(load_factor)
+        pseudo_mass = matrix_to_scipy(fem.assemble_matrix(self._pseudo_mass)).tocsr()
+        timings["assembly"] = time.perf_counter() - start
+
+        system = condense(K + pseudo_mass, elements, self.free)
+        timings["factorization"] += system.timings["factorization"]
+        timings["schur"] += system.timings["schur"]
+
+        free = self.free
+        pseudo_mass_free = pseudo_mass[free][:, free]
+        increment = np.zeros(self.num_dofs)
+        increment[self.fixed] = self._prescribed_increment(load_factor)
+        basis = self._warm_basis(pairs)
+        pivots, history, lost, settled = 0, [], False, 0
+        bonded_now = np.array(
+            [self._bonded.get(tuple(k), True) for k in pairs.key.tolist()], dtype=bool
+        )
+        lcp_error = 0.0
+        scale = max(np.linalg.norm(external), np.linalg.norm(internal), 1e-300)
+        where = f"increment {self.increment + 1} (load factor {load_factor:.6g})"
+        for _ in range(self.max_iterations):
+            start = time.perf_counter()
+            out_of_balance = external - internal - K @ increment
+            correction, R, delta, solution = self._solve_lcp(
+                system, elements, out_of_balance[free], increment, basis, where
+            )
+            timings["lcp"] += time.perf_counter() - start
+            start = time.perf_counter()
+            if solution is not None:
+                pivots += solution.pivots
+                lcp_error = solution.error
+                basis = solution.basis
+            increment[free] += correction
+            residual = np.linalg.norm(pseudo_mass_free @ correction)
+            scale = max(scale, float(np.linalg.norm(elements.C_R @ R)))
+            history.append(residual / scale)
+            # joints debond once a pair slips or opens: cohesion and tension fall to residual
+            newly = self._debond(pairs, elements, delta, bonded_now)
+            timings["update"] += time.perf_counter() - start
+            if newly:
+                settled = 0  # strengths changed: the iteration restarts its convergence
+                continue
+            settled += 1
+            if history[-1] <= self.tolerance:
+                break
+            # no static equilibrium: with unchanged strengths, the out-of-balance force
+            # stops decreasing (each iteration should cut it by about PSEUDO_INERTIA)
+            if settled >= 3 and history[-1] > 0.5 * history[-2] > 0.25 * history[-3]:
+                lost = True
+                break
+        else:
+            lost = True
+        if lost:
+            return pairs, delta, history
+
+        start = time.perf_counter()
+        contacts, reaction = self._update_state(
+            load_factor, pairs, elements, increment, R, delta, K, internal, external, bonded_now
+        )
+        result = self._result(
+            contacts,
+            reaction,
+            lcp_size=len(delta),
+            pivots=pivots,
+            lcp_error=lcp_error,
+            iterations=len(history),
+            out_of_balance=history[-1] if history else 0.0,
+            timings=timings,
+        )
+        self._store_basis(pairs, basis)
+        timings["update"] += time.perf_counter() - start
+        counts = contacts.states()
+        self._publish(
+            result,
+            f"increment {result.increment:4d}  load factor {load_factor:<10.6g} pairs "
+            f"{len(pairs):4d} (stick {counts['stick']}, slip {counts['slip']}, open "
+            f"{counts['open']})  LCP {len(delta)} unknowns, {pivots} pivots, error "
+            f"{lcp_error:.1e}  iterations {len(history)}  {sum(timings.values()):.2f} s",
+        )
+        return result
 
     def _report_limit(self, load_factor, pairs, delta, history) -> None:
         flows = delta.reshape(-1, 3) if len(pairs) else np.zeros((0, 3))
