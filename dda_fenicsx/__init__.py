@@ -17,6 +17,7 @@ from dda_fenicsx import (  # noqa: E402
     analysis,
     condensation,
     contact,
+    dynamics,
     elements,
     geometry,
     lcp,
@@ -27,6 +28,7 @@ from dda_fenicsx import (  # noqa: E402
 )
 from dda_fenicsx.analysis import AnalysisError, LimitReached, StaticAnalysis  # noqa: E402
 from dda_fenicsx.contact import PairState, contact_force_elements, search_pairs  # noqa: E402
+from dda_fenicsx.dynamics import DynamicAnalysis  # noqa: E402
 from dda_fenicsx.lcp import LCPResult, LCPStatus, lemke, read_siconos  # noqa: E402
 from dda_fenicsx.materials import Elastic, Joint  # noqa: E402
 from dda_fenicsx.model import Model  # noqa: E402
@@ -37,6 +39,7 @@ __version__ = "0.1.0.dev0"
 __all__ = [
     "AnalysisError",
     "ContactResults",
+    "DynamicAnalysis",
     "Elastic",
     "IncrementResult",
     "Joint",
@@ -50,6 +53,7 @@ __all__ = [
     "condensation",
     "contact",
     "contact_force_elements",
+    "dynamics",
     "elements",
     "geometry",
     "lcp",

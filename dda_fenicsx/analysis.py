@@ -123,6 +123,8 @@ class IncrementalAnalysis:
         self._basis: dict[tuple[int, int], np.ndarray] = {}
         self._bonded: dict[tuple[int, int], bool] = {}
         self._accumulated_slip: dict[tuple[int, int], float] = {}
+        self.contact_force = np.zeros(self.num_dofs)
+        """Generalized nodal forces C_R R of the contacts at the last accepted increment."""
         self._writer = ResultsWriter(output, model.mesh) if output is not None else None
         self._check_initial_contacts()
 
@@ -410,6 +412,7 @@ class IncrementalAnalysis:
         x[nodes, 0] += increment[2 * blocks]
         x[nodes, 1] += increment[2 * blocks + 1]
         self.displacement.x.array[:] += increment
+        self.contact_force = elements.C_R @ R if len(R) else np.zeros(self.num_dofs)
         contacts = self._contact_results(pairs, elements, increment, R, delta)
         for k, key in enumerate(map(tuple, pairs.key.tolist())):
             self._bonded[key] = bool(bonded_now[k])

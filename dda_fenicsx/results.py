@@ -96,6 +96,10 @@ class IncrementResult:
         out_of_balance: Relative out-of-balance force at acceptance.
         timings: Seconds per phase ('assembly', 'factorization', 'schur', 'lcp', 'update').
         coordinates: Mesh geometry coordinates at the end of the increment.
+        time: Simulated time at the end of the step (dynamic analyses).
+        velocity: Velocity (a DOLFINx Function; dynamic analyses).
+        energy: Energy bookkeeping of a dynamic analysis (see
+            :class:`dda_fenicsx.dynamics.DynamicAnalysis`).
     """
 
     increment: int
@@ -111,6 +115,9 @@ class IncrementResult:
     out_of_balance: float
     timings: dict[str, float] = field(default_factory=dict)
     coordinates: np.ndarray | None = None
+    time: float | None = None
+    velocity: fem.Function | None = None
+    energy: dict[str, float] | None = None
 
     def reaction_on(self, dofs: np.ndarray) -> np.ndarray:
         """Total reaction (Rx, Ry) over the scalar dofs ``dofs`` (e.g. a support)."""
@@ -142,18 +149,25 @@ class ResultsWriter:
 
     def write(self, result: IncrementResult) -> None:
         """Append one increment to both files (each file is closed again afterwards)."""
-        u = result.displacement
-        if u.function_space.element.basix_element.degree != 1:
-            if self._output_space is None:
-                mesh = u.function_space.mesh
-                self._output_space = fem.functionspace(mesh, ("Lagrange", 1, (2,)))
-            output = fem.Function(self._output_space, name="displacement")
-            output.interpolate(u)
-            u = output
-        with dio.XDMFFile(u.function_space.mesh.comm, str(self.mesh_file), "a") as xdmf:
-            xdmf.write_function(u, float(result.increment))
-            xdmf.write_function(self._stress_tensor(result.stress), float(result.increment))
+        fields = [self._vertex_field(result.displacement)]
+        if result.velocity is not None:
+            fields.append(self._vertex_field(result.velocity))
+        fields.append(self._stress_tensor(result.stress))
+        mesh = result.displacement.function_space.mesh
+        with dio.XDMFFile(mesh.comm, str(self.mesh_file), "a") as xdmf:
+            for function in fields:
+                xdmf.write_function(function, float(result.increment))
         self._write_contacts(result)
+
+    def _vertex_field(self, u: fem.Function) -> fem.Function:
+        """``u`` itself if it is P1, else interpolated to P1 (XDMF writes vertex values)."""
+        if u.function_space.element.basix_element.degree == 1:
+            return u
+        if self._output_space is None:
+            self._output_space = fem.functionspace(u.function_space.mesh, ("Lagrange", 1, (2,)))
+        output = fem.Function(self._output_space, name=u.name)
+        output.interpolate(u)
+        return output
 
     def _stress_tensor(self, stress: fem.Function) -> fem.Function:
         """The in-plane stress as a cell-wise 3 x 3 tensor (zz = 0), as ParaView reads it."""

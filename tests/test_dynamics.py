@@ -1,0 +1,122 @@
+"""Newmark dynamics (issue 5, work in progress): the parts verified so far."""
+
+import numpy as np
+import pytest
+from conftest import HEIGHT, RHO, WIDTH
+
+import dda_fenicsx as dda
+from dda_fenicsx._compat import geometry_dofmap
+from dda_fenicsx.dynamics import DynamicAnalysis
+
+G = 9.81
+
+
+def incline(rock, slope_deg, phi_deg, *, fixed_base_top=False):
+    """A block on a base, the incline modelled by rotating gravity into the base's frame.
+
+    The block first settles statically under the normal component of its weight, so
+    the dynamic run starts at rest from an equilibrium normal stress state.
+    """
+    model = dda.geometry.block_on_base(
+        block_width=WIDTH, block_height=HEIGHT, base_width=4.0, base_height=0.5, mesh_size=0.1
+    ).to_model()
+    model.body("base", rock, fixed=["base_bottom", "base_top"] if fixed_base_top else "base_bottom")
+    model.body("block", rock)
+    model.joint("block", "base", dda.Joint(friction_angle=phi_deg))
+    slope = np.radians(slope_deg)
+    model.gravity((0.0, -G * np.cos(slope)))
+    static = dda.StaticAnalysis(model, verbose=False)
+    static.run([1.0])
+    model.gravity((G * np.sin(slope), -G * np.cos(slope)))
+    return model, static
+
+
+def block_dofs(model, run):
+    nodes = np.unique(geometry_dofmap(model.mesh)[model.bodies["block"].cells].ravel())
+    return run.topology.dof_of_node[nodes]
+
+
+@pytest.fixture(scope="module")
+def stiff_rock():
+    return dda.Elastic(E=5e10, nu=0.25, density=RHO)
+
+
+def test_sliding_block_follows_the_rigid_solution_with_shi(stiff_rock):
+    """d(t) = g (sin a - cos a tan phi) t^2 / 2 for a stiff block (Shi's (1/2, 1))."""
+    model, static = incline(stiff_rock, 30.0, 20.0)
+    run = DynamicAnalysis(model, 2e-3, newmark="shi", initial=static, verbose=False)
+    dofs = block_dofs(model, run)
+    start = run.displacement.x.array[2 * dofs].mean()
+    rows = [(r.time, r.displacement.x.array[2 * dofs].mean() - start) for r in run.steps(150)]
+    t, travel = np.array(rows).T
+    a = G * (np.sin(np.radians(30)) - np.cos(np.radians(30)) * np.tan(np.radians(20)))
+    reference = 0.5 * a * t**2
+    assert abs(travel[-1] - reference[-1]) <= 0.005 * reference[-1]
+    fitted = 2 * np.polyfit(t[t > 0.05], travel[t > 0.05], 2)[0]
+    assert fitted == pytest.approx(a, rel=1e-3)
+    last = run.results[-1]
+    assert last.contacts.states()["slip"] == len(last.contacts)
+    # energy: what gravity supplied went into kinetic energy and friction
+    energy = last.energy
+    assert abs(energy["balance_error"]) <= 1e-3
+    assert energy["friction_dissipation"] > 0
+
+
+def test_frictionless_sliding_is_exact_with_the_contact_stabilized_scheme(stiff_rock):
+    model, static = incline(stiff_rock, 30.0, 0.0, fixed_base_top=True)
+    run = DynamicAnalysis(model, 2e-3, newmark="contact-stabilized", initial=static, verbose=False)
+    block = model.body_tag("block")
+    weight_normal = RHO * WIDTH * HEIGHT * G * np.cos(np.radians(30))
+    normal = [r.contacts.force_on(block)[1] for r in run.steps(100)]
+    np.testing.assert_allclose(normal, weight_normal, rtol=1e-8)
+    assert abs(run.results[-1].energy["balance_error"]) <= 1e-9
+
+
+def test_stick_case_does_not_creep(stiff_rock):
+    model, static = incline(stiff_rock, 15.0, 30.0)
+    run = DynamicAnalysis(model, 2e-3, newmark="shi", initial=static, verbose=False)
+    block = model.body_tag("block")
+    results = run.run(300)
+    slip_100 = np.mean(results[99].contacts.accumulated_slip)
+    slip_300 = np.mean(results[-1].contacts.accumulated_slip)
+    assert abs(slip_300 - slip_100) <= 1e-9 * WIDTH
+    weight_normal = RHO * WIDTH * HEIGHT * G * np.cos(np.radians(15))
+    normal = np.mean([r.contacts.force_on(block)[1] for r in results[-100:]])
+    assert normal == pytest.approx(weight_normal, rel=1e-6)
+
+
+def test_a_step_that_moves_too_far_is_halved(stiff_rock, capsys):
+    model, static = incline(stiff_rock, 30.0, 20.0)
+    run = DynamicAnalysis(
+        model,
+        0.02,
+        newmark="shi",
+        initial=static,
+        search_distance=0.004,
+        max_halvings=4,
+        progress_every=0,
+    )
+    results = run.run(12)
+    steps = np.diff([0.0] + [r.time for r in results])
+    assert steps.min() < 0.02  # some steps were halved ...
+    assert results[-1].time == pytest.approx(12 * 0.02)  # ... and the run reached its end
+    assert "further than the contact search distance" in capsys.readouterr().out
+
+
+def test_dynamic_input_errors(rock):
+    model = dda.geometry.block_on_base().to_model()
+    model.body("base", rock, fixed="base_bottom")
+    model.body("block", rock)
+    model.joint("block", "base", dda.Joint(friction_angle=30.0))
+    with pytest.raises(ValueError, match="time step dt"):
+        DynamicAnalysis(model, 0.0)
+    with pytest.raises(ValueError, match="unknown Newmark scheme"):
+        DynamicAnalysis(model, 1e-3, newmark="leapfrog")
+    with pytest.raises(ValueError, match="not unconditionally stable"):
+        DynamicAnalysis(model, 1e-3, newmark=(0.1, 0.5))
+    weightless = dda.geometry.block_on_base().to_model()
+    weightless.body("base", dda.Elastic(E=1e9, nu=0.2), fixed="base_bottom")
+    weightless.body("block", dda.Elastic(E=1e9, nu=0.2))
+    weightless.joint("block", "base", dda.Joint(friction_angle=30.0))
+    with pytest.raises(ValueError, match="no density"):
+        DynamicAnalysis(weightless, 1e-3)
