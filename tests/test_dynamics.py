@@ -120,3 +120,44 @@ def test_dynamic_input_errors(rock):
     weightless.joint("block", "base", dda.Joint(friction_angle=30.0))
     with pytest.raises(ValueError, match="no density"):
         DynamicAnalysis(weightless, 1e-3)
+
+
+def _free_vibration(scheme, steps=1000):
+    """A frictionless block pressed by 1.5 x its weight after settling under 1 x: it
+    vibrates on its base, and the contact never opens."""
+    rock = dda.Elastic(E=1e9, nu=0.25, density=RHO)
+    model = dda.geometry.block_on_base(
+        block_width=WIDTH, block_height=HEIGHT, base_width=3.0, base_height=1.0, mesh_size=0.2
+    ).to_model()
+    model.body("base", rock, fixed="base_bottom")
+    model.body("block", rock)
+    model.joint("block", "base", dda.Joint(friction_angle=0.0))
+    model.gravity((0.0, -G))
+    static = dda.StaticAnalysis(model, verbose=False)
+    static.run([1.0])
+    model.gravity((0.0, -1.5 * G))
+    run = DynamicAnalysis(model, 1e-4, newmark=scheme, initial=static, verbose=False)
+    block = model.body_tag("block")
+    rows = []
+    for r in run.steps(steps):
+        e = r.energy
+        total = e["kinetic"] + e["strain"] - e["external_work"] - e["contact_work"]
+        rows.append((e["kinetic"], total, r.contacts.force_on(block)[1], r.contacts.states()))
+    kinetic, total, normal, states = zip(*rows, strict=True)
+    return np.array(kinetic), np.array(total), np.array(normal), states
+
+
+@pytest.mark.parametrize("scheme", ["average-acceleration", "contact-stabilized"])
+def test_free_vibration_conserves_energy(scheme):
+    """Issue 5, acceptance 3: total energy within 1 % over 1000 steps."""
+    kinetic, total, normal, states = _free_vibration(scheme)
+    assert all(s["open"] == 0 for s in states) and normal.min() > 0  # never opens
+    assert np.abs(total).max() <= 0.01 * kinetic.max()
+    # the vibration keeps its amplitude (no numerical damping)
+    assert kinetic[-300:].max() >= 0.9 * kinetic.max()
+
+
+def test_shi_scheme_damps_the_free_vibration():
+    kinetic, total, normal, states = _free_vibration("shi")
+    assert kinetic[-300:].max() <= 0.5 * kinetic.max()
+    assert np.abs(total).max() > 0.1 * kinetic.max()  # energy is lost to numerical damping
