@@ -123,8 +123,9 @@ def test_dynamic_input_errors(rock):
 
 
 def _free_vibration(scheme, steps=1000):
-    """A frictionless block pressed by 1.5 x its weight after settling under 1 x: it
-    vibrates on its base, and the contact never opens.
+    """A frictionless block, settled under its weight, then pressed by 1.5 x its weight.
+
+    It vibrates on its base, and the contact never opens.
     """
     rock = dda.Elastic(E=1e9, nu=0.25, density=RHO)
     model = dda.geometry.block_on_base(
