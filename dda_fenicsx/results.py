@@ -222,3 +222,33 @@ class ResultsWriter:
         temporary = self.collection.with_suffix(".pvd.tmp")
         temporary.write_text("\n".join(lines))
         os.replace(temporary, self.collection)
+
+
+def comparison_line(
+    case: str, quantity: str, computed: float, reference: float, params: dict
+) -> str:
+    """The one-line JSON comparison every demo prints last.
+
+    Args:
+        case: Name of the benchmark case.
+        quantity: What is compared, with its unit.
+        computed: The computed value.
+        reference: The analytical or published value.
+        params: The physical inputs, so that anyone can recompute the reference.
+
+    Returns:
+        JSON with keys case, quantity, computed, reference, rel_error, params.
+    """
+    import json
+
+    computed, reference = float(computed), float(reference)
+    return json.dumps(
+        {
+            "case": case,
+            "quantity": quantity,
+            "computed": computed,
+            "reference": reference,
+            "rel_error": abs(computed - reference) / abs(reference),
+            "params": params,
+        }
+    )

@@ -17,13 +17,13 @@
 # interface meshes.
 
 # %%
-import json
 from pathlib import Path
 
 from mpi4py import MPI  # noqa: F401  (before dolfinx)
 
 import dda_fenicsx as dda
 from dda_fenicsx.plot import plot_result
+from dda_fenicsx.results import comparison_line
 
 # %% Parameters
 rho, g = 2600.0, 9.81
@@ -75,27 +75,22 @@ print(f"picture: {picture}")
 # %% Comparison with the reference
 worst = max(rows, key=lambda row: abs(row[1] - weight))
 print(
-    json.dumps(
+    comparison_line(
+        "block_on_block",
+        "total normal contact force (N)",
+        worst[1],
+        weight,
         {
-            "case": "block_on_block",
-            "quantity": "total normal contact force (N)",
-            "computed": worst[1],
-            "reference": weight,
-            "rel_error": abs(worst[1] - weight) / weight,
-            "params": {
-                "E": rock.E,
-                "nu": rock.nu,
-                "density": rho,
-                "g": g,
-                "block_width": width,
-                "block_height": height,
-                "friction_angle": joint.friction_angle,
-                "plane": rock.plane,
-                "largest_shear_sum_N": max(abs(row[2]) for row in rows),
-                "all_closed_and_sticking": all(
-                    row[3]["stick"] == sum(row[3].values()) for row in rows
-                ),
-            },
-        }
+            "E": rock.E,
+            "nu": rock.nu,
+            "density": rho,
+            "g": g,
+            "block_width": width,
+            "block_height": height,
+            "friction_angle": joint.friction_angle,
+            "plane": rock.plane,
+            "largest_shear_sum_N": max(abs(row[2]) for row in rows),
+            "all_closed_and_sticking": all(row[3]["stick"] == sum(row[3].values()) for row in rows),
+        },
     )
 )

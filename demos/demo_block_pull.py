@@ -29,7 +29,6 @@
 #    c l + W tan(phi), and afterwards the interface carries W tan(phi).
 
 # %%
-import json
 from pathlib import Path
 
 from mpi4py import MPI  # noqa: F401  (before dolfinx)
@@ -42,6 +41,7 @@ import numpy as np
 
 import dda_fenicsx as dda
 from dda_fenicsx.plot import plot_result
+from dda_fenicsx.results import comparison_line
 
 # %% Parameters
 rho, g = 2600.0, 9.81
@@ -196,31 +196,28 @@ print(f"pictures: {picture}, {output / 'block_pull_curves.png'}")
 # %% Comparison with the reference (the ductile joint's gross-sliding load)
 ductile = summary["ductile"]
 print(
-    json.dumps(
+    comparison_line(
+        "block_pull",
+        "gross sliding load of the ductile joint (N)",
+        ductile["limit"],
+        ductile["strength"],
         {
-            "case": "block_pull",
-            "quantity": "gross sliding load of the ductile joint (N)",
-            "computed": ductile["limit"],
-            "reference": ductile["strength"],
-            "rel_error": abs(ductile["limit"] - ductile["strength"]) / ductile["strength"],
-            "params": {
-                "E": rock.E,
-                "nu": rock.nu,
-                "density": rho,
-                "g": g,
-                "block_width": width,
-                "block_height": height,
-                "contact_length": width,
-                "friction_angle": phi,
-                "cohesion": cohesion,
-                "tensile_strength": tension,
-                "frictional_limit_N": summary["frictional"]["limit"],
-                "frictional_reference_N": summary["frictional"]["strength"],
-                "brittle_peak_N": peak,
-                "brittle_residual_N": residual,
-                "brittle_residual_reference_N": friction_strength,
-                "max_equilibrium_error": max(r["equilibrium_error"] for r in summary.values()),
-            },
-        }
+            "E": rock.E,
+            "nu": rock.nu,
+            "density": rho,
+            "g": g,
+            "block_width": width,
+            "block_height": height,
+            "contact_length": width,
+            "friction_angle": phi,
+            "cohesion": cohesion,
+            "tensile_strength": tension,
+            "frictional_limit_N": summary["frictional"]["limit"],
+            "frictional_reference_N": summary["frictional"]["strength"],
+            "brittle_peak_N": peak,
+            "brittle_residual_N": residual,
+            "brittle_residual_reference_N": friction_strength,
+            "max_equilibrium_error": max(r["equilibrium_error"] for r in summary.values()),
+        },
     )
 )

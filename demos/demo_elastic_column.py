@@ -20,7 +20,6 @@
 # elements contain the exact solution, so the error is round-off.
 
 # %%
-import json
 from pathlib import Path
 
 from mpi4py import MPI
@@ -33,6 +32,7 @@ from dolfinx import fem, mesh
 import dda_fenicsx as dda
 from dda_fenicsx._compat import matrix_to_scipy
 from dda_fenicsx.plot import plot_deformed
+from dda_fenicsx.results import comparison_line
 
 # %% Parameters
 width, height = 1.0, 4.0
@@ -84,22 +84,19 @@ picture = plot_deformed(uh, out / "elastic_column.png", title="Elastic column, s
 print(f"picture: {picture}")
 
 print(
-    json.dumps(
+    comparison_line(
+        "elastic_column_self_weight",
+        "top settlement (m)",
+        settlement,
+        reference,
         {
-            "case": "elastic_column_self_weight",
-            "quantity": "top settlement (m)",
-            "computed": settlement,
-            "reference": reference,
-            "rel_error": rel_error,
-            "params": {
-                "E": material.E,
-                "nu": material.nu,
-                "density": material.density,
-                "g": g,
-                "width": width,
-                "height": height,
-                "plane": material.plane,
-            },
-        }
+            "E": material.E,
+            "nu": material.nu,
+            "density": material.density,
+            "g": g,
+            "width": width,
+            "height": height,
+            "plane": material.plane,
+        },
     )
 )

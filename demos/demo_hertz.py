@@ -22,7 +22,6 @@
 # meshes refined at the contact.
 
 # %%
-import json
 from pathlib import Path
 
 from mpi4py import MPI  # noqa: F401  (before dolfinx)
@@ -35,6 +34,7 @@ import numpy as np
 
 import dda_fenicsx as dda
 from dda_fenicsx.plot import plot_result
+from dda_fenicsx.results import comparison_line
 
 # %% Parameters: P chosen so that a = R / 10
 radius, E, nu = 1.0, 1.0e9, 0.3
@@ -132,26 +132,23 @@ print(f"pictures: {picture}, {output / 'hertz_pressure.png'}")
 # %% Comparison with the reference (finest mesh)
 _, _, _, p0, a, *_ = rows[-1]
 print(
-    json.dumps(
+    comparison_line(
+        "hertz_cylinder_on_block",
+        "peak contact pressure p0 (Pa), finest mesh",
+        p0,
+        p0_reference,
         {
-            "case": "hertz_cylinder_on_block",
-            "quantity": "peak contact pressure p0 (Pa), finest mesh",
-            "computed": p0,
-            "reference": p0_reference,
-            "rel_error": abs(p0 - p0_reference) / p0_reference,
-            "params": {
-                "E": E,
-                "nu": nu,
-                "radius": radius,
-                "load_per_thickness": load,
-                "plane": "strain",
-                "contact_sizes": contact_sizes,
-                "half_width": a,
-                "half_width_reference": a_reference,
-                "half_width_rel_error": abs(a - a_reference) / a_reference,
-                "p0_rel_errors": [abs(r[3] - p0_reference) / p0_reference for r in rows],
-                "half_width_rel_errors": [abs(r[4] - a_reference) / a_reference for r in rows],
-            },
-        }
+            "E": E,
+            "nu": nu,
+            "radius": radius,
+            "load_per_thickness": load,
+            "plane": "strain",
+            "contact_sizes": contact_sizes,
+            "half_width": a,
+            "half_width_reference": a_reference,
+            "half_width_rel_error": abs(a - a_reference) / a_reference,
+            "p0_rel_errors": [abs(r[3] - p0_reference) / p0_reference for r in rows],
+            "half_width_rel_errors": [abs(r[4] - a_reference) / a_reference for r in rows],
+        },
     )
 )
