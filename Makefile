@@ -47,6 +47,7 @@ bench: $(STAMP)
 	$(VPY) -m pip install --quiet lemkelcp quadprog
 	$(VPY) benchmarks/bench_lcp.py
 	$(VPY) benchmarks/bench_increment.py
+	$(VPY) benchmarks/bench_sliding.py
 
 clean:
 	rm -rf $(VENV) demos/output build *.egg-info

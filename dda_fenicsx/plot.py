@@ -195,3 +195,94 @@ def _offscreen_pyvista():
 
     pyvista.OFF_SCREEN = True
     return pyvista
+
+
+def animate(
+    results,
+    filename: str | Path,
+    *,
+    frames: int = 40,
+    title: str = "",
+    duration_ms: int = 100,
+    rotation: float = 0.0,
+) -> Path:
+    """Write an animated GIF of the bodies' motion over a sequence of results.
+
+    Each frame draws the bodies in their configuration at that result (true scale),
+    coloured by velocity magnitude when the results carry a velocity, else by the
+    displacement magnitude; contact pairs are marked by state.
+
+    Args:
+        results: Increment or step results, in order (e.g. ``run.results``).
+        filename: Output ``.gif`` path; parent folders are created.
+        frames: Number of frames, taken evenly from ``results``.
+        title: Text drawn at the top; the time (or load factor) is appended.
+        duration_ms: Display time of each frame.
+        rotation: Draw the model rotated by this angle (degrees, counter-clockwise), e.g.
+            minus the slope angle when gravity was tilted to model an incline.
+
+    Returns:
+        The path written.
+    """
+    from dolfinx import plot
+    from PIL import Image
+
+    pyvista = _offscreen_pyvista()
+    if not results:
+        raise ValueError("no results to animate")
+    chosen = [results[int(i)] for i in np.linspace(0, len(results) - 1, min(frames, len(results)))]
+    first = chosen[0]
+    cells, cell_types, _ = plot.vtk_mesh(first.displacement.function_space.mesh)
+    angle = np.radians(rotation)
+    turn = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+
+    def drawn(xy: np.ndarray) -> np.ndarray:
+        return xy[:, :2] @ turn.T
+
+    everything = np.vstack([drawn(r.coordinates) for r in chosen])
+    low, high = everything.min(axis=0), everything.max(axis=0)
+    centre = 0.5 * (low + high)
+    images = []
+    for result in chosen:
+        points = np.zeros_like(result.coordinates)
+        points[:, :2] = drawn(result.coordinates)
+        grid = pyvista.UnstructuredGrid(cells, cell_types, points)
+        field = result.velocity if result.velocity is not None else result.displacement
+        label = "|v| (m/s)" if result.velocity is not None else "|u| (m)"
+        grid.point_data[label] = np.linalg.norm(_vertex_values(field), axis=1)
+        plotter = pyvista.Plotter(off_screen=True, window_size=(800, 500))
+        plotter.add_mesh(
+            grid,
+            scalars=label,
+            cmap="viridis",
+            show_edges=False,
+            scalar_bar_args={"vertical": True, "position_x": 0.86},
+        )
+        plotter.add_mesh(grid.extract_feature_edges(), color="black", line_width=1)
+        contacts = result.contacts
+        if len(contacts):
+            points = np.zeros((len(contacts), 3))
+            points[:, :2] = contacts.position
+            for code, colour in _STATE_COLOURS.items():
+                mask = contacts.state == code
+                if mask.any():
+                    plotter.add_points(
+                        points[mask], color=colour, point_size=6, render_points_as_spheres=True
+                    )
+        when = (
+            f"t = {result.time:.3f} s"
+            if result.time is not None
+            else (f"load factor {result.load_factor:.3g}")
+        )
+        plotter.add_text(f"{title}  {when}", font_size=10, position="upper_edge")
+        plotter.view_xy()
+        plotter.set_focus((centre[0], centre[1], 0.0))
+        plotter.set_position((centre[0], centre[1], 1.0))
+        plotter.camera.parallel_projection = True
+        plotter.camera.parallel_scale = 0.6 * float(max(high - low))
+        images.append(Image.fromarray(plotter.screenshot(return_img=True)))
+        plotter.close()
+    path = Path(filename)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    images[0].save(path, save_all=True, append_images=images[1:], duration=duration_ms, loop=0)
+    return path

@@ -17,6 +17,8 @@ CASES = {
     "demo_block_on_block.py": 1e-8,  # total normal force = weight (issue 4, acceptance 1)
     "demo_block_pull.py": 0.01,  # gross sliding within 1 % of c l + W tan(phi)
     "demo_hertz.py": 0.03,  # p0 within 3 % on the finest mesh
+    "demo_sliding_block.py": 0.005,  # travel within 0.5 % over about 1 m (issue 5)
+    "demo_toppling.py": 0.0,  # all four Wyllie & Mah regimes (issue 5, acceptance 4)
 }
 
 
@@ -67,3 +69,13 @@ def test_pull_demo_frictional_and_brittle_cases():
     assert abs(residual - 1.0) <= 0.01
     assert params["brittle_peak_N"] > params["brittle_residual_N"]
     assert params["max_equilibrium_error"] <= 1e-8
+
+
+def test_sliding_demo_error_against_dt_and_steady_normal_force():
+    """Issue 5, acceptance 1 (Shi): within 0.5 % for every time step; N steady."""
+    params = run_demo("demo_sliding_block.py")[0]["params"]
+    assert len(params["shi_errors_vs_dt"]) >= 3
+    assert all(error <= 0.005 for error in params["shi_errors_vs_dt"].values())
+    assert params["largest_error_beyond_0.1m"] <= 0.005
+    low, high = params["soft_block_normal_force_range"]["shi"]
+    assert 0.9 <= low <= high <= 1.1

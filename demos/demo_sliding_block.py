@@ -1,0 +1,175 @@
+# ---
+# jupytext:
+#   text_representation:
+#     extension: .py
+#     format_name: percent
+# ---
+
+# %% [markdown]
+# # A block sliding down an incline (Newmark dynamics)
+#
+# A 1 m x 0.5 m block rests on an incline of angle alpha = 30 deg through a
+# frictional joint with phi = 20 deg < alpha, and is released from rest. A
+# rigid block slides with a = g (sin alpha - cos alpha tan phi):
+# d(t) = a t^2 / 2 (BENCHMARKS.md). The incline is modelled in the slope's frame:
+# the base is horizontal and gravity is tilted by alpha. The block first settles
+# statically under the normal component of its weight, so it starts at rest in
+# equilibrium normal to the slope.
+#
+# Every step searches the contact pairs and solves one LCP; no penalty. We compare
+# three Newmark schemes:
+#
+# * Shi's DDA choice (1/2, 1): dissipative, exact for a constant acceleration;
+# * average acceleration (1/4, 1/2): energy-conserving, but its position-level
+#   contact forces chatter (known for trapezoidal Newmark with unilateral contact);
+# * contact-stabilized Newmark (Deuflhard, Krause & Ertel 2008).
+#
+# A stiff block (E = 50 GPa) is the rigid-block reference case. The softer
+# E = 1 GPa block of the chatter trial sticks for its first steps while shear
+# stress builds up in it, so it gains a little more travel than the rigid formula.
+
+# %%
+from pathlib import Path
+
+from mpi4py import MPI  # noqa: F401  (before dolfinx)
+
+import numpy as np
+
+import dda_fenicsx as dda
+from dda_fenicsx._compat import geometry_dofmap
+from dda_fenicsx.plot import animate, plot_result
+from dda_fenicsx.results import comparison_line
+
+# %% Parameters
+g, rho = 9.81, 2600.0
+slope, phi = 30.0, 20.0
+width, height = 1.0, 0.5
+acceleration = g * (np.sin(np.radians(slope)) - np.cos(np.radians(slope)) * np.tan(np.radians(phi)))
+duration = 1.05  # about 1 m of travel
+output = Path("output")
+
+
+def slide(E: float, dt: float, newmark: str):
+    """Release the block on the incline; return times, travel, normal force, run."""
+    rock = dda.Elastic(E=E, nu=0.25, density=rho)
+    model = dda.geometry.block_on_base(
+        block_width=width, block_height=height, base_width=4.0, base_height=0.5, mesh_size=0.1
+    ).to_model()
+    model.body("base", rock, fixed="base_bottom")
+    model.body("block", rock)
+    model.joint("block", "base", dda.Joint(friction_angle=phi))
+    angle = np.radians(slope)
+    model.gravity((0.0, -g * np.cos(angle)))
+    settled = dda.StaticAnalysis(model, verbose=False)
+    settled.run([1.0])
+    model.gravity((g * np.sin(angle), -g * np.cos(angle)))
+    run = dda.DynamicAnalysis(model, dt, newmark=newmark, initial=settled, verbose=False)
+    nodes = np.unique(geometry_dofmap(model.mesh)[model.bodies["block"].cells].ravel())
+    dofs = run.topology.dof_of_node[nodes]
+    start = run.displacement.x.array[2 * dofs].mean()
+    block = model.body_tag("block")
+    rows = [
+        (r.time, r.displacement.x.array[2 * dofs].mean() - start, r.contacts.force_on(block)[1])
+        for r in run.steps(duration=duration)
+    ]
+    t, travel, normal = np.array(rows).T
+    return t, travel, normal, run
+
+
+weight_normal = rho * g * width * height * np.cos(np.radians(slope))
+
+
+def errors(t, travel, normal):
+    """Sliding error at the end, largest error beyond 0.1 m, normal force range (last 100)."""
+    reference = 0.5 * acceleration * t**2
+    beyond = reference > 0.1
+    final = abs(travel[-1] - reference[-1]) / reference[-1]
+    largest = float(np.max(np.abs(travel[beyond] - reference[beyond]) / reference[beyond]))
+    window = normal[-100:] / weight_normal
+    return final, largest, float(window.min()), float(window.max())
+
+
+# %% Shi's scheme on the stiff block: error against the time step
+print("Shi (1/2, 1), stiff block E = 50 GPa:")
+print(
+    "| dt (s) | steps | travel (m) | error at the end | largest error beyond 0.1 m | "
+    "N / (W cos alpha), last 100 steps |"
+)
+print("|---|---|---|---|---|---|")
+shi_rows = []
+for dt in (4e-3, 2e-3, 1e-3):
+    t, travel, normal, run = slide(5e10, dt, "shi")
+    final, largest, low, high = errors(t, travel, normal)
+    shi_rows.append((dt, final, largest, run, travel[-1], t[-1]))
+    print(
+        f"| {dt:g} | {len(t)} | {travel[-1]:.4f} | {final:.3%} | {largest:.3%} | "
+        f"[{low:.4f}, {high:.4f}] |"
+    )
+
+# %% The three schemes on the 1 GPa block of the chatter trial (dt = 1e-3)
+print("\nE = 1 GPa block, dt = 1e-3 s:")
+print("| scheme | error at the end | largest error beyond 0.1 m | N / (W cos alpha), last 100 |")
+print("|---|---|---|---|")
+scheme_rows = {}
+for scheme in ("shi", "average-acceleration", "contact-stabilized"):
+    t, travel, normal, run = slide(1e9, 1e-3, scheme)
+    final, largest, low, high = errors(t, travel, normal)
+    scheme_rows[scheme] = (final, largest, low, high, run.results[-1].energy)
+    print(f"| {scheme} | {final:.3%} | {largest:.3%} | [{low:.3f}, {high:.3f}] |")
+print(
+    "(average acceleration chatters as expected; the contact-stabilized scheme does not yet "
+    "keep N within +/-10 % with friction: a known limit, see README)"
+)
+
+# %% Energy of the finest Shi run
+energy = shi_rows[-1][3].results[-1].energy
+print(
+    f"\nenergy at the end (Shi, dt = 1e-3): kinetic {energy['kinetic']:.1f} J, work of gravity "
+    f"{energy['external_work']:.1f} J, friction dissipation {energy['friction_dissipation']:.1f}"
+    f" J, balance error {energy['balance_error']:.1e}"
+)
+
+# %% Pictures: the last state and an animation of the motion
+finest = shi_rows[-1][3]
+picture = plot_result(
+    finest.results[-1],
+    output / "sliding_block.png",
+    component="von_mises",
+    title="Sliding block, t = 1.05 s",
+    scale=1.0,
+)
+gif = animate(
+    finest.results,
+    output / "sliding_block.gif",
+    frames=30,
+    title="Block sliding down a 30 deg incline",
+    rotation=-slope,
+)
+print(f"pictures: {picture}, {gif}")
+
+# %% Comparison with the reference (Shi, finest time step, end of the travel)
+dt, final, largest, run, travel_end, t_end = shi_rows[-1]
+print(
+    comparison_line(
+        "sliding_block",
+        "travel along the slope after about 1 m (m), Shi (1/2, 1), dt = 1e-3",
+        travel_end,
+        0.5 * acceleration * t_end**2,
+        {
+            "E": 5e10,
+            "nu": 0.25,
+            "density": rho,
+            "g": g,
+            "slope_deg": slope,
+            "friction_angle": phi,
+            "block_width": width,
+            "block_height": height,
+            "dt": dt,
+            "time": t_end,
+            "largest_error_beyond_0.1m": largest,
+            "shi_errors_vs_dt": {f"{r[0]:g}": r[1] for r in shi_rows},
+            "soft_block_errors": {k: v[0] for k, v in scheme_rows.items()},
+            "soft_block_normal_force_range": {k: [v[2], v[3]] for k, v in scheme_rows.items()},
+        },
+    )
+)
