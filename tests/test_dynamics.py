@@ -163,3 +163,20 @@ def test_shi_scheme_damps_the_free_vibration():
     kinetic, total, normal, states = _free_vibration("shi")
     assert kinetic[-300:].max() <= 0.5 * kinetic.max()
     assert np.abs(total).max() > 0.1 * kinetic.max()  # energy is lost to numerical damping
+
+
+@pytest.mark.parametrize("scheme", ["average-acceleration", "contact-stabilized"])
+def test_energy_conserving_schemes_slide_steadily_without_elastic_coupling(scheme):
+    """Frictional sliding of a block without Poisson coupling (nu = 0) on a rigid base.
+
+    Both energy-conserving schemes keep the normal force within 10 % of W cos(alpha).
+    (With nu = 0.25 or an elastic base the normal force of both oscillates and grows:
+    see README, Known limits.)
+    """
+    rock = dda.Elastic(E=5e10, nu=0.0, density=RHO)
+    model, static = incline(rock, 30.0, 20.0, fixed_base_top=True)
+    run = DynamicAnalysis(model, 1e-3, newmark=scheme, initial=static, verbose=False)
+    block = model.body_tag("block")
+    normal = np.array([r.contacts.force_on(block)[1] for r in run.steps(300)])
+    ratio = normal[-100:] / (RHO * WIDTH * HEIGHT * G * np.cos(np.radians(30.0)))
+    assert 0.9 <= ratio.min() <= ratio.max() <= 1.1
