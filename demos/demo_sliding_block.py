@@ -117,8 +117,9 @@ for scheme in ("shi", "average-acceleration", "contact-stabilized"):
     scheme_rows[scheme] = (final, largest, low, high, run.results[-1].energy)
     print(f"| {scheme} | {final:.3%} | {largest:.3%} | [{low:.3f}, {high:.3f}] |")
 print(
-    "(average acceleration chatters as expected; the contact-stabilized scheme does not yet "
-    "keep N within +/-10 % with friction: a known limit, see README)"
+    "(the energy-conserving schemes' normal force oscillates and grows with friction between "
+    "Poisson-coupled elastic bodies, the frictional flutter of elastic sliding; Shi's "
+    "numerical damping suppresses it: a known limit, see README)"
 )
 
 # %% Energy of the finest Shi run
