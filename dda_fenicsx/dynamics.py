@@ -276,7 +276,7 @@ class DynamicAnalysis(IncrementalAnalysis):
                 start = time.perf_counter()
                 predictor_elements = contact_force_elements(frictionless(pairs), self.num_dofs)
                 projection = condense(M / dt**2, predictor_elements, free)
-                self._add_timings(timings, projection, start)
+                self._add_timings(timings, projection)
                 start = time.perf_counter()
                 guess = dt * self.velocity
                 correction, *_ = self._solve_lcp(
@@ -306,7 +306,7 @@ class DynamicAnalysis(IncrementalAnalysis):
                 )
             start = time.perf_counter()
             system = condense(A, elements, free)
-            self._add_timings(timings, system, start)
+            self._add_timings(timings, system)
             start = time.perf_counter()
             correction, R, delta, solution = self._solve_lcp(
                 system,
@@ -379,8 +379,9 @@ class DynamicAnalysis(IncrementalAnalysis):
         )
         inertia = M @ acceleration
         reaction[self.fixed] += inertia[self.fixed]
+        previous = self.results[-1].reaction if self.results else reaction
         self.energy["support_work"] += float(
-            0.5 * (reaction[self.fixed] + self._reaction_previous(reaction)) @ increment[self.fixed]
+            0.5 * (reaction + previous)[self.fixed] @ increment[self.fixed]
         )
         self._update_balance()
         self.time = t_new
@@ -420,13 +421,9 @@ class DynamicAnalysis(IncrementalAnalysis):
         return result
 
     @staticmethod
-    def _add_timings(timings: dict[str, float], system, start: float) -> None:
+    def _add_timings(timings: dict[str, float], system) -> None:
         timings["factorization"] += system.timings["factorization"]
         timings["schur"] += system.timings["schur"]
-
-    def _reaction_previous(self, reaction: np.ndarray) -> np.ndarray:
-        previous = self.results[-1].reaction[self.fixed] if self.results else reaction[self.fixed]
-        return previous
 
     def _bookkeeping(
         self, increment, velocity, K, internal, external, mean_contact_force, pairs, elements, R
