@@ -273,7 +273,6 @@ class DynamicAnalysis(IncrementalAnalysis):
         try:
             if self.stabilized:
                 # predictor: u_t + dt v_t projected onto the admissible set (mass norm)
-                start = time.perf_counter()
                 predictor_elements = contact_force_elements(frictionless(pairs), self.num_dofs)
                 projection = condense(M / dt**2, predictor_elements, free)
                 self._add_timings(timings, projection)
@@ -304,7 +303,6 @@ class DynamicAnalysis(IncrementalAnalysis):
                     + (abar / dt) * (M @ self.velocity)
                     + (abar / 2 - 1) * (M @ self.acceleration)
                 )
-            start = time.perf_counter()
             system = condense(A, elements, free)
             self._add_timings(timings, system)
             start = time.perf_counter()
