@@ -15,10 +15,10 @@ from mpi4py import MPI  # noqa: F401
 import numpy as np
 
 import dda_fenicsx as dda
+from dda_fenicsx.dynamics import settle_on_incline
 
 
 def sliding_run(newmark: str, dt: float) -> dda.DynamicAnalysis:
-    g, slope = 9.81, np.radians(30.0)
     rock = dda.Elastic(E=5e10, nu=0.25, density=2600.0)
     model = dda.geometry.block_on_base(
         block_width=1.0, block_height=0.5, base_width=4.0, base_height=0.5, mesh_size=0.1
@@ -26,10 +26,7 @@ def sliding_run(newmark: str, dt: float) -> dda.DynamicAnalysis:
     model.body("base", rock, fixed="base_bottom")
     model.body("block", rock)
     model.joint("block", "base", dda.Joint(friction_angle=20.0))
-    model.gravity((0.0, -g * np.cos(slope)))
-    settled = dda.StaticAnalysis(model, verbose=False)
-    settled.run([1.0])
-    model.gravity((g * np.sin(slope), -g * np.cos(slope)))
+    settled = settle_on_incline(model, 30.0)
     return dda.DynamicAnalysis(model, dt, newmark=newmark, initial=settled, verbose=False)
 
 

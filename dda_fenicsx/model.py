@@ -359,6 +359,13 @@ class Model:
         dx = ufl.Measure("dx", domain=self.mesh, subdomain_data=self.cell_tags)
         return dx if body is None else dx(self.body_tag(body))
 
+    def body_nodes(self, name: Name) -> np.ndarray:
+        """Geometry node indices (rows of ``mesh.geometry.x``) of a body."""
+        from dda_fenicsx._compat import geometry_dofmap
+
+        body = self.bodies[self.body_name(self.body_tag(name))]
+        return np.unique(geometry_dofmap(self.mesh)[body.cells].ravel())
+
     def joint_between(
         self, body_a: int, body_b: int, boundary_a: int | None, boundary_b: int | None
     ) -> Joint | None:

@@ -36,7 +36,7 @@ from mpi4py import MPI  # noqa: F401  (before dolfinx)
 import numpy as np
 
 import dda_fenicsx as dda
-from dda_fenicsx._compat import geometry_dofmap
+from dda_fenicsx.dynamics import settle_on_incline
 from dda_fenicsx.plot import animate, plot_result
 from dda_fenicsx.results import comparison_line
 
@@ -58,13 +58,9 @@ def slide(E: float, dt: float, newmark: str):
     model.body("base", rock, fixed="base_bottom")
     model.body("block", rock)
     model.joint("block", "base", dda.Joint(friction_angle=phi))
-    angle = np.radians(slope)
-    model.gravity((0.0, -g * np.cos(angle)))
-    settled = dda.StaticAnalysis(model, verbose=False)
-    settled.run([1.0])
-    model.gravity((g * np.sin(angle), -g * np.cos(angle)))
+    settled = settle_on_incline(model, slope, gravity=g)
     run = dda.DynamicAnalysis(model, dt, newmark=newmark, initial=settled, verbose=False)
-    nodes = np.unique(geometry_dofmap(model.mesh)[model.bodies["block"].cells].ravel())
+    nodes = model.body_nodes("block")
     dofs = run.topology.dof_of_node[nodes]
     start = run.displacement.x.array[2 * dofs].mean()
     block = model.body_tag("block")

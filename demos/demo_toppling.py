@@ -31,7 +31,7 @@ from mpi4py import MPI  # noqa: F401  (before dolfinx)
 import numpy as np
 
 import dda_fenicsx as dda
-from dda_fenicsx._compat import geometry_dofmap
+from dda_fenicsx.dynamics import settle_on_incline
 from dda_fenicsx.plot import animate
 from dda_fenicsx.results import comparison_line
 
@@ -68,13 +68,9 @@ def simulate(slope: float, phi: float, b: float, h: float):
     model.body("base", rock, fixed="base_bottom")
     model.body("block", rock)
     model.joint("block", "base", dda.Joint(friction_angle=phi))
-    angle = np.radians(slope)
-    model.gravity((0.0, -g * np.cos(angle)))
-    settled = dda.StaticAnalysis(model, verbose=False)
-    settled.run([1.0])
-    model.gravity((g * np.sin(angle), -g * np.cos(angle)))
+    settled = settle_on_incline(model, slope, gravity=g)
     run = dda.DynamicAnalysis(model, dt, newmark="shi", initial=settled, verbose=False)
-    nodes = np.unique(geometry_dofmap(model.mesh)[model.bodies["block"].cells].ravel())
+    nodes = model.body_nodes("block")
     x = model.mesh.geometry.x[nodes, :2]
     bottom_left = nodes[np.argmin(x[:, 0] + x[:, 1])]
     top_left = nodes[np.argmin(x[:, 0] - x[:, 1])]

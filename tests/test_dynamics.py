@@ -5,8 +5,7 @@ import pytest
 from conftest import HEIGHT, RHO, WIDTH
 
 import dda_fenicsx as dda
-from dda_fenicsx._compat import geometry_dofmap
-from dda_fenicsx.dynamics import DynamicAnalysis
+from dda_fenicsx.dynamics import DynamicAnalysis, settle_on_incline
 
 G = 9.81
 
@@ -23,16 +22,12 @@ def incline(rock, slope_deg, phi_deg, *, fixed_base_top=False):
     model.body("base", rock, fixed=["base_bottom", "base_top"] if fixed_base_top else "base_bottom")
     model.body("block", rock)
     model.joint("block", "base", dda.Joint(friction_angle=phi_deg))
-    slope = np.radians(slope_deg)
-    model.gravity((0.0, -G * np.cos(slope)))
-    static = dda.StaticAnalysis(model, verbose=False)
-    static.run([1.0])
-    model.gravity((G * np.sin(slope), -G * np.cos(slope)))
+    static = settle_on_incline(model, slope_deg, gravity=G)
     return model, static
 
 
 def block_dofs(model, run):
-    nodes = np.unique(geometry_dofmap(model.mesh)[model.bodies["block"].cells].ravel())
+    nodes = model.body_nodes("block")
     return run.topology.dof_of_node[nodes]
 
 
