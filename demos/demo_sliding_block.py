@@ -114,8 +114,8 @@ for scheme in ("shi", "average-acceleration", "contact-stabilized"):
     print(f"| {scheme} | {final:.3%} | {largest:.3%} | [{low:.3f}, {high:.3f}] |")
 print(
     "(the energy-conserving schemes' normal force oscillates and grows with friction between "
-    "Poisson-coupled elastic bodies, the frictional flutter of elastic sliding; Shi's "
-    "numerical damping suppresses it: a known limit, see README)"
+    "Poisson-coupled elastic bodies: a numerical instability of their undamped stiff modes, "
+    "which Shi's numerical damping suppresses; a known limit, see README)"
 )
 
 # %% Energy of the finest Shi run
