@@ -48,16 +48,21 @@ CASES = {  # name: (slope alpha, friction phi, width b, height h)
 }
 
 
-def wyllie_mah(slope: float, phi: float, b: float, h: float) -> str:
-    """The regime predicted by Wyllie & Mah."""
-    slides = slope > phi
-    topples = b / h < np.tan(np.radians(slope))
+def regime(slides: bool, topples: bool) -> str:
+    """The name of a regime."""
     return {
         (False, False): "stable",
         (True, False): "slides",
         (False, True): "topples",
         (True, True): "slides and topples",
     }[(slides, topples)]
+
+
+def wyllie_mah(slope: float, phi: float, b: float, h: float) -> str:
+    """The regime predicted by Wyllie & Mah."""
+    slides = slope > phi
+    topples = b / h < np.tan(np.radians(slope))
+    return regime(slides, topples)
 
 
 def simulate(slope: float, phi: float, b: float, h: float):
@@ -89,12 +94,7 @@ def classify(rotation: float, pivot_slide: float, h: float) -> str:
     """The regime seen in the simulation."""
     slides = pivot_slide > 1e-4 * h
     topples = abs(rotation) > 2.0
-    return {
-        (False, False): "stable",
-        (True, False): "slides",
-        (False, True): "topples",
-        (True, True): "slides and topples",
-    }[(slides, topples)]
+    return regime(slides, topples)
 
 
 # %% The four cases
