@@ -345,7 +345,6 @@ def search_pairs(
                 facets_of,
                 facet_length,
                 topology,
-                model,
             )
             found = pair_points(points_of[slave], facets_of[master])
             corners = points_of[master][corner[points_of[master]]]
@@ -393,7 +392,7 @@ def _near(tree: cKDTree, points: np.ndarray, radius: float) -> np.ndarray:
 
 
 def _choose_point_body(
-    body_a, body_b, near_a, near_b, points_of, facets_of, facet_length, topology, model
+    body_a, body_b, near_a, near_b, points_of, facets_of, facet_length, topology
 ) -> tuple[int, int]:
     """Return (point body, segment body): the finer boundary near the other gives points."""
 
@@ -508,7 +507,7 @@ def _node_normals(
 
 
 def _coverage(
-    facet: int, masters: np.ndarray, a_all, b_all, facet_normal, search_distance
+    facet: int, masters: np.ndarray, a_all, b_all, facet_normal
 ) -> list[tuple[float, float]]:
     """Parameter intervals of a point-body facet lying over facing facets of the other body."""
     a, b = a_all[facet], b_all[facet]
@@ -572,7 +571,7 @@ def _tributary(
             if facet not in cache:
                 mid = 0.5 * (a_all[facet] + b_all[facet])
                 near = master_facets[tree.query_ball_point(mid, reach)]
-                cache[facet] = _coverage(facet, near, a_all, b_all, facet_normal, search_distance)
+                cache[facet] = _coverage(facet, near, a_all, b_all, facet_normal)
             lo, hi = share[position]
             part = weight[position]
             if degree == 1:
