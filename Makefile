@@ -48,6 +48,7 @@ bench: $(STAMP)
 	$(VPY) benchmarks/bench_lcp.py
 	$(VPY) benchmarks/bench_increment.py
 	$(VPY) benchmarks/bench_sliding.py
+	$(VPY) benchmarks/bench_plasticity.py
 
 clean:
 	rm -rf $(VENV) demos/output build *.egg-info

@@ -23,6 +23,7 @@ from dda_fenicsx import (  # noqa: E402
     lcp,
     materials,
     model,
+    plasticity,
     plot,
     results,
 )
@@ -30,7 +31,7 @@ from dda_fenicsx.analysis import AnalysisError, LimitReached, StaticAnalysis  # 
 from dda_fenicsx.contact import PairState, contact_force_elements, search_pairs  # noqa: E402
 from dda_fenicsx.dynamics import DynamicAnalysis  # noqa: E402
 from dda_fenicsx.lcp import LCPResult, LCPStatus, lemke, read_siconos  # noqa: E402
-from dda_fenicsx.materials import Elastic, Joint  # noqa: E402
+from dda_fenicsx.materials import Elastic, Joint, MohrCoulomb  # noqa: E402
 from dda_fenicsx.model import Model  # noqa: E402
 from dda_fenicsx.results import ContactResults, IncrementResult  # noqa: E402
 
@@ -47,6 +48,7 @@ __all__ = [
     "LCPStatus",
     "LimitReached",
     "Model",
+    "MohrCoulomb",
     "PairState",
     "StaticAnalysis",
     "analysis",
@@ -60,6 +62,7 @@ __all__ = [
     "lemke",
     "materials",
     "model",
+    "plasticity",
     "plot",
     "read_siconos",
     "results",

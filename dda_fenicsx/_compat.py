@@ -132,3 +132,26 @@ def coordinate_degree(mesh) -> int:
     geometry = mesh.geometry
     cmap = geometry.cmaps[0] if hasattr(type(geometry), "cmaps") else geometry.cmap
     return int(cmap.degree)
+
+
+def assemble_rectangular_matrix(form):
+    """Assemble a bilinear form whose test and trial spaces have different block sizes.
+
+    DOLFINx's native (MatrixCSR) Python assembler refuses non-square blocks, so this goes
+    through PETSc.
+
+    Args:
+        form: A compiled ``dolfinx.fem.Form``.
+
+    Returns:
+        ``scipy.sparse.csr_matrix`` of the owned rows.
+    """
+    import scipy.sparse
+    from dolfinx.fem.petsc import assemble_matrix
+
+    matrix = assemble_matrix(form)
+    matrix.assemble()
+    indptr, indices, values = matrix.getValuesCSR()
+    shape = matrix.getSize()
+    matrix.destroy()
+    return scipy.sparse.csr_matrix((values, indices, indptr), shape=shape)

@@ -12,8 +12,9 @@ Each increment (paper, steps 1-5):
 
 Static equilibrium with bodies held only by their contacts (a singular K)
 follows METHOD.md section 5: the increment is solved with
-A = K + c M_1 (M_1 the unit-density mass, c = 1e-4 E / area per body, a
-pseudo-inertia that makes floating bodies solvable) and the step is
+A = K + c M_1 (M_1 the unit-density mass of the bodies whose supports leave a
+rigid mode free, c = 1e-4 E / area per body, a pseudo-inertia that makes
+floating bodies solvable; anchored bodies get none) and the step is
 repeated on the out-of-balance force, with the same pairs and the same
 factorized LCP matrix (only q changes), until the out-of-balance force is
 below ``tolerance``. The converged answer does not depend on c: it is the
@@ -33,11 +34,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse
 import ufl
 from dolfinx import fem
 
 from dda_fenicsx._compat import matrix_to_scipy
-from dda_fenicsx.condensation import condense
+from dda_fenicsx.condensation import CondensedSystem, condense
 from dda_fenicsx.contact import (
     BoundaryTopology,
     ContactPairs,
@@ -47,15 +49,37 @@ from dda_fenicsx.contact import (
 )
 from dda_fenicsx.elements import gravity_form, mass_form, stiffness_form, strain
 from dda_fenicsx.lcp import LCPBasis, LCPStatus, lemke
+from dda_fenicsx.materials import MohrCoulomb
 from dda_fenicsx.model import Model
+from dda_fenicsx.plasticity import PlasticCells
 from dda_fenicsx.results import ContactResults, IncrementResult, ResultsWriter
 
 PSEUDO_INERTIA = 1e-4
 """c = PSEUDO_INERTIA * E / area of each body (see the module docstring)."""
 
 
+ROUND_OFF_FLOOR = 1e-9
+"""Relative out-of-balance below which a stagnating equilibrium iteration has converged."""
+
+
 class AnalysisError(RuntimeError):
     """An increment could not be solved; the message names the cause."""
+
+
+class LCPFailure(AnalysisError):
+    """Lemke ended without a solution of an increment's LCP.
+
+    Attributes:
+        status: The :class:`~dda_fenicsx.LCPStatus` (secondary ray, pivot cap, ...).
+        ray: For a secondary ray, the z-part of the unbounded edge (else None).
+        system: The condensed system whose LCP failed (set by the analysis).
+    """
+
+    def __init__(self, message: str, status: LCPStatus, ray: np.ndarray | None = None) -> None:
+        super().__init__(message)
+        self.status = status
+        self.ray = ray
+        self.system = None
 
 
 @dataclass(frozen=True)
@@ -67,12 +91,15 @@ class LimitReached:
         last_accepted: The last load factor in equilibrium (None if none was).
         message: "equilibrium lost at load factor ...: interface ... slides".
         interfaces: (body name, body name, "slides" | "opens") of the failing interfaces.
+        plastic_cells: Number of Mohr-Coulomb cells flowing plastically at the failed load
+            factor (a collapse mechanism when > 0).
     """
 
     load_factor: float
     last_accepted: float | None
     message: str
     interfaces: tuple[tuple[str, str, str], ...]
+    plastic_cells: int = 0
 
 
 class IncrementalAnalysis:
@@ -88,6 +115,9 @@ class IncrementalAnalysis:
         output: Optional output stem, e.g. ``"results/pull"``: writes ``pull.xdmf``
             (displacement, stress) and ``pull_contacts.pvd`` as the run goes.
         verbose: Print progress lines.
+        update_geometry: Move the mesh with the displacements (default, the method's large
+            motion); False keeps the reference geometry (a geometrically linear analysis,
+            e.g. for limit loads), for a single body only.
     """
 
     def __init__(
@@ -97,8 +127,16 @@ class IncrementalAnalysis:
         search_distance: float | None = None,
         output: str | Path | None = None,
         verbose: bool = True,
+        update_geometry: bool = True,
     ) -> None:
         model.check()
+        if not update_geometry and len(model.bodies) > 1:
+            raise ValueError(
+                "update_geometry=False keeps the reference geometry, which contact between "
+                f"bodies cannot (the model has {len(model.bodies)} bodies); use it for a "
+                "single body, or keep update_geometry=True"
+            )
+        self.update_geometry = bool(update_geometry)
         self.model = model
         self.verbose = verbose
         self.topology = BoundaryTopology.build(model)
@@ -121,6 +159,14 @@ class IncrementalAnalysis:
         self.increment = 0
         self.results: list[IncrementResult] = []
         self._basis: dict[tuple[int, int], np.ndarray] = {}
+        self._plastic_basis: dict[int, bool] = {}
+        self._lcp_solves = 0
+        self.plastic: PlasticCells | None = (
+            PlasticCells(model, self.V)
+            if any(isinstance(b.material, MohrCoulomb) for b in model.bodies.values())
+            else None
+        )
+        """The Mohr-Coulomb cells' yield planes and plastic state (None without plasticity)."""
         self._bonded: dict[tuple[int, int], bool] = {}
         self._accumulated_slip: dict[tuple[int, int], float] = {}
         self.contact_force = np.zeros(self.num_dofs)
@@ -136,15 +182,12 @@ class IncrementalAnalysis:
         self.stress_space = fem.functionspace(model.mesh, ("DG", degree - 1, (2, 2)))
         self.stress = fem.Function(self.stress_space, name="stress")
         stiffness = 0
-        pseudo_mass = 0
         gravity_loads = 0
         direction = fem.Constant(model.mesh, np.zeros(2))
         for body in model.bodies.values():
             dx = model.measure(body.tag)
             material = body.material
-            area = fem.assemble_scalar(fem.form(1.0 * dx))
             stiffness += stiffness_form(u, v, material, dx)
-            pseudo_mass += (PSEUDO_INERTIA * material.E / area) * ufl.inner(u, v) * dx
             if material.density > 0.0:
                 gravity_loads += gravity_form(v, material, direction, dx)
         # Loads are dead loads: their nodal forces are assembled once, on the reference
@@ -166,7 +209,6 @@ class IncrementalAnalysis:
                 vectors.append(fem.assemble_vector(compiled).array.copy())
             self._unit_loads.append((kind, traction, vectors))
         self._stiffness = fem.form(stiffness)
-        self._pseudo_mass = fem.form(pseudo_mass)
         mass = sum(
             (
                 mass_form(u, v, body.material, model.measure(body.tag))
@@ -220,6 +262,31 @@ class IncrementalAnalysis:
         mask = np.ones(self.num_dofs, dtype=bool)
         mask[fixed_dofs] = False
         self.free = np.flatnonzero(mask)
+
+    def _floating_bodies(self) -> list:
+        """The bodies whose supports leave a rigid-body mode free (held only by contacts).
+
+        A body is anchored when its prescribed dofs block its three rigid modes (two
+        translations and the rotation): the rigid modes restricted to those dofs have
+        rank 3.
+        """
+        coordinates = self.V.tabulate_dof_coordinates()[:, :2]
+        fixed = np.zeros(self.num_dofs, dtype=bool)
+        fixed[self.fixed] = True
+        floating = []
+        for body in self.model.bodies.values():
+            blocks = np.unique(self.V.dofmap.list[body.cells].ravel())
+            x = coordinates[blocks] - coordinates[blocks].mean(axis=0)
+            modes = np.zeros((2 * len(blocks), 3))
+            modes[0::2, 0] = 1.0
+            modes[1::2, 1] = 1.0
+            modes[0::2, 2] = -x[:, 1]
+            modes[1::2, 2] = x[:, 0]
+            dofs = np.column_stack([2 * blocks, 2 * blocks + 1]).ravel()
+            held = modes[fixed[dofs]]
+            if held.shape[0] < 3 or np.linalg.matrix_rank(held, tol=1e-9 * np.abs(x).max()) < 3:
+                floating.append(body)
+        return floating
 
     def _check_initial_contacts(self) -> None:
         """Search the pairs of the start configuration once.
@@ -277,26 +344,29 @@ class IncrementalAnalysis:
         )
         return target - current
 
-    def _warm_basis(self, pairs: ContactPairs) -> LCPBasis | None:
-        if not self._basis:
+    def _warm_basis(self, pairs: ContactPairs, planes: np.ndarray) -> LCPBasis | None:
+        """The stored basis of the pairs (by pair key) and yield planes (by id), or None."""
+        if not self._basis and not self._plastic_basis:
             return None
         active = np.zeros((len(pairs), 3), dtype=bool)
         for k, key in enumerate(map(tuple, pairs.key.tolist())):
             previous = self._basis.get(key)
             if previous is not None:
                 active[k] = previous
-        return LCPBasis(active.ravel())
+        plastic = np.array([self._plastic_basis.get(int(p), False) for p in planes], dtype=bool)
+        return LCPBasis(np.concatenate([active.ravel(), plastic]))
 
-    def _store_basis(self, pairs: ContactPairs, basis: LCPBasis | None) -> None:
-        """Keep the LCP basis per pair key, to warm-start the next increment."""
-        self._basis = (
-            {
-                tuple(key): basis.active.reshape(-1, 3)[k].copy()
-                for k, key in enumerate(pairs.key.tolist())
-            }
-            if basis is not None and len(pairs)
-            else {}
-        )
+    def _store_basis(self, pairs: ContactPairs, planes: np.ndarray, basis: LCPBasis | None) -> None:
+        """Keep the LCP basis per pair key and plane id, to warm-start the next solve."""
+        if basis is None:
+            self._basis, self._plastic_basis = {}, {}
+            return
+        count = 3 * len(pairs)
+        contact = basis.active[:count].reshape(-1, 3)
+        self._basis = {tuple(key): contact[k].copy() for k, key in enumerate(pairs.key.tolist())}
+        self._plastic_basis = {
+            int(p): bool(a) for p, a in zip(planes, basis.active[count:], strict=True) if a
+        }
 
     def _assemble(self, load_factor: float):
         """Search the pairs and assemble the increment's operators (paper steps 1-2).
@@ -304,9 +374,12 @@ class IncrementalAnalysis:
         Returns:
             (pairs, contact force elements, K, external force, internal force f_int(sigma_t)).
         """
+        self._lcp_solves = 0
         pairs = search_pairs(self.model, self.topology, self.search_distance, bonded=self._bonded)
         elements = contact_force_elements(pairs, self.num_dofs)
         K = matrix_to_scipy(fem.assemble_matrix(self._stiffness)).tocsr()
+        if self.plastic is not None:
+            self.plastic.assemble()
         external = self._loads(load_factor)
         internal = fem.assemble_vector(self._internal).array.copy()
         if not (np.all(np.isfinite(external)) and np.all(np.isfinite(internal))):
@@ -325,23 +398,73 @@ class IncrementalAnalysis:
             where: Description of the increment for error messages.
 
         Returns:
-            (displacement correction on the free dofs, R, delta, Lemke result or None).
+            (displacement correction on the free dofs, R, delta, plastic multipliers,
+            Lemke result or None).
 
         Raises:
-            AnalysisError: If Lemke ends without a solution (the cause is named).
+            LCPFailure: If Lemke ends without a solution (the cause is named).
         """
         displacement_load = system.solve(force_free)
         free_gap = elements.gap + system.G @ increment + system.G_free @ displacement_load
-        q = system.lcp_vector(free_gap)
+        q = system.lcp_vector(free_gap, system.free_margin(increment, displacement_load))
         if not len(q):
-            return displacement_load, np.zeros(0), np.zeros(0), None
+            return displacement_load, np.zeros(0), np.zeros(0), np.zeros(0), None
         solution = lemke(system.M, q, basis=basis)
         if solution.status is not LCPStatus.SOLVED:
-            raise AnalysisError(
-                f"{where}: the LCP of {len(q)} unknowns was not solved: {solution.message}"
+            raise LCPFailure(
+                f"{where}: the LCP of {len(q)} unknowns was not solved: {solution.message}",
+                solution.status,
+                solution.ray,
             )
-        R = system.contact_forces(solution.z, free_gap)
-        return system.displacement(displacement_load, R), R, solution.z, solution
+        delta, multipliers = system.split(solution.z)
+        R = system.contact_forces(delta, free_gap, multipliers)
+        correction = system.displacement(displacement_load, R, multipliers)
+        return correction, R, delta, multipliers, solution
+
+    def _condense(self, A, elements, planes, factor=None) -> CondensedSystem:
+        """Condense an increment with the given candidate yield planes (eq. 17-18)."""
+        plastic = self.plastic.operators(planes) if self.plastic is not None else None
+        return condense(A, elements, self.free, plastic, factor=factor)
+
+    @staticmethod
+    def _add_timings(timings: dict[str, float], system) -> None:
+        timings["factorization"] += system.timings["factorization"]
+        timings["schur"] += system.timings["schur"]
+
+    def _solve_coupled(self, A, pairs, elements, system, force_free, increment, basis, where):
+        """Solve the coupled contact and plasticity LCP, growing the candidate set.
+
+        After each solve every yield plane left out of the LCP is checked on the
+        resulting stress; violated planes join the candidate set and the LCP is solved
+        again (warm-started), so the accepted solution has every cell inside its yield
+        surface.
+
+        Returns:
+            (system, correction, R, delta, multipliers, Lemke result, Lemke pivots).
+        """
+        pivots = 0
+        while True:
+            self._lcp_solves += 1
+            try:
+                correction, R, delta, multipliers, solution = self._solve_lcp(
+                    system, elements, force_free, increment, basis, where
+                )
+            except LCPFailure as failure:
+                failure.system = system  # the LCP that failed (its candidate planes)
+                raise
+            pivots += solution.pivots if solution is not None else 0
+            if self.plastic is None:
+                return system, correction, R, delta, multipliers, solution, pivots
+            total = increment.copy()
+            total[self.free] += correction
+            violated = self.plastic.violations(total, system.planes, multipliers)
+            if not violated.size:
+                return system, correction, R, delta, multipliers, solution, pivots
+            planes = np.union1d(system.planes, violated)
+            if solution is not None:
+                self._store_basis(pairs, system.planes, solution.basis)
+            system = self._condense(A, elements, planes, factor=system.factor)
+            basis = self._warm_basis(pairs, planes)
 
     def _publish(self, result: IncrementResult, line: str | None) -> None:
         """Write the result, keep it, and print its progress line."""
@@ -383,40 +506,62 @@ class IncrementalAnalysis:
             stress=stress,
             contacts=contacts,
             reaction=reaction,
-            coordinates=self.model.mesh.geometry.x.copy(),
+            coordinates=self.model.mesh.geometry.x.copy() if self.update_geometry else None,
             **fields,
         )
 
     def _update_state(
-        self, load_factor, pairs, elements, increment, R, delta, K, internal, external, bonded_now
-    ) -> tuple[ContactResults, np.ndarray]:
-        """Accept the increment: update stress, geometry and pair states (paper step 5).
+        self,
+        load_factor,
+        pairs,
+        elements,
+        increment,
+        R,
+        delta,
+        K,
+        internal,
+        external,
+        bonded_now,
+        planes=None,
+        multipliers=None,
+    ):
+        """Accept the increment: update stress, plastic state, geometry and pairs (step 5).
 
         Returns:
-            The contact results and the nodal reactions at the prescribed dofs.
+            The contact results, the nodal reactions at the prescribed dofs, and the
+            plastic results (None without plasticity).
         """
         self.increment += 1
         self.load_factor = load_factor
         reaction = np.zeros(self.num_dofs)
         nodal = internal + K @ increment - external - elements.C_R @ R
+        plastic_results = None
+        if self.plastic is not None:
+            nodal -= self.plastic.internal_force(planes, multipliers)
         reaction[self.fixed] = nodal[self.fixed]
-        # stress: sigma_{t+dt} = sigma_t + D eps(Delta U) on the configuration at t
+        # stress: sigma_{t+dt} = sigma_t + D (eps(Delta U) - Delta eps^p) on the configuration
+        # at t
         self._increment_function.x.array[:] = increment
         for cells, expression in self._stress_expressions:
             self._stress_increment.interpolate(expression, cells0=cells)
         self.stress.x.array[:] += self._stress_increment.x.array
+        if self.plastic is not None:
+            self.plastic.correct_stress(self.stress, planes, multipliers)
+            plastic_results = self.plastic.accept(increment, planes, multipliers)
+            plastic_results.lcp_solves = self._lcp_solves
         # geometry update (vertex dofs) and total displacement
-        x = self.model.mesh.geometry.x
-        nodes = np.flatnonzero(self.topology.dof_of_node >= 0)
-        blocks = self.topology.dof_of_node[nodes]
-        x[nodes, 0] += increment[2 * blocks]
-        x[nodes, 1] += increment[2 * blocks + 1]
+        if self.update_geometry:
+            x = self.model.mesh.geometry.x
+            nodes = np.flatnonzero(self.topology.dof_of_node >= 0)
+            blocks = self.topology.dof_of_node[nodes]
+            x[nodes, 0] += increment[2 * blocks]
+            x[nodes, 1] += increment[2 * blocks + 1]
         self.displacement.x.array[:] += increment
         self.contact_force = elements.C_R @ R if len(R) else np.zeros(self.num_dofs)
         contacts = self._contact_results(pairs, elements, increment, R, delta)
         for k, key in enumerate(map(tuple, pairs.key.tolist())):
             self._bonded[key] = bool(bonded_now[k])
-        return contacts, reaction
+        return contacts, reaction, plastic_results
 
     def _contact_results(self, pairs, elements, increment, R, delta) -> ContactResults:
         relative = (elements.G @ increment).reshape(-1, 2) if len(pairs) else np.zeros((0, 2))
@@ -469,6 +614,8 @@ class StaticAnalysis(IncrementalAnalysis):
         output: Optional output stem, e.g. ``"results/pull"``: writes ``pull.xdmf``
             (displacement, stress) and ``pull_contacts.pvd`` as the run goes.
         verbose: Print one progress line per increment.
+        update_geometry: Move the mesh with the displacements (default); False for a
+            geometrically linear analysis of a single body (e.g. a limit load).
 
     Example::
 
@@ -488,11 +635,35 @@ class StaticAnalysis(IncrementalAnalysis):
         max_iterations: int = 30,
         output: str | Path | None = None,
         verbose: bool = True,
+        update_geometry: bool = True,
     ) -> None:
-        super().__init__(model, search_distance=search_distance, output=output, verbose=verbose)
+        super().__init__(
+            model,
+            search_distance=search_distance,
+            output=output,
+            verbose=verbose,
+            update_geometry=update_geometry,
+        )
         self.tolerance = tolerance
         self.max_iterations = max_iterations
         self.limit: LimitReached | None = None
+        u, v = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
+        floating = {body.name for body in self._floating_bodies()}
+        self._pseudo_mass: dict[bool, fem.Form | None] = {}
+        """Pseudo-mass forms: of the floating bodies (False), of every body (True)."""
+        for every_body in (False, True):
+            pseudo_mass = 0
+            for body in model.bodies.values():
+                if every_body or body.name in floating:
+                    dx = model.measure(body.tag)
+                    area = fem.assemble_scalar(fem.form(1.0 * dx))
+                    c = PSEUDO_INERTIA * body.material.E / area
+                    pseudo_mass += c * ufl.inner(u, v) * dx
+            # bodies anchored by their supports need none: their increments converge at once
+            self._pseudo_mass[every_body] = (
+                fem.form(pseudo_mass) if isinstance(pseudo_mass, ufl.Form) else None
+            )
+        self._all_floating = len(floating) == len(model.bodies)
 
     def steps(
         self, load_factors: Sequence[float], *, limit_tolerance: float | None = 1e-3
@@ -539,49 +710,90 @@ class StaticAnalysis(IncrementalAnalysis):
         """Run all increments and return the accepted results (see :meth:`steps`)."""
         return list(self.steps(load_factors))
 
-    def _solve_increment(self, load_factor: float) -> IncrementResult | tuple:
+    def _solve_increment(
+        self, load_factor: float, every_body: bool = False
+    ) -> IncrementResult | tuple:
         """Solve one increment.
 
+        Args:
+            load_factor: The increment's load factor.
+            every_body: Give every body the pseudo-inertia, also those anchored by their
+                supports (the retry of a plastic increment whose LCP has no solution).
+
         Returns:
-            Its result, or (pairs, flows, history) if no static equilibrium was found.
+            Its result, or (pairs, flows, history, flowing plastic cells, cause) if no
+            static equilibrium was found.
         """
         timings = dict.fromkeys(("assembly", "factorization", "schur", "lcp", "update"), 0.0)
         start = time.perf_counter()
         pairs, elements, K, external, internal = self._assemble(load_factor)
-        pseudo_mass = matrix_to_scipy(fem.assemble_matrix(self._pseudo_mass)).tocsr()
+        form = self._pseudo_mass[every_body]
+        pseudo_mass = (
+            matrix_to_scipy(fem.assemble_matrix(form)).tocsr()
+            if form is not None
+            else scipy.sparse.csr_matrix(K.shape)
+        )
         timings["assembly"] = time.perf_counter() - start
 
-        system = condense(K + pseudo_mass, elements, self.free)
-        timings["factorization"] += system.timings["factorization"]
-        timings["schur"] += system.timings["schur"]
+        A = K + pseudo_mass
+        planes = self.plastic.candidates() if self.plastic is not None else np.zeros(0, int)
+        system = self._condense(A, elements, planes)
+        self._add_timings(timings, system)
 
         free = self.free
         pseudo_mass_free = pseudo_mass[free][:, free]
         increment = np.zeros(self.num_dofs)
         increment[self.fixed] = self._prescribed_increment(load_factor)
-        basis = self._warm_basis(pairs)
-        pivots, history, lost, settled = 0, [], False, 0
+        basis = self._warm_basis(pairs, system.planes)
+        pivots, history, lost, settled, cause = 0, [], False, 0, None
         bonded_now = np.array(
             [self._bonded.get(tuple(k), True) for k in pairs.key.tolist()], dtype=bool
         )
         lcp_error = 0.0
         scale = max(np.linalg.norm(external), np.linalg.norm(internal), 1e-300)
         where = f"increment {self.increment + 1} (load factor {load_factor:.6g})"
+        delta = multipliers = np.zeros(0)
         for _ in range(self.max_iterations):
             start = time.perf_counter()
             out_of_balance = external - internal - K @ increment
-            correction, R, delta, solution = self._solve_lcp(
-                system, elements, out_of_balance[free], increment, basis, where
-            )
+            previous = system
+            try:
+                system, correction, R, delta, multipliers, solution, spent = self._solve_coupled(
+                    A, pairs, elements, system, out_of_balance[free], increment, basis, where
+                )
+            except LCPFailure as failure:
+                if self.plastic is None:
+                    raise
+                if not (every_body or self._all_floating):
+                    # past a plastic collapse load the LCP of anchored bodies has no
+                    # solution; with pseudo-inertia on every body it has one, and the lost
+                    # equilibrium shows as plastic flow that does not stop
+                    return self._solve_increment(load_factor, every_body=True)
+                if failure.status is not LCPStatus.SECONDARY_RAY:
+                    raise
+                # perfect plasticity: a ray at growing load is the collapse mechanism; its
+                # plastic part shows the flowing planes
+                lost, cause = True, "Lemke ended on a secondary ray (a collapse mechanism)"
+                if failure.ray is not None:
+                    system = failure.system
+                    delta, multipliers = np.zeros(0), failure.ray[system.contact_unknowns :]
+                break
+            if system is not previous:
+                self._add_timings(timings, system)
             timings["lcp"] += time.perf_counter() - start
             start = time.perf_counter()
+            pivots += spent
             if solution is not None:
-                pivots += solution.pivots
                 lcp_error = solution.error
                 basis = solution.basis
             increment[free] += correction
             residual = np.linalg.norm(pseudo_mass_free @ correction)
-            scale = max(scale, float(np.linalg.norm(elements.C_R @ R)))
+            # force scale: loads, contact forces, and the forces of prescribed displacements
+            scale = max(
+                scale,
+                float(np.linalg.norm(elements.C_R @ R)),
+                float(np.linalg.norm(K @ increment)),
+            )
             history.append(residual / scale)
             # joints debond once a pair slips or opens: cohesion and tension fall to residual
             newly = self._debond(pairs, elements, delta, bonded_now)
@@ -595,41 +807,64 @@ class StaticAnalysis(IncrementalAnalysis):
             # no static equilibrium: with unchanged strengths, the out-of-balance force
             # stops decreasing (each iteration should cut it by about PSEUDO_INERTIA)
             if settled >= 3 and history[-1] > 0.5 * history[-2] > 0.25 * history[-3]:
-                lost = True
+                # stagnation far below any physical imbalance is the round-off floor of the
+                # solves (an increment in equilibrium), not a lost equilibrium
+                lost = history[-1] > ROUND_OFF_FLOOR
                 break
         else:
             lost = True
         if lost:
-            return pairs, delta, history
+            flowing = 0
+            if self.plastic is not None and multipliers.size:
+                cells = self.plastic.plane_cell[system.planes[multipliers > 0]]
+                flowing = int(np.unique(cells).size)
+            return pairs, delta, history, flowing, cause
 
         start = time.perf_counter()
-        contacts, reaction = self._update_state(
-            load_factor, pairs, elements, increment, R, delta, K, internal, external, bonded_now
+        contacts, reaction, plastic = self._update_state(
+            load_factor,
+            pairs,
+            elements,
+            increment,
+            R,
+            delta,
+            K,
+            internal,
+            external,
+            bonded_now,
+            system.planes,
+            multipliers,
         )
         result = self._result(
             contacts,
             reaction,
-            lcp_size=len(delta),
+            lcp_size=len(delta) + len(multipliers),
             pivots=pivots,
             lcp_error=lcp_error,
             iterations=len(history),
             out_of_balance=history[-1] if history else 0.0,
             timings=timings,
+            plastic=plastic,
         )
-        self._store_basis(pairs, basis)
+        self._store_basis(pairs, system.planes, basis)
         timings["update"] += time.perf_counter() - start
         counts = contacts.states()
+        plastic_line = (
+            f"  plastic cells {int((plastic.zone == 2).sum())}" if plastic is not None else ""
+        )
         self._publish(
             result,
             f"increment {result.increment:4d}  load factor {load_factor:<10.6g} pairs "
             f"{len(pairs):4d} (stick {counts['stick']}, slip {counts['slip']}, open "
-            f"{counts['open']})  LCP {len(delta)} unknowns, {pivots} pivots, error "
-            f"{lcp_error:.1e}  iterations {len(history)}  {sum(timings.values()):.2f} s",
+            f"{counts['open']}){plastic_line}  LCP {result.lcp_size} unknowns, {pivots} pivots, "
+            f"error {lcp_error:.1e}  iterations {len(history)}  {sum(timings.values()):.2f} s",
         )
         return result
 
-    def _report_limit(self, load_factor, pairs, delta, history) -> None:
+    def _report_limit(self, load_factor, pairs, delta, history, flowing, cause) -> None:
         flows = delta.reshape(-1, 3) if len(pairs) else np.zeros((0, 3))
+        if flows.shape[0] != len(pairs):  # no solution at all (a Lemke ray)
+            flows = np.zeros((len(pairs), 3))
         sliding = (flows[:, 0] > self.state_tolerance) | (flows[:, 1] > self.state_tolerance)
         opening = flows[:, 2] > self.state_tolerance
         interfaces = []
@@ -647,21 +882,29 @@ class StaticAnalysis(IncrementalAnalysis):
                 interfaces.append((*names, "slides", int(sliding[mask].sum()), int(mask.sum())))
             elif opening[mask].all():
                 interfaces.append((*names, "opens", int(opening[mask].sum()), int(mask.sum())))
-        described = (
-            "; ".join(
-                f"interface {a}-{b} {verb} ({n} of {m} pairs)" for a, b, verb, n, m in interfaces
-            )
-            or "no interface state change"
-        )
+        parts = [f"interface {a}-{b} {verb} ({n} of {m} pairs)" for a, b, verb, n, m in interfaces]
+        if flowing:
+            parts.insert(0, f"plastic flow in {flowing} cells (a collapse mechanism)")
+        described = "; ".join(parts) or "no interface state change"
         last = self.load_factor if self.increment else None
+        evidence = (
+            cause
+            if cause is not None
+            else f"out-of-balance stayed at {history[-1]:.2e} of the load after "
+            f"{len(history)} iterations"
+        )
+        headline = "limit load reached" if flowing or cause else "equilibrium lost"
         message = (
-            f"equilibrium lost at load factor {load_factor:.6g}: {described}. "
-            f"No static equilibrium exists there (out-of-balance stayed at "
-            f"{history[-1]:.2e} of the load after {len(history)} iterations); the last "
+            f"{headline} at load factor {load_factor:.6g}: {described}. "
+            f"No static equilibrium exists there ({evidence}); the last "
             f"accepted load factor is {f'{last:.6g}' if last is not None else 'none'}"
         )
         self.limit = LimitReached(
-            load_factor, last, message, tuple((a, b, v) for a, b, v, _, _ in interfaces)
+            load_factor,
+            last,
+            message,
+            tuple((a, b, v) for a, b, v, _, _ in interfaces),
+            plastic_cells=flowing,
         )
         if self.verbose:
             print(message, flush=True)

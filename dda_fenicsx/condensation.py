@@ -1,25 +1,32 @@
 """Reduction of an increment to one standard LCP, and recovery (paper eq. 17-18).
 
-The increment equations (METHOD.md section 5, without plasticity yet) are
+The increment equations (METHOD.md section 5) are
 
-    A Delta U - C_R R = F                                  (16a)
-    G Delta U + g0 = H delta - D_k J R                     (16b, D_k: joint compliance)
-    lambda^c = K^fc - M^c R >= 0,  delta >= 0,  lambda^c . delta = 0   (16c-d)
+    A Delta U - C_p Delta lambda - C_R R = F                              (16a)
+    G Delta U + g0 = H delta - D_k J R           (16b, D_k: joint compliance)
+    lambda^c = K^fc - M^c R >= 0,  delta >= 0,  lambda^c . delta = 0       (16c-d)
+    w_p = r - a.sigma_t - Y Delta U + H_p Delta lambda >= 0,
+    Delta lambda >= 0,  w_p . Delta lambda = 0                             (16e-f)
 
-Eliminating Delta U = A^{-1} (F + C_R R) gives, with
+(the plastic rows only for Mohr-Coulomb bodies, :mod:`dda_fenicsx.plasticity`).
+Eliminating Delta U = A^{-1} (F + C_p Delta lambda + C_R R) gives, with
 S = G A^{-1} C_R + D_k J and K_R = S^{-1},
 
-    R = K_R (H delta - b),   b = g0 + G A^{-1} F,
+    R = K_R (H delta - b - G Phi Delta lambda),   b = g0 + G A^{-1} F,  Phi = A^{-1} C_p,
 
-and substituting in (16c) the standard LCP (eq. 18)
+and substituting in (16c) and (16e) the standard LCP (eq. 18)
+w = M z + q, z = (delta, Delta lambda), w = (lambda^c, w_p), with
 
-    w = M z + q,  z = delta,  w = lambda^c,
-    M = -M^c K_R H,   q = K^fc + M^c K_R b.
+    M = [[ -M^c K_R H,          M^c K_R G Phi                       ],
+         [ -Y A^{-1} G^T W^{-1} H,  H_p - Y Phi + Y A^{-1} G^T W^{-1} G Phi ]]
+    q = [ K^fc + M^c K_R b ;  m + Y A^{-1} G^T W^{-1} b ],
 
-Since C_R = G^T J, S = W J with W = G A^{-1} G^T + D_k symmetric positive
-definite whenever the contact constraints are independent, so K_R = J W^{-1}
-is computed by a Cholesky factorization of W. For associated joints
-(psi = phi) M is symmetric positive semidefinite.
+m = r - a.sigma_t - Y A^{-1} F the yield margins of the elastic trial. Since
+C_R = G^T J, S = W J with W = G A^{-1} G^T + D_k symmetric positive definite
+whenever the contact constraints are independent, so K_R = J W^{-1} is
+computed by a Cholesky factorization of W. For associated joints (psi = phi)
+and associated flow the matrix is positive semidefinite (after scaling the
+plastic rows by the cell areas).
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from dda_fenicsx.contact import ContactForceElements
+from dda_fenicsx.plasticity import PlasticOperators
 
 
 class RedundantContactError(RuntimeError):
@@ -130,12 +138,17 @@ class CondensedSystem:
 
     Attributes:
         free: Indices of the free (not prescribed) scalar dofs.
-        factor: Sparse LU factorization of A restricted to the free dofs.
+        factor: Sparse Cholesky factorization of A restricted to the free dofs.
         G: Contact kinematic operator on all dofs.
         G_free: Its columns of the free dofs.
         influence: Dense A^{-1} G_free^T (free dofs x 2P).
         K_R: Dense S^{-1} (2P x 2P).
-        M: The LCP matrix -M^c K_R H (3P x 3P).
+        M: The LCP matrix of eq. (18), (3P + m) x (3P + m).
+        elements: The contact force elements.
+        plastic: The candidate yield planes' operators, or None.
+        plastic_influence: Dense Phi = A^{-1} C_p on the free dofs (free dofs x m).
+        gap_influence: Dense G Phi (2P x m).
+        yield_influence: Dense Y A^{-1} G^T (m x 2P).
         timings: Seconds spent in 'factorization' and 'schur'.
     """
 
@@ -147,29 +160,79 @@ class CondensedSystem:
     K_R: np.ndarray
     M: np.ndarray
     elements: ContactForceElements
+    plastic: PlasticOperators | None = None
+    plastic_influence: np.ndarray | None = None
+    gap_influence: np.ndarray | None = None
+    yield_influence: np.ndarray | None = None
     timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def contact_unknowns(self) -> int:
+        """Number of contact unknowns 3P (the first entries of z)."""
+        return int(self.elements.K_fc.size)
+
+    @property
+    def planes(self) -> np.ndarray:
+        """Global ids of the candidate yield planes (the last entries of z)."""
+        return self.plastic.planes if self.plastic is not None else np.zeros(0, dtype=np.int64)
 
     def solve(self, force_free: np.ndarray) -> np.ndarray:
         """Return A^{-1} f on the free dofs."""
         return self.factor.solve(force_free)
 
-    def lcp_vector(self, free_gap: np.ndarray) -> np.ndarray:
-        """Return q = K^fc + M^c K_R b for the free gap b = g0 + G (A^{-1} F) (eq. 18)."""
-        return self.elements.K_fc + self.elements.M_c @ (self.K_R @ free_gap)
+    def free_margin(self, increment: np.ndarray, displacement_load: np.ndarray) -> np.ndarray:
+        """Return m = r - a.sigma_t - Y (increment + A^{-1} F): the elastic trial's margins."""
+        if self.plastic is None:
+            return np.zeros(0)
+        Y = self.plastic.Y
+        return self.plastic.margin - Y @ increment - Y[:, self.free] @ displacement_load
 
-    def contact_forces(self, delta: np.ndarray, free_gap: np.ndarray) -> np.ndarray:
-        """Return the pair forces R = K_R (H delta - b), as (p, tau) per pair (eq. 17)."""
-        return self.K_R @ (self.elements.H @ delta - free_gap)
+    def lcp_vector(self, free_gap: np.ndarray, free_margin: np.ndarray | None = None) -> np.ndarray:
+        """Return q of eq. (18) for the free gap b = g0 + G (A^{-1} F) and margins m."""
+        contact = self.elements.K_fc + self.elements.M_c @ (self.K_R @ free_gap)
+        if self.plastic is None:
+            return contact
+        W_inverse_b = self.K_R @ free_gap
+        W_inverse_b[1::2] *= -1.0
+        plastic = free_margin + self.yield_influence @ W_inverse_b
+        return np.concatenate([contact, plastic])
 
-    def displacement(self, displacement_free_load: np.ndarray, R: np.ndarray) -> np.ndarray:
-        """Return Delta U_free = A^{-1} F + A^{-1} C_R R, given A^{-1} F (eq. 16a)."""
+    def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Split the LCP unknowns into the contact flows delta and the multipliers."""
+        count = self.contact_unknowns
+        return z[:count], z[count:]
+
+    def contact_forces(
+        self, delta: np.ndarray, free_gap: np.ndarray, multipliers: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Return the pair forces R = K_R (H delta - b - G Phi Delta lambda) (eq. 17)."""
+        target = self.elements.H @ delta - free_gap
+        if multipliers is not None and multipliers.size:
+            target = target - self.gap_influence @ multipliers
+        return self.K_R @ target
+
+    def displacement(
+        self,
+        displacement_free_load: np.ndarray,
+        R: np.ndarray,
+        multipliers: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Return Delta U_free = A^{-1} (F + C_R R + C_p Delta lambda), given A^{-1} F (16a)."""
         J_R = R.copy()
         J_R[1::2] *= -1.0
-        return displacement_free_load + self.influence @ J_R
+        result = displacement_free_load + self.influence @ J_R
+        if multipliers is not None and multipliers.size:
+            result = result + self.plastic_influence @ multipliers
+        return result
 
 
 def condense(
-    A: scipy.sparse.spmatrix, elements: ContactForceElements, free: np.ndarray
+    A: scipy.sparse.spmatrix,
+    elements: ContactForceElements,
+    free: np.ndarray,
+    plastic: PlasticOperators | None = None,
+    *,
+    factor: SparseCholesky | None = None,
 ) -> CondensedSystem:
     """Factorize A, form S = G A^{-1} C_R and the LCP matrix of eq. (18).
 
@@ -177,6 +240,9 @@ def condense(
         A: The increment's (pseudo-)dynamic stiffness on all dofs.
         elements: The contact force elements.
         free: Free scalar dofs.
+        plastic: Operators of the candidate yield planes, or None (no plasticity).
+        factor: A factorization of A on the free dofs to reuse (e.g. when the candidate
+            set of yield planes grows within an increment).
 
     Returns:
         The condensed system.
@@ -185,10 +251,11 @@ def condense(
         RedundantContactError: If S is singular (redundant constraints, e.g. a rigid body
             on more contacts than its degrees of freedom).
     """
-    timings = {}
+    timings = {"factorization": 0.0}
     start = time.perf_counter()
-    factor = SparseCholesky(A[free][:, free].tocsr())
-    timings["factorization"] = time.perf_counter() - start
+    if factor is None:
+        factor = SparseCholesky(A[free][:, free].tocsr())
+        timings["factorization"] = time.perf_counter() - start
 
     start = time.perf_counter()
     G = elements.G
@@ -211,10 +278,33 @@ def condense(
         W_inverse = scipy.linalg.cho_solve(cholesky, np.eye(count), check_finite=False)
         K_R = W_inverse.copy()
         K_R[1::2, :] *= -1.0  # K_R = J W^{-1}
-        M = -np.asarray(elements.M_c @ (K_R @ elements.H.toarray()))
+        H = elements.H.toarray()
+        M = -np.asarray(elements.M_c @ (K_R @ H))
     else:
         influence = np.zeros((len(free), 0))
-        K_R = np.zeros((0, 0))
+        W_inverse = K_R = np.zeros((0, 0))
+        H = np.zeros((0, 0))
         M = np.zeros((0, 0))
+    system = CondensedSystem(free, factor, G, G_free, influence, K_R, M, elements)
+    if plastic is not None and len(plastic):
+        C_p_free = plastic.C_p[free]
+        phi = factor.solve(np.asarray(C_p_free.todense()))
+        Y_free = plastic.Y[:, free]
+        gap_influence = np.asarray(G_free @ phi)  # G Phi (2P x m)
+        yield_influence = np.asarray(Y_free @ influence)  # Y A^{-1} G^T (m x 2P)
+        coupled = yield_influence @ W_inverse  # Y A^{-1} G^T W^{-1}
+        plastic_block = plastic.H_p.toarray() - np.asarray(Y_free @ phi) + coupled @ gap_influence
+        M = np.block(
+            [
+                [M, np.asarray(elements.M_c @ (K_R @ gap_influence))],
+                [-coupled @ H, plastic_block],
+            ]
+        )
+        system.M = M
+        system.plastic = plastic
+        system.plastic_influence = phi
+        system.gap_influence = gap_influence
+        system.yield_influence = yield_influence
     timings["schur"] = time.perf_counter() - start
-    return CondensedSystem(free, factor, G, G_free, influence, K_R, M, elements, timings)
+    system.timings = timings
+    return system

@@ -472,10 +472,17 @@ def _pairs_from_points(
         this = points[p_index[chosen][at_end]]
         node_normal, node_smooth = _node_normals(topology, facet_normal, node)
         point_smooth = ~_corner_points(topology, facet_normal)[this]
+        # two corners that meet along aligned sides (blocks flush with each other): the
+        # normal of the segment's side that faces one of the point's sides
+        aligned, aligned_normal = _facing_side(topology, facet_normal, node, this)
         replace = np.where(
             node_smooth[:, None],
             node_normal,
-            np.where(point_smooth[:, None], -point_normal[this], node_normal),
+            np.where(
+                point_smooth[:, None],
+                -point_normal[this],
+                np.where(aligned[:, None], aligned_normal, node_normal),
+            ),
         )
         normal[at_end] = replace
         node_xy = np.where(
@@ -491,15 +498,39 @@ def _pairs_from_points(
     }
 
 
-def _node_normals(
-    topology: BoundaryTopology, facet_normal: np.ndarray, node: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Averaged outward normal at geometry nodes, and whether the boundary is smooth there."""
+def _node_facets(topology: BoundaryTopology, node: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The boundary facets starting and ending at geometry nodes."""
     start = np.full(topology.dof_of_node.shape[0], -1, dtype=np.int64)
     finish = np.full(topology.dof_of_node.shape[0], -1, dtype=np.int64)
     start[topology.facet_nodes[:, 0]] = np.arange(topology.facet_nodes.shape[0])
     finish[topology.facet_nodes[:, 1]] = np.arange(topology.facet_nodes.shape[0])
-    n_out, n_in = facet_normal[start[node]], facet_normal[finish[node]]
+    return start[node], finish[node]
+
+
+def _facing_side(
+    topology: BoundaryTopology, facet_normal: np.ndarray, node: np.ndarray, points: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """For points on segment end nodes: whether a side at the node faces a side of the point.
+
+    Returns:
+        (mask, normal): True where one of the node's two facets is anti-parallel (within
+        the corner angle) to one of the point's two facets, and that facet's normal.
+    """
+    sides = np.stack(_node_facets(topology, node), axis=1)  # (k, 2)
+    node_sides = facet_normal[sides]  # (k, 2, 2)
+    point_sides = facet_normal[topology.point_facets[points]]  # (k, 2, 2)
+    dots = np.einsum("kic,kjc->kij", node_sides, point_sides).min(axis=2)  # (k, 2)
+    best = np.argmin(dots, axis=1)
+    chosen = node_sides[np.arange(len(node)), best]
+    return dots.min(axis=1) < -math.cos(_CORNER_ANGLE), chosen
+
+
+def _node_normals(
+    topology: BoundaryTopology, facet_normal: np.ndarray, node: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Averaged outward normal at geometry nodes, and whether the boundary is smooth there."""
+    start, finish = _node_facets(topology, node)
+    n_out, n_in = facet_normal[start], facet_normal[finish]
     averaged = n_out + n_in
     averaged /= np.linalg.norm(averaged, axis=1)[:, None]
     smooth = np.sum(n_out * n_in, axis=1) > math.cos(_CORNER_ANGLE)

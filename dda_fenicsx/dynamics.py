@@ -29,9 +29,10 @@ Schemes (``newmark=``):
 Energy bookkeeping per step, by the trapezoidal rule (exact for linear bodies):
 kinetic energy 1/2 v.Mv, strain energy, work of the external loads and of
 prescribed supports, work of the contact forces (the frictional part is the
-energy dissipated by friction), and the balance error
+energy dissipated by friction), plastic dissipation of Mohr-Coulomb bodies,
+and the balance error
 
-    E_kin + E_strain - (E_kin + E_strain)_0 - W_ext - W_contact - W_supports.
+    E_kin + E_strain + D_plastic - (E_kin + E_strain)_0 - W_ext - W_contact - W_supports.
 
 Time step control: a step is retried as two half steps, with a message, when
 its LCP fails (secondary ray, pivot cap), when pairs penetrate beyond a
@@ -213,6 +214,7 @@ class DynamicAnalysis(IncrementalAnalysis):
                 "external_work",
                 "contact_work",
                 "friction_dissipation",
+                "plastic_dissipation",
                 "support_work",
                 "balance_error",
             ),
@@ -234,6 +236,8 @@ class DynamicAnalysis(IncrementalAnalysis):
         # dead loads and mass as assembled on the reference configuration
         self._unit_loads = initial._unit_loads
         self.mass = initial.mass
+        if self.plastic is not None:
+            self.plastic.copy_state(initial.plastic)
 
     # -- driving ------------------------------------------------------------
     def steps(
@@ -289,6 +293,7 @@ class DynamicAnalysis(IncrementalAnalysis):
             raise ValueError(f"the load factor at t = {t_new:.6g} s is not finite")
         pairs, elements, K, external, internal = self._assemble(load_factor)
         M = self.mass
+        start_contact, start_inertia = self.contact_force.copy(), M @ self.acceleration
         abar = 1.0 / self.alpha
         A = K + (abar / dt**2) * M
         free = self.free
@@ -329,17 +334,23 @@ class DynamicAnalysis(IncrementalAnalysis):
                     + (abar / dt) * (M @ self.velocity)
                     + (abar / 2 - 1) * (M @ self.acceleration)
                 )
-            system = condense(A, elements, free)
+            planes = self.plastic.candidates() if self.plastic is not None else np.zeros(0, int)
+            system = self._condense(A, elements, planes)
             self._add_timings(timings, system)
             start = time.perf_counter()
-            correction, R, delta, solution = self._solve_lcp(
-                system,
+            first = system
+            system, correction, R, delta, multipliers, solution, pivots = self._solve_coupled(
+                A,
+                pairs,
                 elements,
+                system,
                 (force - A @ increment)[free],
                 increment,
-                self._warm_basis(pairs),
+                self._warm_basis(pairs, system.planes),
                 where,
             )
+            if system is not first:
+                self._add_timings(timings, system)
             timings["lcp"] += time.perf_counter() - start
         except AnalysisError as error:
             return str(error).split(": ", 1)[-1]
@@ -387,9 +398,19 @@ class DynamicAnalysis(IncrementalAnalysis):
         )
         self._debond(pairs, elements, delta, bonded_now)
         self._bookkeeping(
-            increment, velocity, K, internal, external, mean_contact_force, pairs, elements, R
+            increment,
+            velocity,
+            K,
+            internal,
+            external,
+            mean_contact_force,
+            pairs,
+            elements,
+            R,
+            system.planes,
+            multipliers,
         )
-        contacts, reaction = self._update_state(
+        contacts, reaction, plastic = self._update_state(
             load_factor,
             pairs,
             elements,
@@ -400,10 +421,15 @@ class DynamicAnalysis(IncrementalAnalysis):
             internal,
             external,
             bonded_now,
+            system.planes,
+            multipliers,
         )
         inertia = M @ acceleration
         reaction[self.fixed] += inertia[self.fixed]
-        previous = self.results[-1].reaction if self.results else reaction
+        if self.results:
+            previous = self.results[-1].reaction
+        else:  # the reaction of the start state: f_int - F_ext - C_R R + M a at time t
+            previous = internal - self._external_previous - start_contact + start_inertia
         self.energy["support_work"] += float(
             0.5 * (reaction + previous)[self.fixed] @ increment[self.fixed]
         )
@@ -415,13 +441,13 @@ class DynamicAnalysis(IncrementalAnalysis):
         velocity_function = self.displacement.copy()
         velocity_function.x.array[:] = velocity
         velocity_function.name = "velocity"
-        self._store_basis(pairs, solution.basis if solution is not None else None)
+        self._store_basis(pairs, system.planes, solution.basis if solution is not None else None)
         timings["update"] += time.perf_counter() - start
         result = self._result(
             contacts,
             reaction,
-            lcp_size=len(delta),
-            pivots=solution.pivots if solution is not None else 0,
+            lcp_size=len(delta) + len(multipliers),
+            pivots=pivots,
             lcp_error=solution.error if solution is not None else 0.0,
             iterations=1,
             out_of_balance=0.0,
@@ -429,6 +455,7 @@ class DynamicAnalysis(IncrementalAnalysis):
             time=t_new,
             velocity=velocity_function,
             energy=dict(self.energy),
+            plastic=plastic,
         )
         self._steps_done += 1
         line = None
@@ -444,18 +471,38 @@ class DynamicAnalysis(IncrementalAnalysis):
         self._publish(result, line)
         return result
 
-    @staticmethod
-    def _add_timings(timings: dict[str, float], system) -> None:
-        timings["factorization"] += system.timings["factorization"]
-        timings["schur"] += system.timings["schur"]
-
     def _bookkeeping(
-        self, increment, velocity, K, internal, external, mean_contact_force, pairs, elements, R
+        self,
+        increment,
+        velocity,
+        K,
+        internal,
+        external,
+        mean_contact_force,
+        pairs,
+        elements,
+        R,
+        planes,
+        multipliers,
     ) -> None:
-        """Trapezoidal energy increments of the step (exact for linear bodies)."""
+        """Trapezoidal energy increments of the step (exact for linear elastic bodies).
+
+        The internal work of the step is (f_int(sigma_t) + f_int(sigma_t+dt)) / 2 . Delta U
+        with f_int(sigma_t+dt) = f_int(sigma_t) + K Delta U - C_p Delta lambda. Its part
+        sum_e |e| sigma_e(t + dt) . Delta eps^p_e is the plastic dissipation; the rest is
+        the change of strain energy.
+        """
         energy = self.energy
         energy["kinetic"] = float(0.5 * velocity @ (self.mass @ velocity))
-        energy["strain"] += float(internal @ increment + 0.5 * increment @ (K @ increment))
+        work = internal @ increment + 0.5 * increment @ (K @ increment)
+        if self.plastic is not None and planes.size:
+            work -= 0.5 * increment @ self.plastic.internal_force(planes, multipliers)
+            stress = self.plastic.stress_after(increment, planes, multipliers)
+            plastic_strain = self.plastic.plastic_strain_increment(planes, multipliers)
+            dissipation = float(np.einsum("e,ej,ej->", self.plastic.area, stress, plastic_strain))
+            energy["plastic_dissipation"] += dissipation
+            work -= dissipation
+        energy["strain"] += float(work)
         energy["external_work"] += float(0.5 * (self._external_previous + external) @ increment)
         energy["contact_work"] += float(mean_contact_force @ increment)
         if len(pairs):
@@ -474,7 +521,7 @@ class DynamicAnalysis(IncrementalAnalysis):
 
     def _update_balance(self) -> None:
         energy = self.energy
-        stored = energy["kinetic"] + energy["strain"]
+        stored = energy["kinetic"] + energy["strain"] + energy["plastic_dissipation"]
         supplied = energy["external_work"] + energy["contact_work"] + energy["support_work"]
         scale = max(abs(stored), abs(energy["external_work"]), 1e-300)
         energy["balance_error"] = (stored - supplied) / scale

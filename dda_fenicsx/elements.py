@@ -57,3 +57,27 @@ def gravity_form(
         measure: Cell measure restricted to the body.
     """
     return material.density * ufl.inner(gravity, test) * measure
+
+
+def voigt(tensor: ufl.core.expr.Expr) -> ufl.core.expr.Expr:
+    """Return a symmetric 2x2 stress tensor as the Voigt vector (xx, yy, xy)."""
+    return ufl.as_vector([tensor[0, 0], tensor[1, 1], tensor[0, 1]])
+
+
+def average_stress_form(
+    trial: ufl.Argument, test: ufl.Argument, material: Elastic, measure: ufl.Measure
+) -> ufl.Form:
+    """Return b(u, q) = int (D eps(u))_voigt . q dx, for q in a cell-wise constant space.
+
+    Assembled with q in DG0 (3 components), row block e is |e| D E_e U: the cell's
+    area times the stress of its element-average strain E_e = int B dx / |e| (METHOD.md
+    section 3). Its transpose maps a cell's plastic strain (eps_x, eps_y, gamma_xy) to
+    the nodal forces int eps(v) : D eps^p dx, the plastic coupling C_p of eq. (16a).
+
+    Args:
+        trial: Displacement trial function u.
+        test: Test function q of the DG0 space of Voigt vectors.
+        material: The body's material (its elastic law D).
+        measure: Cell measure restricted to the body.
+    """
+    return ufl.inner(voigt(material.stress(strain(trial))), test) * measure

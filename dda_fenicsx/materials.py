@@ -105,6 +105,123 @@ class Elastic:
         )
 
 
+@dataclass(frozen=True, kw_only=True)
+class MohrCoulomb(Elastic):
+    """Elastic-perfectly plastic Mohr-Coulomb material in plane strain (METHOD.md section 3).
+
+    With s = (sigma_x - sigma_y) / 2, t = tau_xy and m = (sigma_x + sigma_y) / 2
+    (tension positive), the yield condition sqrt(s^2 + t^2) <= R(m) = c cos(phi) - m sin(phi)
+    is linearized by the N-sided polygon inscribed in the circle, planes (paper eq. 4)::
+
+        f_k = s cos(theta_k) + t sin(theta_k) - cos(pi / N) R(m) <= 0,  theta_k = (2k - 1) pi / N
+
+    N = 6 is the paper's inscribed hexagon. The plastic potential g_k is f_k with
+    sin(phi) replaced by ``dilatancy * sin(phi)`` (the paper's psi: 1 associated flow,
+    0 no plastic volume change, < 0 contraction).
+
+    Args:
+        E: Young's modulus (Pa), > 0.
+        nu: Poisson's ratio, -1 < nu < 0.5.
+        density: Mass density (kg/m^3), >= 0.
+        cohesion: c (Pa), >= 0.
+        friction_angle: phi in degrees, 0 <= phi < 90.
+        dilatancy: The paper's dilatancy factor psi, 1 (associated) by default;
+            admissible from the value where the plastic modulus mu + (lambda + mu)
+            cos^2(pi/N) psi sin^2(phi) vanishes (flow ill-posed) up to 1.
+        planes: Number N of linearization planes, >= 3 (default 6, the paper's hexagon).
+        plane: Only ``"strain"``: the paper's Mohr-Coulomb bodies are in plane strain.
+
+    Raises:
+        ValueError: For a constant outside its admissible range; the message names it.
+    """
+
+    cohesion: float
+    friction_angle: float
+    dilatancy: float = 1.0
+    planes: int = 6
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.plane != "strain":
+            raise ValueError(
+                "MohrCoulomb bodies are in plane strain (METHOD.md section 3); remove "
+                f"plane={self.plane!r}"
+            )
+        c = finite_number("cohesion", self.cohesion)
+        phi = finite_number("friction_angle", self.friction_angle)
+        psi = finite_number("dilatancy", self.dilatancy)
+        if c < 0.0:
+            raise ValueError(f"cohesion must be >= 0, got c = {self.cohesion!r}")
+        if not 0.0 <= phi < 90.0:
+            raise ValueError(
+                f"friction_angle must be in [0, 90) degrees, got phi = {self.friction_angle!r}"
+            )
+        if c == 0.0 and phi == 0.0:
+            raise ValueError(
+                "cohesion = 0 and friction_angle = 0 give no strength at all: give c > 0 or phi > 0"
+            )
+        if isinstance(self.planes, bool) or not isinstance(self.planes, int | np.integer):
+            raise ValueError(f"planes must be an integer >= 3, got {self.planes!r}")
+        if self.planes < 3:
+            raise ValueError(
+                f"planes must be >= 3 (a polygon around the Mohr-Coulomb circle), got "
+                f"{self.planes!r}; the paper uses 6"
+            )
+        if psi > 1.0:
+            raise ValueError(
+                f"dilatancy = {self.dilatancy!r} > 1 dilates more than associated flow: the "
+                "plastic dissipation can become negative; use -1 <= dilatancy <= 1 "
+                "(1 associated, 0 no dilatancy)"
+            )
+        kappa = math.cos(math.pi / self.planes)
+        sin_phi = math.sin(math.radians(phi))
+        mu, lam = self.shear_modulus, self.lame_lambda
+        if mu + (lam + mu) * kappa**2 * psi * sin_phi**2 <= 1e-3 * mu:
+            bound = -mu / ((lam + mu) * kappa**2 * sin_phi**2)
+            raise ValueError(
+                f"dilatancy = {self.dilatancy!r} contracts so much that the plastic modulus "
+                f"mu + (lambda + mu) cos^2(pi/N) psi sin^2(phi) is not positive: the flow is "
+                f"ill-posed; use dilatancy > {bound:.4g}"
+            )
+        object.__setattr__(self, "cohesion", c)
+        object.__setattr__(self, "friction_angle", phi)
+        object.__setattr__(self, "dilatancy", psi)
+        object.__setattr__(self, "planes", int(self.planes))
+
+    def yield_planes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return the linearized yield surface and flow directions in Voigt form.
+
+        With sigma = (sigma_x, sigma_y, tau_xy), plane k reads f_k = a_k . sigma - r_k
+        and its flow direction is b_k = dg_k / dsigma, the plastic strain rate
+        (eps_x, eps_y, gamma_xy) with the engineering shear strain (METHOD.md section 3)::
+
+            a_k = (cos(theta_k) / 2 + kappa sin(phi) / 2,
+                   -cos(theta_k) / 2 + kappa sin(phi) / 2,  sin(theta_k)),
+            r_k = kappa c cos(phi),  kappa = cos(pi / N),
+
+        and b_k the same as a_k with sin(phi) replaced by psi sin(phi).
+
+        Returns:
+            (a, b, r): arrays of shapes (N, 3), (N, 3) and (N,).
+        """
+        n = self.planes
+        theta = (2.0 * np.arange(1, n + 1) - 1.0) * np.pi / n
+        kappa = math.cos(math.pi / n)
+        sin_phi = math.sin(math.radians(self.friction_angle))
+        cos_phi = math.cos(math.radians(self.friction_angle))
+
+        def directions(friction: float) -> np.ndarray:
+            mean = 0.5 * kappa * friction
+            return np.column_stack(
+                [0.5 * np.cos(theta) + mean, -0.5 * np.cos(theta) + mean, np.sin(theta)]
+            )
+
+        a = directions(sin_phi)
+        b = directions(self.dilatancy * sin_phi)
+        r = np.full(n, kappa * self.cohesion * cos_phi)
+        return a, b, r
+
+
 @dataclass(frozen=True)
 class Joint:
     """Mohr-Coulomb interface between two bodies (METHOD.md section 4, paper eq. 16b-d).

@@ -80,8 +80,9 @@ def plot_result(
     Args:
         result: An :class:`dda_fenicsx.results.IncrementResult`.
         filename: Output PNG path; parent folders are created.
-        component: ``"von_mises"`` (plane, from the in-plane stress), ``"xx"``, ``"yy"`` or
-            ``"xy"``.
+        component: ``"von_mises"`` (plane, from the in-plane stress), ``"xx"``, ``"yy"``,
+            ``"xy"``; or, for Mohr-Coulomb bodies, ``"plastic_zone"`` (0 elastic, 1 yielded
+            earlier, 2 yielding in the increment) or ``"equivalent_plastic_strain"``.
         scale: Displacement magnification; default draws the largest displacement as 5 % of
             the model size.
         title: Text at the top of the picture.
@@ -99,10 +100,10 @@ def plot_result(
     cells, cell_types, points = plot.vtk_mesh(space.mesh)
     # draw the reference configuration plus the magnified total displacement
     values = _vertex_values(u)
-    if result.coordinates is not None:
-        points = result.coordinates.copy()
     reference = points.copy()
-    reference[:, :2] -= values
+    if result.coordinates is not None:  # the mesh moved with the displacement
+        reference = result.coordinates.copy()
+        reference[:, :2] -= values
     size = float(np.ptp(reference[:, :2], axis=0).max())
     if scale is None:
         largest = float(np.abs(values).max()) or 1.0
@@ -114,14 +115,29 @@ def plot_result(
     if sigma.shape[0] != grid.n_cells:  # DG1 stress (P2 displacement): average per cell
         sigma = sigma.reshape(grid.n_cells, -1, 4).mean(axis=1)
     sxx, sxy, syy = sigma[:, 0], sigma[:, 1], sigma[:, 3]
-    stress = {
-        "von_mises": np.sqrt(sxx**2 - sxx * syy + syy**2 + 3 * sxy**2),
-        "xx": sxx,
-        "yy": syy,
-        "xy": sxy,
-    }[component]
-    label = f"stress {component} (Pa)"
-    grid.cell_data[label] = stress
+    if component in ("plastic_zone", "equivalent_plastic_strain"):
+        if result.plastic is None:
+            raise ValueError(f"component {component!r} needs a model with MohrCoulomb bodies")
+        values = np.zeros(grid.n_cells)
+        plastic = result.plastic
+        values[plastic.cells] = (
+            plastic.zone if component == "plastic_zone" else plastic.equivalent_plastic_strain
+        )
+        label = component.replace("_", " ")
+    elif component in ("von_mises", "xx", "yy", "xy"):
+        values = {
+            "von_mises": np.sqrt(sxx**2 - sxx * syy + syy**2 + 3 * sxy**2),
+            "xx": sxx,
+            "yy": syy,
+            "xy": sxy,
+        }[component]
+        label = f"stress {component} (Pa)"
+    else:
+        raise ValueError(
+            f"unknown component {component!r}; use 'von_mises', 'xx', 'yy', 'xy', "
+            "'plastic_zone' or 'equivalent_plastic_strain'"
+        )
+    grid.cell_data[label] = values
     plotter = pyvista.Plotter(off_screen=True, window_size=(1100, 750))
     plotter.add_mesh(
         grid,

@@ -19,6 +19,7 @@ from dolfinx import fem
 from dolfinx import io as dio
 
 from dda_fenicsx.contact import PairState
+from dda_fenicsx.plasticity import PlasticResults
 
 
 @dataclass
@@ -95,11 +96,13 @@ class IncrementResult:
         iterations: Equilibrium iterations of the static increment.
         out_of_balance: Relative out-of-balance force at acceptance.
         timings: Seconds per phase ('assembly', 'factorization', 'schur', 'lcp', 'update').
-        coordinates: Mesh geometry coordinates at the end of the increment.
+        coordinates: Mesh geometry coordinates at the end of the increment (None when the
+            analysis keeps the reference geometry).
         time: Simulated time at the end of the step (dynamic analyses).
         velocity: Velocity (a DOLFINx Function; dynamic analyses).
         energy: Energy bookkeeping of a dynamic analysis (see
             :class:`dda_fenicsx.dynamics.DynamicAnalysis`).
+        plastic: The plastic state of the Mohr-Coulomb cells (None without plasticity).
     """
 
     increment: int
@@ -118,6 +121,7 @@ class IncrementResult:
     time: float | None = None
     velocity: fem.Function | None = None
     energy: dict[str, float] | None = None
+    plastic: PlasticResults | None = None
 
     def reaction_on(self, dofs: np.ndarray) -> np.ndarray:
         """Total reaction (Rx, Ry) over the scalar dofs ``dofs`` (e.g. a support)."""
@@ -144,8 +148,10 @@ class ResultsWriter:
         self._entries: list[tuple[float, str]] = []
         with dio.XDMFFile(mesh.comm, str(self.mesh_file), "w") as xdmf:
             xdmf.write_mesh(mesh)
+        self._mesh = mesh
         self._output_space = None
         self._stress_space = None
+        self._plastic_functions: dict[str, fem.Function] | None = None
 
     def write(self, result: IncrementResult) -> None:
         """Append one increment to both files (each file is closed again afterwards)."""
@@ -153,6 +159,8 @@ class ResultsWriter:
         if result.velocity is not None:
             fields.append(self._vertex_field(result.velocity))
         fields.append(self._stress_tensor(result.stress))
+        if result.plastic is not None:
+            fields.extend(self._plastic_fields(result.plastic))
         mesh = result.displacement.function_space.mesh
         with dio.XDMFFile(mesh.comm, str(self.mesh_file), "a") as xdmf:
             for function in fields:
@@ -186,6 +194,45 @@ class ResultsWriter:
         self._stress_output.interpolate(self._stress_expression)
         return self._stress_output
 
+    def _plastic_fields(self, plastic: PlasticResults) -> list[fem.Function]:
+        """Cell fields of the plastic state (zero outside the Mohr-Coulomb bodies).
+
+        ``plastic_strain`` (3 x 3 tensor, eps_xy = gamma_xy / 2, eps_zz = 0),
+        ``equivalent_plastic_strain``, ``plastic_zone`` (0 elastic, 1 yielded earlier,
+        2 yielding in this increment) and ``plastic_multiplier`` (sum over the cell's
+        planes of the increment's multipliers).
+        """
+        if self._plastic_functions is None:
+            mesh = self._mesh
+            tensor = fem.functionspace(mesh, ("DG", 0, (3, 3)))
+            scalar = fem.functionspace(mesh, ("DG", 0))
+            self._plastic_functions = {
+                "plastic_strain": fem.Function(tensor, name="plastic_strain"),
+                "equivalent_plastic_strain": fem.Function(scalar, name="equivalent_plastic_strain"),
+                "plastic_zone": fem.Function(scalar, name="plastic_zone"),
+                "plastic_multiplier": fem.Function(scalar, name="plastic_multiplier"),
+            }
+        functions = self._plastic_functions
+        cells = plastic.cells
+        strain = plastic.plastic_strain
+        tensor_values = np.zeros((len(cells), 9))
+        tensor_values[:, 0] = strain[:, 0]
+        tensor_values[:, 4] = strain[:, 1]
+        tensor_values[:, 1] = tensor_values[:, 3] = 0.5 * strain[:, 2]
+        for name, values in (
+            ("plastic_strain", tensor_values),
+            ("equivalent_plastic_strain", plastic.equivalent_plastic_strain[:, None]),
+            ("plastic_zone", plastic.zone.astype(float)[:, None]),
+            ("plastic_multiplier", plastic.multipliers.sum(axis=1)[:, None]),
+        ):
+            function = functions[name]
+            space = function.function_space
+            block = space.dofmap.bs
+            dofs = space.dofmap.list[cells, 0]
+            function.x.array[:] = 0.0
+            function.x.array[(block * dofs[:, None] + np.arange(block)).ravel()] = values.ravel()
+        return list(functions.values())
+
     def _write_contacts(self, result: IncrementResult) -> None:
         import pyvista
 
@@ -206,7 +253,8 @@ class ResultsWriter:
             ("accumulated_slip", c.accumulated_slip),
             ("opening", c.opening),
         ):
-            cloud.point_data[name] = values
+            if len(c):  # pyvista refuses empty arrays; a model without pairs writes no fields
+                cloud.point_data[name] = values
         name = f"{result.increment:06d}.vtp"
         cloud.save(str(self.contact_dir / name))
         self._entries.append((float(result.increment), f"{self.contact_dir.name}/{name}"))

@@ -49,7 +49,7 @@ duration = 1.05  # about 1 m of travel
 output = Path("output")
 
 
-def slide(E: float, dt: float, newmark: str):
+def slide(E: float, dt: float, newmark: str, until: float = duration):
     """Release the block on the incline; return times, travel, normal force, run."""
     rock = dda.Elastic(E=E, nu=0.25, density=rho)
     model = dda.geometry.block_on_base(
@@ -66,7 +66,7 @@ def slide(E: float, dt: float, newmark: str):
     block = model.body_tag("block")
     rows = [
         (r.time, r.displacement.x.array[2 * dofs].mean() - start, r.contacts.force_on(block)[1])
-        for r in run.steps(duration=duration)
+        for r in run.steps(duration=until)
     ]
     t, travel, normal = np.array(rows).T
     return t, travel, normal, run
@@ -112,10 +112,28 @@ for scheme in ("shi", "average-acceleration", "contact-stabilized"):
     final, largest, low, high = errors(t, travel, normal)
     scheme_rows[scheme] = (final, largest, low, high, run.results[-1].energy)
     print(f"| {scheme} | {final:.3%} | {largest:.3%} | [{low:.3f}, {high:.3f}] |")
+
+# %% [markdown]
+# The energy-conserving schemes' normal force oscillates and grows on this soft
+# block. Is that the time integrator or the model? Halving the time step twice
+# with the contact-stabilized scheme gives the same normal force at the same
+# physical times: the growth is converged in the time step. It is a self-excited
+# (friction-induced) vibration of the elastic block on the elastic base under
+# Coulomb friction, which an energy-conserving scheme reproduces and Shi's
+# numerical damping at dt = 1e-3 hides (at dt = 1e-4 Shi's scheme shows it too).
+
+# %% The growth is converged in the time step
+times = (0.009, 0.015, 0.021, 0.027)
+print("\ncontact-stabilized, E = 1 GPa: N / (W cos alpha) at t (s) =", times)
+growth = {}
+for dt in (1e-3, 5e-4, 2.5e-4):
+    t, travel, normal, run = slide(1e9, dt, "contact-stabilized", until=0.0275)
+    growth[dt] = [float(np.interp(time, t, normal) / weight_normal) for time in times]
+    print(f"  dt = {dt:g}: " + ", ".join(f"{value:.3f}" for value in growth[dt]))
+spread = max(abs(growth[5e-4][k] - growth[2.5e-4][k]) for k in range(len(times)))
 print(
-    "(the energy-conserving schemes' normal force oscillates and grows with friction between "
-    "Poisson-coupled elastic bodies: a numerical instability of their undamped stiff modes, "
-    "which Shi's numerical damping suppresses; a known limit, see README)"
+    f"largest difference between dt = 5e-4 and 2.5e-4: {spread:.3f} of W cos alpha "
+    "(a physical vibration, not a numerical instability; see README, Known limits)"
 )
 
 # %% Energy of the finest Shi run
@@ -167,6 +185,7 @@ print(
             "shi_errors_vs_dt": {f"{r[0]:g}": r[1] for r in shi_rows},
             "soft_block_errors": {k: v[0] for k, v in scheme_rows.items()},
             "soft_block_normal_force_range": {k: [v[2], v[3]] for k, v in scheme_rows.items()},
+            "soft_block_normal_force_growth_vs_dt": {f"{k:g}": v for k, v in growth.items()},
         },
     )
 )

@@ -49,6 +49,28 @@ def test_nodes_beside_a_block_corner_are_not_paired(rock):
     assert pairs.tributary.sum() == pytest.approx(1.0, rel=1e-12)
 
 
+@pytest.mark.parametrize("conforming", [True, False])
+def test_flush_corners_take_the_normal_of_their_facing_sides(rock, conforming):
+    """A block flush with the base below it: the pairs at the coinciding corners.
+
+    Both corners are convex; the pair there must act along the sides that face each
+    other (normal (0, 1)), not along the averaged corner normal (which would couple the
+    tangential direction into the normal one).
+    """
+    layout = dda.geometry.rectangles(
+        [("base", 0.0, 0.0, 1.0, 0.5), ("block", 0.0, 0.5, 1.0, 0.5)], 0.25, conforming=conforming
+    )
+    model = layout.to_model()
+    model.body("base", rock, fixed="base_bottom")
+    model.body("block", rock)
+    model.joint("block", "base", dda.Joint())
+    pairs = _pairs(model, search_distance=0.05)
+    corners = np.isclose(pairs.position[:, 0], 0.0) | np.isclose(pairs.position[:, 0], 1.0)
+    assert corners.sum() >= 2
+    np.testing.assert_allclose(np.abs(pairs.normal[:, 1]), 1.0, atol=1e-12)
+    assert pairs.tributary.sum() == pytest.approx(1.0, rel=1e-12)
+
+
 def test_every_node_near_a_curved_contact_is_paired():
     """Points facing a convex arc between two facets still find the arc (smooth node)."""
     model = dda.geometry.cylinder_on_block(contact_mesh_size=0.0025, contact_zone=0.1).to_model()
@@ -116,7 +138,7 @@ def test_associated_joint_gives_a_symmetric_lcp(block_on_base):
         dda.analysis.fem.assemble_matrix(run._stiffness)
     ).tocsr()
     pseudo_mass = dda.analysis.matrix_to_scipy(
-        dda.analysis.fem.assemble_matrix(run._pseudo_mass)
+        dda.analysis.fem.assemble_matrix(run._pseudo_mass[False])
     ).tocsr()
     system = condense(scipy.sparse.csr_matrix(stiffness + pseudo_mass), elements, run.free)
     M = system.M
@@ -132,7 +154,7 @@ def test_sparse_cholesky_backends_agree(block_on_base):
     run = dda.StaticAnalysis(model, verbose=False)
     K = dda.analysis.matrix_to_scipy(dda.analysis.fem.assemble_matrix(run._stiffness)).tocsr()
     pseudo_mass = dda.analysis.matrix_to_scipy(
-        dda.analysis.fem.assemble_matrix(run._pseudo_mass)
+        dda.analysis.fem.assemble_matrix(run._pseudo_mass[False])
     ).tocsr()
     A = (K + pseudo_mass)[run.free][:, run.free].tocsr()
     B = np.random.default_rng(3).standard_normal((A.shape[0], 7))

@@ -19,6 +19,9 @@ CASES = {
     "demo_hertz.py": 0.03,  # p0 within 3 % on the finest mesh
     "demo_sliding_block.py": 0.005,  # travel within 0.5 % over about 1 m (issue 5)
     "demo_toppling.py": 0.0,  # all four Wyllie & Mah regimes (issue 5, acceptance 4)
+    # Prandtl with the inscribed hexagon: 0.85 to 1.03 of 5.14 c (issue 6, acceptance 2)
+    "demo_strip_footing.py": 0.15,
+    "demo_rough_footing.py": 0.15,  # plasticity and a frictional joint in one LCP
 }
 
 
@@ -79,3 +82,14 @@ def test_sliding_demo_error_against_dt_and_steady_normal_force():
     assert params["largest_error_beyond_0.1m"] <= 0.005
     low, high = params["soft_block_normal_force_range"]["shi"]
     assert 0.9 <= low <= high <= 1.1
+
+
+@pytest.mark.parametrize("name", ["demo_strip_footing.py", "demo_rough_footing.py"])
+def test_footing_limits_are_within_the_hexagon_bounds(name):
+    """Issue 6: 0.85 <= q / (2 + pi) c <= 1.03 with six planes, on a reached plateau."""
+    params = run_demo(name)[0]["params"]
+    assert 0.85 <= params["ratio"] <= 1.03
+    if "last_step_change" in params:
+        assert params["last_step_change"] < 1e-3
+    if "contact_force_balance" in params:  # the joint carries the whole footing load
+        assert params["contact_force_balance"] < 1e-9

@@ -448,6 +448,40 @@ def test_cylinder_on_block(half, degree):
 # --------------------------------------------------------------------------- write, errors
 
 
+@pytest.mark.parametrize("symmetric, block", [(True, False), (True, True), (False, True)])
+def test_strip_footing_is_crossed_diagonal(symmetric, block):
+    layout = geometry.strip_footing(
+        half_width=1.0,
+        width=4.0,
+        depth=2.0,
+        mesh_size=0.8,
+        footing_mesh_size=0.2,
+        footing_height=0.5 if block else None,
+        symmetric=symmetric,
+    )
+    data = to_mesh(layout)
+    left = 0.0 if symmetric else -4.0
+    areas = {"soil": (4.0 - left) * 2.0} | ({"footing": (1.0 - left / 4.0) * 0.5} if block else {})
+    check_layout(layout, data, areas)
+    assert ("soil_symmetry" in layout.boundaries) == symmetric
+    assert ("footing_bottom" in layout.boundaries) == block
+    # every quadrilateral was split into four triangles meeting where its diagonals cross
+    mesh = data.mesh
+    cells = mesh.geometry.dofmaps[0]
+    counts = np.bincount(cells.ravel(), minlength=mesh.geometry.x.shape[0])
+    body = cell_bodies(data)
+    soil = cells[body == 1]
+    assert len(soil) % 4 == 0
+    x = mesh.geometry.x[:, :2]
+    centres = np.unique(soil.ravel()[counts[soil.ravel()] == 4])
+    interior = [c for c in centres if 0 < x[c, 1] + 2.0 < 2.0]
+    assert len(interior) >= len(soil) // 4 * 0.9
+    # the refinement sits at the footing edge
+    lengths = np.linalg.norm(x[soil[:, 0]] - x[soil[:, 1]], axis=1)
+    near = np.linalg.norm(x[soil[:, 0]] - [1.0, 0.0], axis=1) < 0.3
+    assert lengths[near].mean() < 0.5 * lengths[~near].mean()
+
+
 def test_write_and_read_back(tmp_path):
     layout = geometry.stack(2, 1.0, 0.5, 0.25)
     path = layout.write(tmp_path / "sub" / "stack.msh")
@@ -485,6 +519,9 @@ def test_write_and_read_back(tmp_path):
         (lambda: geometry.cylinder_on_block(contact_mesh_size=1.0), "contact_mesh_size"),
         (lambda: geometry.cylinder_on_block(contact_zone=2.0), "contact_zone"),
         (lambda: geometry.cylinder_on_block(radius=0.0), "radius"),
+        (lambda: geometry.strip_footing(half_width=2.0, width=1.0), "must exceed"),
+        (lambda: geometry.strip_footing(footing_mesh_size=2.0, mesh_size=1.0), "<= mesh_size"),
+        (lambda: geometry.strip_footing(footing_height=0.0), "footing_height"),
     ],
 )
 def test_bad_arguments(call, fragment):

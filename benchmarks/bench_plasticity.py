@@ -1,0 +1,131 @@
+"""Prandtl strip footing: limit pressures under mesh refinement, LCP sizes and time.
+
+Issue 6, acceptance 2 and 5. A rigid smooth footing (half width 1 m) is pushed
+into a weightless Mohr-Coulomb layer under displacement control with the
+reference geometry kept (``update_geometry=False``), until the footing pressure
+stops growing. For each crossed-diagonal mesh of the sequence the table gives:
+
+* the limit pressure q / c and its ratio to the exact value (N_c = 2 + pi for
+  phi = 0, (N_q - 1) cot(phi) for phi > 0, BENCHMARKS.md), and the change of q
+  over the last step (the plateau);
+* the LCP size with the candidate set (largest over the increments) and
+  without it (every plane of every cell), the pivots and the time per increment.
+
+It checks the issue's bounds on the finest mesh and exits with status 1 if one
+fails:
+
+* phi = 0, N = 6: 0.85 <= q / (5.14 c) <= 1.03;
+* phi = 0, N = 24: within 3 % of 5.14 c;
+* phi = 20 deg, N = 24, associated flow: within 5 % of 14.83 c.
+
+Run: ``.venv/bin/python benchmarks/bench_plasticity.py`` (about 10 minutes on 2 cores);
+``--quick`` runs the two coarser meshes only (no bounds checked).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+from mpi4py import MPI  # noqa: F401  (before dolfinx)
+
+import numpy as np
+from dolfinx import fem
+
+import dda_fenicsx as dda
+
+COHESION = 1.0e4
+MESHES = (0.2, 0.1, 0.05)  # element size at the footing edge (m), coarse to fine
+
+
+def bearing_factor(phi: float) -> float:
+    """Prandtl's N_c for a weightless layer."""
+    if phi == 0.0:
+        return 2.0 + math.pi
+    t = math.tan(math.radians(phi))
+    n_q = math.exp(math.pi * t) * math.tan(math.radians(45.0 + phi / 2.0)) ** 2
+    return (n_q - 1.0) / t
+
+
+def footing(phi: float, planes: int, edge_size: float) -> dict:
+    """Push the footing to its limit; return the limit pressure and the LCP statistics."""
+    width, depth, settlements = (
+        (6.0, 3.0, [2, 4, 6, 8, 10, 13, 16, 20, 25, 30, 35, 40, 50, 60, 80, 100])
+        if phi == 0.0
+        else (10.0, 5.0, [10, 20, 30, 40, 50, 60, 70, 80, 100, 120, 140, 170, 200, 250, 300])
+    )
+    layout = dda.geometry.strip_footing(
+        half_width=1.0,
+        width=width,
+        depth=depth,
+        mesh_size=0.5 if phi == 0.0 else 0.6,
+        footing_mesh_size=edge_size,
+        grading=0.25,
+    )
+    model = layout.to_model()
+    model.body(
+        "soil",
+        dda.MohrCoulomb(
+            E=1.0e8, nu=0.3, cohesion=COHESION, friction_angle=phi, dilatancy=1.0, planes=planes
+        ),
+    )
+    model.fix("soil_bottom")
+    model.fix("soil_side", (0,))
+    model.fix("soil_symmetry", (0,))
+    model.prescribe("soil_footing", (None, -1.0e-4))
+    run = dda.StaticAnalysis(model, verbose=False, update_geometry=False)
+    dofs = fem.locate_dofs_topological(
+        run.V.sub(1), 1, model.facet_tags.find(model.boundary_tag("soil_footing"))
+    )
+    pressures, sizes, pivots, seconds = [], [], [], []
+    start = time.perf_counter()
+    for result in run.steps(settlements):
+        pressures.append(-result.reaction[dofs].sum() / COHESION)
+        sizes.append(result.lcp_size)
+        pivots.append(result.pivots)
+    seconds = time.perf_counter() - start
+    return {
+        "cells": model.mesh.topology.index_map(2).size_local,
+        "q": pressures[-1],
+        "plateau": abs(pressures[-1] - pressures[-2]) / pressures[-1],
+        "lcp": max(sizes),
+        "all_planes": result.plastic.total_planes,
+        "pivots": float(np.mean(pivots)),
+        "time": seconds / len(settlements),
+    }
+
+
+def main(quick: bool = False) -> int:
+    cases = [(0.0, 6, (0.85, 1.03)), (0.0, 24, (0.97, 1.03)), (20.0, 24, (0.95, 1.05))]
+    meshes = MESHES[:2] if quick else MESHES
+    print(
+        "| phi | N | edge size | cells | q / c | exact | ratio | last-step change | "
+        "LCP (candidates) | LCP (all planes) | pivots / incr. | s / incr. |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    failures = []
+    for phi, planes, (low, high) in cases:
+        exact = bearing_factor(phi)
+        for size in meshes:
+            row = footing(phi, planes, size)
+            ratio = row["q"] / exact
+            print(
+                f"| {phi:g} | {planes} | {size:g} | {row['cells']} | {row['q']:.4f} | "
+                f"{exact:.4f} | {ratio:.4f} | {row['plateau']:.1e} | {row['lcp']} | "
+                f"{row['all_planes']} | {row['pivots']:.0f} | {row['time']:.2f} |",
+                flush=True,
+            )
+        if not quick and not (low <= ratio <= high):
+            failures.append(
+                f"phi = {phi:g}, N = {planes}: ratio {ratio:.4f} not in [{low}, {high}]"
+            )
+    for failure in failures:
+        print("FAILED:", failure)
+    if not quick and not failures:
+        print("all limit pressures on the finest mesh are within the issue's bounds")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(quick="--quick" in sys.argv))
