@@ -30,11 +30,13 @@ rate of the displacements) and H_p = a^T D b per cell, all from the UFL form
 Candidate set. Only planes near yield enter the LCP: of the cells whose
 stress at the start of the increment is within ``margin`` of yield (relative
 to the local strength cos(pi/N) R(m)), the planes within 1 - cos(2 pi / N) of
-the critical one, and the planes that flowed in the previous increment. After
-each solve every plane of every cell is checked on the new stress; if one
-outside the set is violated, it and the planes near yield at the new stress
-join the set and the increment is solved again (warm-started), so no
-increment is accepted with a cell outside its yield surface.
+the critical one (at the current stress, and at the stress a repeat of the
+last increment's change would give), and the planes that flowed in the
+previous increment. After each solve every plane of every cell is checked on
+the new stress; if one outside the set is violated, it and the planes near
+yield at the new stress join the set and the increment is solved again
+(warm-started), so no increment is accepted with a cell outside its yield
+surface.
 """
 
 from __future__ import annotations
@@ -171,6 +173,7 @@ class PlasticCells:
         self.equivalent_plastic_strain = np.zeros(count)
         self.yielded = np.zeros(count, dtype=bool)
         self._flowing = np.zeros(0, dtype=np.int64)
+        self._stress_change = np.zeros((count, 3))  # of the last accepted increment
         self.use_candidates = True
         self.margin = CANDIDATE_MARGIN
         self.tolerance = YIELD_TOLERANCE
@@ -197,6 +200,7 @@ class PlasticCells:
         self.equivalent_plastic_strain[:] = other.equivalent_plastic_strain
         self.yielded[:] = other.yielded
         self._flowing = other._flowing.copy()
+        self._stress_change = other._stress_change.copy()
 
     # -- yield functions ---------------------------------------------------
     def yield_values(self, cell_stress: np.ndarray) -> np.ndarray:
@@ -228,10 +232,17 @@ class PlasticCells:
         return near
 
     def candidates(self) -> np.ndarray:
-        """Return the planes that enter the next increment's LCP (sorted global ids)."""
+        """Return the planes that enter the next increment's LCP (sorted global ids).
+
+        They are the planes near yield at the current stress and at the stress a repeat
+        of the last increment's change would give, and the planes that flowed last.
+        """
         if not self.use_candidates:
             return np.arange(self.total_planes)
+        # near yield now, or after a repeat of the last increment's stress change (the
+        # cells that a monotonic load brings to yield next)
         near = self.near_yield(self.cell_stress)
+        near |= self.near_yield(self.cell_stress + self._stress_change)
         near[self._flowing] = True
         return np.flatnonzero(near)
 
@@ -334,6 +345,7 @@ class PlasticCells:
         now = np.zeros(len(self.cells), dtype=bool)
         now[self.plane_cell[flowing_planes]] = True
         zone = np.where(now, 2, np.where(self.yielded, 1, 0)).astype(np.int8)
+        self._stress_change = stress - self.cell_stress
         self.cell_stress = stress
         self.plastic_strain += increment
         self.equivalent_plastic_strain += np.sqrt(2.0 / 3.0 * deviatoric)
