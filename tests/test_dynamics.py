@@ -1,4 +1,4 @@
-"""Newmark dynamics (issue 5, work in progress): the parts verified so far."""
+"""Newmark dynamics (issue 5): sliding, sticking, energy, step control, the soft-block limit."""
 
 import numpy as np
 import pytest
@@ -175,3 +175,27 @@ def test_energy_conserving_schemes_slide_steadily_without_elastic_coupling(schem
     normal = np.array([r.contacts.force_on(block)[1] for r in run.steps(300)])
     ratio = normal[-100:] / (RHO * WIDTH * HEIGHT * G * np.cos(np.radians(30.0)))
     assert 0.9 <= ratio.min() <= ratio.max() <= 1.1
+
+
+def test_soft_block_rocking_is_converged_in_the_time_step(rock):
+    """The growing normal-force oscillation of the soft block is physical, not numerical.
+
+    E = 1 GPa, nu = 0.25 block sliding on an elastic base (issue 5): with the
+    contact-stabilized scheme, halving the time step gives about the same normal force
+    at the same physical time, and it has grown well beyond the +/-10 % band: a
+    friction-induced vibration of the model (README, Known limits).
+    """
+    weight_normal = RHO * WIDTH * HEIGHT * G * np.cos(np.radians(30.0))
+    at_time = 0.021
+    ratios = []
+    for dt in (5e-4, 2.5e-4):
+        model, static = incline(rock, 30.0, 20.0)
+        run = DynamicAnalysis(
+            model, dt, newmark="contact-stabilized", initial=static, verbose=False
+        )
+        block = model.body_tag("block")
+        rows = [(r.time, r.contacts.force_on(block)[1]) for r in run.steps(duration=at_time + dt)]
+        t, normal = np.array(rows).T
+        ratios.append(float(np.interp(at_time, t, normal)) / weight_normal)
+    assert min(ratios) > 1.2  # grown beyond the band, with both time steps
+    assert abs(ratios[0] - ratios[1]) < 0.15  # the same at the same physical time
