@@ -47,12 +47,14 @@ __all__ = [
     "NONMATCHING_RATIO",
     "Layout",
     "block_on_base",
+    "blocks_on_incline",
     "brick_wall",
     "cylinder_on_block",
     "polygons",
     "rectangles",
     "stack",
     "strip_footing",
+    "voussoir_arch",
 ]
 
 NONMATCHING_RATIO: float = 0.62
@@ -589,6 +591,16 @@ def _build_polygons(
     return Layout(name=model_name, bodies=names, boundaries=boundaries, info=full_info)
 
 
+def _polygon_bodies(specs, mesh_size) -> list[_Body]:
+    """Checked polygonal bodies, edge k named ``"<name>_side<k>"``."""
+    checked = [(body, _check_polygon(body, vertices)) for body, vertices in specs]
+    sizes = _body_sizes(mesh_size, [c[0] for c in checked])
+    return [
+        _Body(body, vertices, [f"{body}_side{k}" for k in range(len(vertices))], size)
+        for (body, vertices), size in zip(checked, sizes, strict=True)
+    ]
+
+
 def _rectangle(name: str, x0: float, y0: float, width: float, height: float, size: float):
     """Return a rectangular :class:`_Body` with sides bottom, right, top, left."""
     vertices = np.array(
@@ -690,17 +702,10 @@ def polygons(
     degree = _check_degree(degree)
     if len(specs) == 0:
         raise ValueError("polygons needs at least one (name, vertices)")
-    checked = []
     for spec in specs:
         if len(spec) != 2:
             raise ValueError(f"each polygon is (name, vertices), got {spec!r}")
-        body = _check_name(spec[0])
-        checked.append((body, _check_polygon(body, spec[1])))
-    sizes = _body_sizes(mesh_size, [c[0] for c in checked])
-    bodies = [
-        _Body(body, vertices, [f"{body}_side{k}" for k in range(len(vertices))], size)
-        for (body, vertices), size in zip(checked, sizes, strict=True)
-    ]
+    bodies = _polygon_bodies([(_check_name(body), vertices) for body, vertices in specs], mesh_size)
     return _build_polygons(
         name, bodies, bool(conforming), degree, verbose, {"n_bodies": len(bodies)}
     )
@@ -941,6 +946,179 @@ def brick_wall(
         "mesh_size": h,
     }
     return _build_polygons(name, bodies, bool(conforming), degree, verbose, info)
+
+
+def voussoir_arch(
+    n_voussoirs: int = 9,
+    inner_radius: float = 2.0,
+    thickness: float = 0.4,
+    mesh_size: float = 0.1,
+    *,
+    span_angle: float = 180.0,
+    segments: int = 2,
+    base_height: float = 0.5,
+    base_overhang: float = 0.5,
+    conforming: bool = True,
+    degree: int = 1,
+    name: str = "voussoir_arch",
+    verbose: bool = False,
+) -> Layout:
+    """Mesh a circular arch of voussoirs with radial joints, springing from a base block.
+
+    The arch is centred at the origin and symmetric about the y axis: its joints are
+    radial, at angles 90 deg +/- span_angle / 2 + k span_angle / n from the x axis.
+    Intrados and extrados are polygons of ``segments`` chords per voussoir (blocks
+    are polygons). For a span of 180 deg the springings lie on y = 0, on the top of
+    the base block ``[-(r + t + overhang), r + t + overhang] x [-base_height, 0]``;
+    for smaller spans the base is not built (``base_height=0`` also leaves it out).
+
+    Args:
+        n_voussoirs: Number of voussoirs, >= 1.
+        inner_radius: Intrados radius r (m).
+        thickness: Radial thickness t of the ring (m).
+        mesh_size: Element size (m): one for all, or a mapping name -> size.
+        span_angle: Angle the arch subtends, degrees in (0, 180].
+        segments: Chords per voussoir along the intrados and extrados, >= 1.
+        base_height: Height of the base block (m); 0 builds none.
+        base_overhang: How far the base extends beyond the extrados at the springings.
+        conforming: Coincident interface nodes (True) or non-matching ones.
+        degree: Mesh order, 1 or 2.
+        name: Name of the gmsh model.
+        verbose: Let gmsh print to the terminal.
+
+    Returns:
+        The :class:`Layout` with bodies ``"base"`` (if built) and ``"voussoir0"`` ...
+        (from the right springing), curves ``"<body>_side<k>"`` as :func:`polygons`;
+        ``info`` has ``"n_voussoirs"``, ``"inner_radius"``, ``"thickness"``,
+        ``"span_angle"``, ``"joint_angles"`` (degrees).
+
+    Raises:
+        ValueError: For a non-positive size or count, or a span outside (0, 180].
+    """
+    n = _check_count("n_voussoirs", n_voussoirs)
+    k = _check_count("segments", segments)
+    r = positive_number("inner_radius", inner_radius)
+    t = positive_number("thickness", thickness)
+    span = positive_number("span_angle", span_angle)
+    if span > 180.0:
+        raise ValueError(f"span_angle must be in (0, 180] degrees, got {span_angle!r}")
+    height = finite_number("base_height", base_height)
+    overhang = positive_number("base_overhang", base_overhang)
+    if height < 0.0:
+        raise ValueError(f"base_height must be >= 0, got {base_height!r}")
+    start = math.radians(90.0 - span / 2.0)
+    joints = start + math.radians(span) * np.arange(n + 1) / n
+    specs = []
+    if height > 0.0 and span == 180.0:
+        reach = r + t + overhang
+        specs.append(("base", [(-reach, -height), (reach, -height), (reach, 0.0), (-reach, 0.0)]))
+    for i in range(n):
+        angles = joints[i] + (joints[i + 1] - joints[i]) * np.arange(k + 1) / k
+        outer = [((r + t) * math.cos(a), (r + t) * math.sin(a)) for a in angles]
+        inner = [(r * math.cos(a), r * math.sin(a)) for a in angles[::-1]]
+        vertices = np.array(outer + inner)
+        vertices[np.abs(vertices) < 1e-14 * (r + t)] = 0.0  # springings exactly on y = 0
+        specs.append((f"voussoir{i}", vertices))
+    bodies = _polygon_bodies(specs, mesh_size)
+    info = {
+        "n_voussoirs": n,
+        "inner_radius": r,
+        "thickness": t,
+        "span_angle": span,
+        "joint_angles": np.degrees(joints).tolist(),
+    }
+    return _build_polygons(name, bodies, bool(conforming), _check_degree(degree), verbose, info)
+
+
+def blocks_on_incline(
+    slope: float = 30.0,
+    n_blocks: int = 1,
+    block_width: float = 1.0,
+    block_height: float = 0.5,
+    mesh_size: float = 0.1,
+    *,
+    spacing: float = 0.5,
+    base_length: float | None = None,
+    base_thickness: float = 0.5,
+    conforming: bool = True,
+    degree: int = 1,
+    name: str = "blocks_on_incline",
+    verbose: bool = False,
+) -> Layout:
+    """Mesh a row of rectangular blocks resting on an inclined base.
+
+    The base is the slab below the line from the origin up the slope, its bottom
+    horizontal at y = -base_thickness. Block k rests on the slope with its lower
+    corner at distance ``margin + k (block_width + spacing)`` along it, its sides
+    along and normal to the slope (``spacing=0`` puts the blocks side by side).
+
+    Args:
+        slope: Slope angle in degrees, in [0, 90).
+        n_blocks: Number of blocks, >= 1.
+        block_width: Block size along the slope b (m).
+        block_height: Block size normal to the slope h (m).
+        mesh_size: Element size (m): one for all, or a mapping name -> size.
+        spacing: Gap between neighbouring blocks along the slope (m), >= 0.
+        base_length: Length of the slope surface (m); default leaves one block width
+            free below and above the row.
+        base_thickness: Thickness of the base below the origin (m).
+        conforming: Coincident interface nodes (True) or non-matching ones.
+        degree: Mesh order, 1 or 2.
+        name: Name of the gmsh model.
+        verbose: Let gmsh print to the terminal.
+
+    Returns:
+        The :class:`Layout` with bodies ``"base"``, ``"block0"`` ... (up the slope),
+        curves ``"<body>_side<k>"`` as :func:`polygons` (a block's ``side0`` rests on the
+        slope); ``info`` has ``"slope"``, ``"n_blocks"``, ``"block_width"``,
+        ``"block_height"``, ``"positions"`` (distance of each block along the slope).
+
+    Raises:
+        ValueError: For a slope outside [0, 90), a non-positive size or count, or a
+            base too short for the row.
+    """
+    angle = finite_number("slope", slope)
+    if not 0.0 <= angle < 90.0:
+        raise ValueError(f"slope must be in [0, 90) degrees, got {slope!r}")
+    n = _check_count("n_blocks", n_blocks)
+    b = positive_number("block_width", block_width)
+    h = positive_number("block_height", block_height)
+    gap = finite_number("spacing", spacing)
+    if gap < 0.0:
+        raise ValueError(f"spacing must be >= 0, got {spacing!r}")
+    thickness = positive_number("base_thickness", base_thickness)
+    row = n * b + (n - 1) * gap
+    length = row + 2.0 * b if base_length is None else positive_number("base_length", base_length)
+    if length < row:
+        raise ValueError(f"base_length ({length}) is shorter than the row of blocks ({row})")
+    margin = 0.5 * (length - row)
+    c, s = math.cos(math.radians(angle)), math.sin(math.radians(angle))
+    along, normal = np.array([c, s]), np.array([-s, c])
+    top = length * along
+    specs = [("base", [(0.0, -thickness), (top[0], -thickness), tuple(top), (0.0, 0.0)])]
+    positions = [margin + i * (b + gap) for i in range(n)]
+    for i, position in enumerate(positions):
+        corner = position * along
+        specs.append(
+            (
+                f"block{i}",
+                [
+                    tuple(corner),
+                    tuple(corner + b * along),
+                    tuple(corner + b * along + h * normal),
+                    tuple(corner + h * normal),
+                ],
+            )
+        )
+    bodies = _polygon_bodies(specs, mesh_size)
+    info = {
+        "slope": angle,
+        "n_blocks": n,
+        "block_width": b,
+        "block_height": h,
+        "positions": positions,
+    }
+    return _build_polygons(name, bodies, bool(conforming), _check_degree(degree), verbose, info)
 
 
 def cylinder_on_block(

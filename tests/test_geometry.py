@@ -482,6 +482,51 @@ def test_strip_footing_is_crossed_diagonal(symmetric, block):
     assert lengths[near].mean() < 0.5 * lengths[~near].mean()
 
 
+@pytest.mark.parametrize("conforming", [True, False])
+def test_voussoir_arch(conforming):
+    layout = geometry.voussoir_arch(
+        n_voussoirs=5, inner_radius=2.0, thickness=0.4, mesh_size=0.2, conforming=conforming
+    )
+    assert layout.bodies == ["base"] + [f"voussoir{i}" for i in range(5)]
+    # radial joints of the ring's thickness, and the two springings on the base
+    interfaces = layout.info["interfaces"]
+    assert len(interfaces) == 6
+    assert all(length == pytest.approx(0.4) for _, _, length in interfaces)
+    assert {frozenset((a, b)) for a, b, _ in interfaces} >= {
+        frozenset(("base", "voussoir0")),
+        frozenset(("base", "voussoir4")),
+    }
+    np.testing.assert_allclose(layout.info["joint_angles"], np.linspace(0.0, 180.0, 6))
+    # each voussoir: the annular sector with its arcs replaced by 2 chords each
+    half = math.pi / 5 / 4  # half the angle of one chord
+    chords = 4 * 0.5 * (2.4**2 - 2.0**2) * math.sin(half) * math.cos(half)
+    areas = {"base": 2 * 2.9 * 0.5} | {f"voussoir{i}": chords for i in range(5)}
+    data = to_mesh(layout)
+    check_layout(layout, data, areas, rel_area=1e-9)
+    # neighbouring voussoirs share the corners of their joint
+    angles = np.radians(layout.info["joint_angles"])
+    corners = [(r * np.cos(a), r * np.sin(a)) for a in angles for r in (2.0, 2.4)]
+    check_interfaces(layout, data, conforming, shared_corners=corners)
+
+
+def test_blocks_on_incline():
+    layout = geometry.blocks_on_incline(30.0, 3, 1.0, 0.5, 0.2, spacing=0.2)
+    assert layout.bodies == ["base", "block0", "block1", "block2"]
+    assert layout.info["positions"] == pytest.approx([1.0, 2.2, 3.4])
+    assert [i[2] for i in layout.info["interfaces"]] == pytest.approx([1.0, 1.0, 1.0])
+    data = to_mesh(layout)
+    length = 3 * 1.0 + 2 * 0.2 + 2.0
+    base = 0.5 * length**2 * math.sin(math.radians(60)) * math.sin(math.radians(30))
+    base += length * math.cos(math.radians(30)) * 0.5
+    check_layout(layout, data, {"base": base} | {f"block{i}": 0.5 for i in range(3)}, rel_area=1e-9)
+    # a block's side0 rests on the slope
+    x = data.mesh.geometry.x
+    facets = data.facet_tags.find(data.physical_groups["block1_side0"].tag)
+    data.mesh.topology.create_connectivity(1, 0)
+    nodes = np.unique(data.mesh.topology.connectivity(1, 0).array.reshape(-1, 2)[facets])
+    np.testing.assert_allclose(x[nodes, 1], x[nodes, 0] * math.tan(math.radians(30)), atol=1e-12)
+
+
 def test_write_and_read_back(tmp_path):
     layout = geometry.stack(2, 1.0, 0.5, 0.25)
     path = layout.write(tmp_path / "sub" / "stack.msh")
@@ -522,6 +567,12 @@ def test_write_and_read_back(tmp_path):
         (lambda: geometry.strip_footing(half_width=2.0, width=1.0), "must exceed"),
         (lambda: geometry.strip_footing(footing_mesh_size=2.0, mesh_size=1.0), "<= mesh_size"),
         (lambda: geometry.strip_footing(footing_height=0.0), "footing_height"),
+        (lambda: geometry.voussoir_arch(n_voussoirs=0), "n_voussoirs"),
+        (lambda: geometry.voussoir_arch(span_angle=200.0), "span_angle"),
+        (lambda: geometry.voussoir_arch(thickness=-0.1), "thickness"),
+        (lambda: geometry.blocks_on_incline(slope=90.0), "slope"),
+        (lambda: geometry.blocks_on_incline(spacing=-1.0), "spacing"),
+        (lambda: geometry.blocks_on_incline(n_blocks=3, base_length=1.0), "shorter"),
     ],
 )
 def test_bad_arguments(call, fragment):

@@ -134,3 +134,20 @@ def test_brittle_joint_under_load_control_fails_progressively(block_on_base):
     assert friction_strength() < run.limit.last_accepted * strength < strength
     debonded = [r for r in results if 0 < r.contacts.states()["slip"] < count]
     assert debonded, "no progressive debonding was seen"
+
+
+def test_voussoir_arch_stands_on_its_base():
+    """An arch of elastic voussoirs with frictional radial joints carries its weight."""
+    layout = dda.geometry.voussoir_arch(n_voussoirs=7, mesh_size=0.15)
+    model = layout.to_model()
+    rock = dda.Elastic(E=1e9, nu=0.2, density=2500.0)
+    for body in layout.bodies:
+        model.body(body, rock, fixed="base_side0" if body == "base" else None)
+    for a, b, _ in layout.info["interfaces"]:
+        model.joint(a, b, dda.Joint(friction_angle=35.0))
+    model.gravity((0.0, -9.81))
+    result = dda.StaticAnalysis(model, verbose=False).run([1.0])[-1]
+    weight = 2500.0 * 9.81 * sum(layout.info["areas"][f"voussoir{i}"] for i in range(7))
+    force = result.contacts.force_on(model.body_tag("base"))
+    assert force[1] == pytest.approx(-weight, rel=1e-8)
+    assert abs(force[0]) <= 1e-8 * weight
