@@ -189,10 +189,11 @@ class CondensedSystem:
 
     def lcp_vector(self, free_gap: np.ndarray, free_margin: np.ndarray | None = None) -> np.ndarray:
         """Return q of eq. (18) for the free gap b = g0 + G (A^{-1} F) and margins m."""
-        contact = self.elements.K_fc + self.elements.M_c @ (self.K_R @ free_gap)
+        K_R_b = self.K_R @ free_gap
+        contact = self.elements.K_fc + self.elements.M_c @ K_R_b
         if self.plastic is None:
             return contact
-        W_inverse_b = self.K_R @ free_gap
+        W_inverse_b = K_R_b.copy()  # W^-1 b = J K_R b
         W_inverse_b[1::2] *= -1.0
         plastic = free_margin + self.yield_influence @ W_inverse_b
         return np.concatenate([contact, plastic])

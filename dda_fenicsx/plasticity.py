@@ -179,7 +179,7 @@ class PlasticCells:
         self.tolerance = YIELD_TOLERANCE
         strength = np.array([b.material.cohesion for b in bodies])
         self._floor = 1e-6 * max(float(strength.max()), 1.0)
-        # f_k - f_critical of the neighbouring plane, 1 - cos(2 pi / N) (relative), with room
+        # f_k - f_critical of the neighbouring plane at a face centre, relative: 1 - cos(2 pi/N)
         planes_of = np.repeat(np.array(counts), counts)
         self._plane_spread = 1.0 - np.cos(2.0 * np.pi / planes_of)
 
@@ -211,7 +211,7 @@ class PlasticCells:
         """Per plane the local strength cos(pi/N) R(m), the scale of tolerance and margin.
 
         R(m) = c cos(phi) - m sin(phi), m the cell's mean in-plane stress; a small floor
-        (1e-6 of the largest cohesion, or 1 Pa) keeps it positive at the apex.
+        (1e-6 of the largest cohesion, at least 1e-6 Pa) keeps it positive at the apex.
         """
         mean = 0.5 * (cell_stress[:, 0] + cell_stress[:, 1])[self.plane_cell]
         strength = self.r - (self.a[:, 0] + self.a[:, 1]) * mean
@@ -291,15 +291,16 @@ class PlasticCells:
         np.add.at(increment, self.plane_cell[planes], self.b[planes] * multipliers[:, None])
         return increment
 
+    def plastic_stress(self, planes: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
+        """Return D Delta eps^p_e per cell, (n, 3): the stress the plastic flow relaxes."""
+        return np.einsum("eij,ej->ei", self.D, self.plastic_strain_increment(planes, multipliers))
+
     def stress_after(
         self, displacement_increment: np.ndarray, planes: np.ndarray, multipliers: np.ndarray
     ) -> np.ndarray:
         """Return the cell-average stress sigma_t + D (E_e Delta U - Delta eps^p_e), (n, 3)."""
         elastic = (self.P @ displacement_increment).reshape(-1, 3) / self.area[:, None]
-        plastic = np.einsum(
-            "eij,ej->ei", self.D, self.plastic_strain_increment(planes, multipliers)
-        )
-        return self.cell_stress + elastic - plastic
+        return self.cell_stress + elastic - self.plastic_stress(planes, multipliers)
 
     def violations(
         self, displacement_increment: np.ndarray, planes: np.ndarray, multipliers: np.ndarray
@@ -373,9 +374,7 @@ class PlasticCells:
         self, stress: fem.Function, planes: np.ndarray, multipliers: np.ndarray
     ) -> None:
         """Subtract D Delta eps^p_e from the stress field in every plastic cell."""
-        plastic = np.einsum(
-            "eij,ej->ei", self.D, self.plastic_strain_increment(planes, multipliers)
-        )
+        plastic = self.plastic_stress(planes, multipliers)
         tensor = np.column_stack([plastic[:, 0], plastic[:, 2], plastic[:, 2], plastic[:, 1]])
         space = stress.function_space
         dofs = space.dofmap.list[self.cells]  # (n, dofs per cell)
