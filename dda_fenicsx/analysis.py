@@ -547,8 +547,9 @@ class IncrementalAnalysis:
         self.stress.x.array[:] += self._stress_increment.x.array
         if self.plastic is not None:
             self.plastic.correct_stress(self.stress, planes, multipliers)
-            plastic_results = self.plastic.accept(increment, planes, multipliers)
-            plastic_results.lcp_solves = self._lcp_solves
+            plastic_results = self.plastic.accept(
+                increment, planes, multipliers, lcp_solves=self._lcp_solves
+            )
         # geometry update (vertex dofs) and total displacement
         if self.update_geometry:
             x = self.model.mesh.geometry.x
@@ -649,20 +650,23 @@ class StaticAnalysis(IncrementalAnalysis):
         self.limit: LimitReached | None = None
         u, v = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
         floating = {body.name for body in self._floating_bodies()}
-        self._pseudo_mass: dict[bool, fem.Form | None] = {}
+        terms = {}
+        for body in model.bodies.values():
+            dx = model.measure(body.tag)
+            area = fem.assemble_scalar(fem.form(1.0 * dx))
+            terms[body.name] = (PSEUDO_INERTIA * body.material.E / area) * ufl.inner(u, v) * dx
+
+        def pseudo_mass_form(names: list[str]) -> fem.Form | None:
+            forms = [terms[name] for name in names]
+            return fem.form(sum(forms[1:], forms[0])) if forms else None
+
+        # bodies anchored by their supports need none: their increments converge at once;
+        # every body gets it only in the retry of a plastic increment past a collapse load
+        self._pseudo_mass: dict[bool, fem.Form | None] = {
+            False: pseudo_mass_form([name for name in terms if name in floating]),
+            True: pseudo_mass_form(list(terms)) if self.plastic is not None else None,
+        }
         """Pseudo-mass forms: of the floating bodies (False), of every body (True)."""
-        for every_body in (False, True):
-            pseudo_mass = 0
-            for body in model.bodies.values():
-                if every_body or body.name in floating:
-                    dx = model.measure(body.tag)
-                    area = fem.assemble_scalar(fem.form(1.0 * dx))
-                    c = PSEUDO_INERTIA * body.material.E / area
-                    pseudo_mass += c * ufl.inner(u, v) * dx
-            # bodies anchored by their supports need none: their increments converge at once
-            self._pseudo_mass[every_body] = (
-                fem.form(pseudo_mass) if isinstance(pseudo_mass, ufl.Form) else None
-            )
         self._all_floating = len(floating) == len(model.bodies)
 
     def steps(

@@ -325,9 +325,19 @@ class PlasticCells:
         return self.P.T @ plastic.ravel()
 
     def accept(
-        self, displacement_increment: np.ndarray, planes: np.ndarray, multipliers: np.ndarray
+        self,
+        displacement_increment: np.ndarray,
+        planes: np.ndarray,
+        multipliers: np.ndarray,
+        lcp_solves: int = 1,
     ) -> PlasticResults:
         """Update the plastic state with an accepted increment and return its results.
+
+        Args:
+            displacement_increment: Delta U of the increment (all dofs).
+            planes: The candidate planes of the increment's last LCP.
+            multipliers: Their plastic multipliers.
+            lcp_solves: LCP solves the increment took (recorded in the results).
 
         Returns:
             The :class:`PlasticResults` of the increment.
@@ -368,6 +378,7 @@ class PlasticCells:
             yield_value=largest,
             candidate_planes=int(planes.size),
             total_planes=self.total_planes,
+            lcp_solves=int(lcp_solves),
         )
 
     def correct_stress(
