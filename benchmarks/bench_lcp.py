@@ -46,10 +46,20 @@ Fortran array (back to back, best of 20). Comparators, each run once:
 
 Then a warm-start table (q changed by 5 %) and the textbook cases for both Lemke codes.
 
+``--sparse`` prints instead the table of the sparse path (revised Lemke method) on
+rigid-block brick walls (``--walls``, rows x columns; the generator is the test suite's
+``brick_wall_lcp``: running bond on a fixed base, all blocks touching, gravity down,
+mu = 0.6, Stewart-Trinkle LCP with 4 unknowns per contact pair): n, nnz, cold pivots and
+time, then warm starts from the cold basis after a 1 % change of q, once uniform (2 %
+more weight) and once non-uniform (1 % noise on the nonzero free gaps, capped at
+``--noisy-max-pivots``: on the 410-block wall that path exceeds 15,000 pivots), and the
+error.
+
 Usage::
 
     python benchmarks/bench_lcp.py [--sizes 100 500 1000 2000] [--repeat 3]
         [--families psd contact nonsym] [--lemkelcp-max-n 2000] [--qp-max-n 2000]
+    python benchmarks/bench_lcp.py --sparse [--walls 3x4 10x10 20x20]
 
 Needs numpy and scipy; the comparators need ``pip install lemkelcp quadprog`` and are
 reported as "not installed" without them.
@@ -274,6 +284,57 @@ def run_quadprog(M: np.ndarray, q: np.ndarray) -> str:
 # ---------------------------------------------------------------------------------------
 
 
+def brick_wall_lcp(n_rows: int, n_columns: int):
+    """The test suite's rigid-block wall LCP (tests/test_lcp.py), as (M, q, base, weight)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "tests" / "test_lcp.py"
+    spec = importlib.util.spec_from_file_location("test_lcp", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.brick_wall_lcp(n_rows, n_columns)
+
+
+def sparse_table(walls: list[str], noisy_cap: int) -> int:
+    """Markdown table of the sparse path on brick walls (see the module docstring)."""
+    print(
+        "| wall | blocks | n | nnz(M) | cold pivots | cold [s] | error | weight check "
+        "| warm 1.02 q: pivots / [s] | warm 1 % noise: pivots / [s] (start) | cold on it |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for spec in walls:
+        rows, columns = (int(x) for x in spec.split("x"))
+        M, q, base, weight = brick_wall_lcp(rows, columns)
+        blocks = rows * columns + rows // 2
+        settle()
+        start = time.perf_counter()
+        cold = lemke(M, q)
+        cold_time = time.perf_counter() - start
+        check = cold.z[0::4][base].sum() / weight - 1.0
+        settle()
+        start = time.perf_counter()
+        heavier = lemke(M, 1.02 * q, basis=cold.basis)
+        heavier_time = time.perf_counter() - start
+        q_noisy = q.copy()
+        nonzero = q != 0
+        rng = np.random.default_rng(1)
+        q_noisy[nonzero] *= 1.0 + 0.01 * rng.uniform(-1.0, 1.0, nonzero.sum())
+        settle()
+        start = time.perf_counter()
+        noisy = lemke(M, q_noisy, basis=cold.basis, max_pivots=noisy_cap)
+        noisy_time = time.perf_counter() - start
+        noisy_cold = lemke(M, q_noisy, max_pivots=noisy_cap)
+        status = "" if cold.status is LCPStatus.SOLVED else f" {cold.status.name}"
+        print(
+            f"| {spec} | {blocks} | {q.size} | {M.nnz} | {cold.pivots}{status} | {cold_time:.2f} "
+            f"| {cold.error:.1e} | {check:.1e} | {heavier.pivots} / {heavier_time:.2f} "
+            f"| {noisy.pivots} / {noisy_time:.2f} ({noisy.start}, {noisy.status.name}) "
+            f"| {noisy_cold.pivots} {noisy_cold.status.name} |",
+            flush=True,
+        )
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[100, 500, 1000, 2000])
@@ -281,7 +342,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--families", nargs="+", default=list(FAMILIES), choices=FAMILIES)
     parser.add_argument("--lemkelcp-max-n", type=int, default=2000)
     parser.add_argument("--qp-max-n", type=int, default=2000)
+    parser.add_argument("--sparse", action="store_true", help="the sparse path on walls")
+    parser.add_argument("--walls", nargs="+", default=["3x4", "10x10", "20x20"])
+    parser.add_argument(
+        "--noisy-max-pivots", type=int, default=20_000, help="pivot cap of the 1 %% noise runs"
+    )
     args = parser.parse_args(argv)
+    if args.sparse:
+        return sparse_table(args.walls, args.noisy_max_pivots)
 
     print(f"numpy {np.__version__}; Lemke: dda_fenicsx.lcp; timings are best of {args.repeat}")
     dger_seconds = {n: dger_time(n) for n in args.sizes}  # before anything else runs

@@ -47,6 +47,36 @@ Implementation, in the order of METHOD.md §7:
   that basis with the covering vector ``B e`` (so the artificial column is all ones in
   the basis frame); if that path does not end in a solution, a cold start follows.
 
+Sparse path (a ``scipy.sparse`` M, any format): no dense n x n array is formed.
+
+* **When.** ``n < SPARSE_CROSSOVER`` (500, measured: below it the dense tableau is as
+  fast) densifies M and takes the dense path above; larger sparse M takes the *revised*
+  Lemke method. A dense ``np.ndarray`` M always takes the dense path.
+* **Same scaled problem and rules.** The Ruiz scaling (on ``|M|`` in sparse form, with
+  ``M~`` stored in CSC), the pivot and tie tolerances, the z0 rules, the lexicographic
+  rule, drift checks, polishing, repair and warm start are shared with the dense path;
+  only the representation of the basis differs (:class:`_RevisedTableau`).
+* **Basis.** ``B`` (columns of ``[I, -M~, -d~]``) is factorized with ``splu`` through
+  its block of basic z (and z0) columns on the rows of nonbasic w, as in the dense
+  ``_BasisFactor``. Between factorizations the pivots are kept as eta vectors in product
+  form; all of them together are applied as one k x n product and one k x k triangular
+  solve. Refactorization every ``_SPARSE_REFACTOR_EVERY`` (32, measured: the eta product
+  grows with k and 32 was fastest on the wall LCPs) pivots and when the basic solution
+  drifts from the data.
+* **Per pivot** one FTRAN of the entering column, the ratio test, and only for rows tied
+  in it a BTRAN of those rows of ``B^-1`` in one multi-RHS solve; tied basic w whose
+  row of ``B^-1`` is a unit row are decided without a solve.
+* **Degenerate starts.** When at least 10 % of the start basis's values are 0 (touching
+  contacts: in a rigid-block wall 99 % of q is 0), ties happen at almost every pivot
+  and the lexicographic rule is slow (measured on a 105-block wall, n = 2280: 78 % of
+  the pivots tie, 33 rows on average, 1262 pivots in 3.4 s; a 410-block wall did not
+  finish in minutes). The path of ``q~ + eps B_0 u`` is then followed instead (u a fixed
+  pseudo-random vector in [0.5, 1], ``eps = 1e-7 max(1, |B_0^-1 q~|)``, the numerical
+  form of the lexicographic perturbation): no ties, and 249 pivots in 0.1 s on the same
+  wall. The final basis is polished and verified with the *original* q (and repaired by
+  pivoting from it if it misses the tolerance), so the perturbation never reaches the
+  result.
+
 All matrix products go through scipy's BLAS, never numpy's: the two wheels bundle
 separate OpenBLAS builds whose thread pools would otherwise compete for the cores.
 """
@@ -59,6 +89,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
 from scipy.linalg import blas, lapack
 
 __all__ = [
@@ -67,6 +99,7 @@ __all__ = [
     "LCPError",
     "LCPResult",
     "LCPStatus",
+    "SPARSE_CROSSOVER",
     "default_max_pivots",
     "lemke",
     "read_siconos",
@@ -85,6 +118,14 @@ _DRIFT_TOL = 1e-10  # relative residual of the tableau against A that triggers a
 _CHECK_EVERY = 32  # pivots between two residual checks (each reads M~ once)
 _RUIZ_SWEEPS = 8  # at most this many equilibration sweeps
 _WARM_PIVOTS_PER_N = 1.0  # pivoting from a warm basis stops after max(50, this * n)
+SPARSE_CROSSOVER = 500
+"""Sparse ``M`` with fewer rows than this is densified and solved by the dense path."""
+_SPARSE_REFACTOR_EVERY = 32  # revised method: pivots (eta factors) between two sparse LUs
+_SPLU_ORDERING = "COLAMD"  # column ordering of scipy's splu for the basis factors
+_PERTURBATION = 1e-7  # revised method: relative shift of a degenerate start (0: never)
+_PERTURBATION_SEED = 20_240_613  # of the fixed pseudo-random direction u of the shift
+_DEGENERATE_FRACTION = 0.1  # a start is degenerate when this fraction of n basic values
+_DEGENERATE_MIN = 32  # ... and at least this many, are zero
 
 
 class LCPStatus(enum.Enum):
@@ -273,23 +314,48 @@ def _abs_matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out
 
 
-@dataclass
+def _ruiz_scaling(n: int, abs_maxima) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ruiz equilibration: ``R, C <- R, C / sqrt(max |row|, max |col|)`` of ``|R M C|``.
+
+    Args:
+        n: Size of M.
+        abs_maxima: ``abs_maxima(row, col, sweep)`` returns ``(rmax, cmax, row_sums)``:
+            the row maxima of ``|M| C`` (``|M|`` itself at sweep 0), the column maxima of
+            ``R |M|`` (``|M|`` at sweep 0) and the row sums of ``|M| C``.
+
+    Returns:
+        ``(row, col, row_sums)``: the diagonals of R and C, rounded to powers of two so
+        that ``R M C`` is exact, and the row sums of ``|M| C`` for the final C.
+    """
+    row = np.ones(n)
+    col = np.ones(n)
+    for sweep in range(_RUIZ_SWEEPS + 1):
+        rmax, cmax, row_sums = abs_maxima(row, col, sweep)
+        rmax *= row
+        cmax *= col
+        rfix = _power_of_two(np.sqrt(np.where(rmax > 0, rmax, 1.0)))
+        cfix = _power_of_two(np.sqrt(np.where(cmax > 0, cmax, 1.0)))
+        if sweep == _RUIZ_SWEEPS or (np.all(rfix == 1.0) and np.all(cfix == 1.0)):
+            break
+        row /= rfix
+        col /= cfix
+    return row, col, row_sums
+
+
 class _ScaledLCP:
     """An LCP and its equilibrated form ``M~ = R M C``, ``q~ = R q / alpha``.
 
     ``M~`` is never stored: products and columns are formed from M and the scalings.
     Variables are coded ``0..n-1`` for ``w_j``, ``n..2n-1`` for ``z_j``, ``2n`` for ``z0``.
-    """
 
-    M: np.ndarray  # original data (not modified)
-    q: np.ndarray
-    qs: np.ndarray  # scaled q~, max |entry| in [0.7, 1.4] unless q = 0
-    ds: np.ndarray  # scaled cold covering vector R d / beta
-    row_scale: np.ndarray  # R
-    col_scale: np.ndarray  # C
-    q_scale: float  # alpha
-    d_scale: float  # beta
-    Ms_norm_inf: float  # max row sum of |M~|
+    Attributes:
+        M, q: The original data (not modified).
+        qs: Scaled ``q~``, max |entry| in [0.7, 1.4] unless q = 0.
+        ds: Scaled cold covering vector ``R d / beta``.
+        row_scale, col_scale: The diagonals of R and C.
+        q_scale, d_scale: alpha and beta.
+        Ms_norm_inf: Max row sum of ``|M~|``.
+    """
 
     @property
     def n(self) -> int:
@@ -297,46 +363,67 @@ class _ScaledLCP:
 
     @classmethod
     def build(cls, M: np.ndarray, q: np.ndarray, d: np.ndarray) -> _ScaledLCP:
-        """Equilibrate M by Ruiz's method: ``R, C <- R, C / sqrt(max |row|, max |col|)``.
+        """Equilibrate a dense M (see :func:`_ruiz_scaling`) and scale q and d."""
 
-        The factors are rounded to powers of two, so ``R M C`` is exact.
-        """
-        n = q.size
-        row = np.ones(n)
-        col = np.ones(n)
-        for sweep in range(_RUIZ_SWEEPS + 1):
-            rmax = np.zeros(n)
-            cmax = np.zeros(n)
-            row_sums = np.zeros(n)  # of |M C|, for the final norm
+        def abs_maxima(row: np.ndarray, col: np.ndarray, sweep: int) -> tuple:
+            rmax = np.zeros(q.size)
+            cmax = np.zeros(q.size)
+            row_sums = np.zeros(q.size)  # of |M C|, for the final norm
             for cols, block in _abs_column_blocks(M):
                 by_col = block if sweep == 0 else block * col[cols]
                 np.maximum(rmax, by_col.max(axis=1, initial=0.0), out=rmax)
                 row_sums += by_col.sum(axis=1)
                 by_row = block if sweep == 0 else block * row[:, None]
                 cmax[cols] = by_row.max(axis=0, initial=0.0)
-            rmax *= row
-            cmax *= col
-            rfix = _power_of_two(np.sqrt(np.where(rmax > 0, rmax, 1.0)))
-            cfix = _power_of_two(np.sqrt(np.where(cmax > 0, cmax, 1.0)))
-            if sweep == _RUIZ_SWEEPS or (np.all(rfix == 1.0) and np.all(cfix == 1.0)):
-                break
-            row /= rfix
-            col /= cfix
+            return rmax, cmax, row_sums
+
+        return cls(M, q, d, *_ruiz_scaling(q.size, abs_maxima))
+
+    def __init__(
+        self,
+        M: np.ndarray,
+        q: np.ndarray,
+        d: np.ndarray,
+        row: np.ndarray,
+        col: np.ndarray,
+        row_sums: np.ndarray,
+    ) -> None:
+        """Scale q and d for the equilibration ``R = diag(row)``, ``C = diag(col)``."""
         qmax = float(np.abs(row * q).max(initial=0.0))
         q_scale = float(_power_of_two(np.array(qmax))) if qmax > 0 else 1.0
         rd = row * d
         d_scale = float(_power_of_two(np.array(rd.max())))
-        return cls(
-            M=M,
-            q=q,
-            qs=row * q / q_scale,
-            ds=rd / d_scale,
-            row_scale=row,
-            col_scale=col,
-            q_scale=q_scale,
-            d_scale=d_scale,
-            Ms_norm_inf=float((row * row_sums).max(initial=0.0)),
-        )
+        self.M = M
+        self.q = q
+        self.qs = row * q / q_scale
+        self.ds = rd / d_scale
+        self.row_scale = row
+        self.col_scale = col
+        self.q_scale = q_scale
+        self.d_scale = d_scale
+        self.Ms_norm_inf = float((row * row_sums).max(initial=0.0))
+
+    @property
+    def tableau_class(self) -> type:
+        """The class that follows Lemke's path on this problem (condensed tableau)."""
+        return _Tableau
+
+    def factor(self, basic: np.ndarray, cover: np.ndarray) -> _BasisFactor:
+        """LU factors of the basis with variable codes ``basic`` (column of z0: -cover)."""
+        return _BasisFactor(self, basic, cover)
+
+    def original_matvec(self, z: np.ndarray) -> np.ndarray:
+        """``M z`` with the original M."""
+        return _matmul(self.M, z)
+
+    def abs_terms_norm(self, z: np.ndarray) -> float:
+        """``|| |M| z ||_2`` for ``z >= 0`` (only the columns where z > 0 are read)."""
+        nz = np.flatnonzero(z)
+        return float(np.linalg.norm(_abs_matvec(np.take(self.M, nz, axis=1), z[nz])))
+
+    def scaled_column(self, j: int) -> np.ndarray:
+        """Column j of ``M~`` as a dense vector."""
+        return self.row_scale * self.M[:, j] * self.col_scale[j]
 
     @property
     def unscaled(self) -> bool:
@@ -485,7 +572,182 @@ class _BasisFactor:
 # ---------------------------------------------------------------------------------------
 
 
-class _Tableau:
+class _PathRules:
+    """The pivoting rules of Lemke's method, shared by the two representations of a basis.
+
+    A subclass (:class:`_Tableau`, dense; :class:`_RevisedTableau`, sparse) holds the
+    basis: ``basic`` (variable code of each basis row), ``row_of`` (row of each code,
+    -1 if nonbasic), ``rhs`` (the basic solution ``B^-1 q~``), ``cover`` (the z0 column
+    is ``-cover``), ``z0_start``, ``rhs_scale`` and the refactorization counters, and
+    provides :meth:`column` (the dictionary column ``-B^-1 A_s`` of a nonbasic
+    variable), :meth:`binv_rows`, :meth:`exchange` (a pivot) and :meth:`refactor`.
+    """
+
+    prob: _ScaledLCP
+    n: int
+    basic: np.ndarray
+    row_of: np.ndarray
+    rhs: np.ndarray
+    cover: np.ndarray
+    z0_start: float
+    rhs_scale: float
+    since_refactor: int
+    since_check: int
+
+    @property
+    def refactor_period(self) -> int:
+        """Pivots between two refactorizations from the data."""
+        raise NotImplementedError
+
+    def column(self, entering: int) -> np.ndarray:
+        """Dictionary column ``-B^-1 A_s`` of the nonbasic variable ``entering``."""
+        raise NotImplementedError
+
+    def binv_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Rows ``rows`` of ``B^-1`` (one per row of the result)."""
+        raise NotImplementedError
+
+    def exchange(self, row: int, entering: int) -> None:
+        """Pivot: ``entering`` replaces the basic variable of ``row``."""
+        raise NotImplementedError
+
+    def refactor(self) -> None:
+        """Recompute the basis representation and ``rhs`` from the data."""
+        raise NotImplementedError
+
+    def path_q(self) -> np.ndarray:
+        """The right-hand side ``q~`` whose path is followed (``A x = q~``)."""
+        return self.prob.qs
+
+    def values(self, column: np.ndarray) -> np.ndarray:
+        """Scatter a basis-row vector (e.g. ``rhs``) to all 2n + 1 variable codes."""
+        x = np.zeros(2 * self.n + 1)
+        x[self.basic] = column
+        return x
+
+    def drift(self, entering: int) -> float:
+        """Relative residuals of ``rhs`` and of the entering column against ``A``.
+
+        Checks ``A x = q~`` for the basic solution and ``B a = A_s`` for the entering
+        column ``a = -T[:, s]``, with one ``M~ @ (n x 2)`` product.
+        """
+        prob, n = self.prob, self.n
+        if not np.isfinite(self.rhs).all():
+            return np.inf
+        x = self.values(self.rhs)
+        a = self.values(-self.column(entering))
+        Mz = prob.scaled_matmul(np.column_stack((x[n : 2 * n], a[n : 2 * n])))
+        cover_max = float(np.abs(self.cover).max())
+        # A x - q~ with A = [I, -M~, -cover]
+        q_path = self.path_q()
+        res_x = x[:n] - Mz[:, 0] - self.cover * x[2 * n] - q_path
+        size_x = (
+            float(np.abs(x[:n]).max())
+            + prob.Ms_norm_inf * float(np.abs(x[n : 2 * n]).max())
+            + cover_max * abs(x[2 * n])
+            + float(np.abs(q_path).max())
+        )
+        # B a - A_s
+        res_a = a[:n] - Mz[:, 1] - self.cover * a[2 * n]
+        if entering < n:
+            res_a[entering] -= 1.0
+        elif entering < 2 * n:
+            res_a += prob.scaled_column(entering - n)
+        else:
+            res_a += self.cover
+        size_a = (
+            float(np.abs(a[:n]).max())
+            + prob.Ms_norm_inf * float(np.abs(a[n : 2 * n]).max())
+            + cover_max * (abs(a[2 * n]) + 1.0)
+            + 1.0
+        )
+        self.since_check = 0
+        self.rhs_scale = max(1.0, float(np.abs(self.rhs).max()))
+        return max(float(np.abs(res_x).max()) / size_x, float(np.abs(res_a).max()) / size_a)
+
+    def lexmin(self, rows: np.ndarray, denom: np.ndarray) -> int:
+        """Row with the lexicographically smallest ``B^-1[i, :] / denom_i`` among ``rows``.
+
+        Columns of B^-1 are visited in order, but only those that differ among the tied
+        rows; each visited column removes at least one row.
+        """
+        ratios = self.binv_rows(rows) / denom[:, None]
+        lex_tol = _LEX_RTOL * float(np.abs(ratios).max())
+        alive = np.arange(rows.size)
+        spread = ratios.max(axis=0) - ratios.min(axis=0)
+        for j in np.flatnonzero(spread > lex_tol):
+            values = ratios[alive, j]
+            alive = alive[values <= values.min() + lex_tol]
+            if alive.size == 1:
+                break
+        best = alive[np.argmax(denom[alive])]  # numerically equal rows: largest pivot
+        return int(rows[best])
+
+    def leaving_row(self, entering: int) -> int | None:
+        """Lexicographic minimum-ratio test for ``entering``; None if its edge is unbounded.
+
+        ``x_B = rhs + T[:, s] t``: rows with ``a_i = -T[i, s] > tol`` block the step
+        ``t = min rhs_i / a_i``. Rows within the tie tolerance of the minimum are tied;
+        the row of z0 wins a tie, else the lexicographic rule decides. z0 also leaves if
+        the step takes it below ``_Z0_RTOL`` times its first value: the path is then at a
+        solution up to rounding (polishing verifies it, and repairs the basis if not).
+        """
+        col = self.column(entering)
+        col_min = float(col.min())
+        tol = max(_PIVOT_RTOL * max(-col_min, float(col.max())), _PIVOT_ATOL)
+        if col_min >= -tol:
+            return None
+        cand = (col < -tol).nonzero()[0]
+        a = col[cand]  # negative: these basic variables decrease
+        b = self.rhs[cand]
+        np.maximum(b, 0.0, out=b)
+        ratios = b / a  # minus the step at which each one reaches zero
+        k = int(ratios.argmax())
+        step = -float(ratios[k])
+        z0_row = int(self.row_of[2 * self.n])
+        if z0_row >= 0 and col[z0_row] < -tol:
+            z0_after = max(float(self.rhs[z0_row]), 0.0) + step * float(col[z0_row])
+            if z0_after <= _Z0_RTOL * self.z0_start:
+                return z0_row
+        slack = a * step  # value of each basic variable after the step: b + step * a
+        slack += b
+        tied = self.tied(slack, b)
+        if tied.size <= 1:
+            return int(cand[k])
+        return self.lexmin(cand[tied], -a[tied])
+
+    def tied(self, slack: np.ndarray, size: np.ndarray) -> np.ndarray:
+        """Indices of the basic variables that a step leaves at zero up to rounding.
+
+        ``slack`` are their values after the step, ``size`` their values before (>= 0):
+        tied means ``slack <= 2 _TIE_RTOL size + _TIE_ATOL max(1, max |rhs|)``.
+        """
+        limit = size * (2.0 * _TIE_RTOL)
+        limit += _TIE_ATOL * self.rhs_scale
+        return (slack <= limit).nonzero()[0]
+
+    def first_row(self) -> int | None:
+        """Row that z0 replaces first: the lexicographic most infeasible row.
+
+        ``x_B = rhs + t z0`` with ``t = T[:, z0] > 0``: z0 rises to
+        ``max_i -rhs_i / t_i``; the leaving row is the lexicographic minimum of
+        ``[rhs_i, B^-1[i, :]] / t_i``, so every new row is lexicographically positive.
+        """
+        t = self.column(2 * self.n)
+        usable = t > 0.0  # the cover is positive (cold) or all ones (warm) in this frame
+        if np.any((self.rhs < 0) & ~usable):
+            return None
+        cand = np.flatnonzero(usable)
+        rhs, tc = self.rhs[cand], t[cand]
+        step = float(np.max(-rhs / tc))
+        self.z0_start = step
+        tied = cand[self.tied(rhs + step * tc, np.abs(rhs))]
+        if tied.size == 1:
+            return int(tied[0])
+        return self.lexmin(tied, t[tied])
+
+
+class _Tableau(_PathRules):
     """Dictionary ``x_B = rhs + T x_N`` of a Lemke basis, stored condensed.
 
     ``self.T`` is Fortran-ordered, ``n x (n + 2)``: columns ``0..n`` belong to the
@@ -586,52 +848,6 @@ class _Tableau:
         self.since_refactor += 1
         self.since_check += 1
 
-    def values(self, column: np.ndarray) -> np.ndarray:
-        """Scatter a basis-row vector (e.g. ``rhs``) to all 2n + 1 variable codes."""
-        x = np.zeros(2 * self.n + 1)
-        x[self.basic] = column
-        return x
-
-    def drift(self, entering: int) -> float:
-        """Relative residuals of ``rhs`` and of the entering column against ``A``.
-
-        Checks ``A x = q~`` for the basic solution and ``B a = A_s`` for the entering
-        column ``a = -T[:, s]``, with one ``M~ @ (n x 2)`` product.
-        """
-        prob, n = self.prob, self.n
-        if not np.isfinite(self.rhs).all():
-            return np.inf
-        x = self.values(self.rhs)
-        col = self.T[:, self.col_of[entering]]
-        a = self.values(-col)
-        Mz = prob.scaled_matmul(np.column_stack((x[n : 2 * n], a[n : 2 * n])))
-        cover_max = float(np.abs(self.cover).max())
-        # A x - q~ with A = [I, -M~, -cover]
-        res_x = x[:n] - Mz[:, 0] - self.cover * x[2 * n] - prob.qs
-        size_x = (
-            float(np.abs(x[:n]).max())
-            + prob.Ms_norm_inf * float(np.abs(x[n : 2 * n]).max())
-            + cover_max * abs(x[2 * n])
-            + float(np.abs(prob.qs).max())
-        )
-        # B a - A_s
-        res_a = a[:n] - Mz[:, 1] - self.cover * a[2 * n]
-        if entering < n:
-            res_a[entering] -= 1.0
-        elif entering < 2 * n:
-            res_a += prob.row_scale * prob.M[:, entering - n] * prob.col_scale[entering - n]
-        else:
-            res_a += self.cover
-        size_a = (
-            float(np.abs(a[:n]).max())
-            + prob.Ms_norm_inf * float(np.abs(a[n : 2 * n]).max())
-            + cover_max * (abs(a[2 * n]) + 1.0)
-            + 1.0
-        )
-        self.since_check = 0
-        self.rhs_scale = max(1.0, float(np.abs(self.rhs).max()))
-        return max(float(np.abs(res_x).max()) / size_x, float(np.abs(res_a).max()) / size_a)
-
     def binv_rows(self, rows: np.ndarray) -> np.ndarray:
         """Rows of ``B^-1``: column j is ``e_r`` if w_j is basic in row r, else ``-T[:, w_j]``."""
         n = self.n
@@ -644,86 +860,356 @@ class _Tableau:
         out[is_w, basic_codes[is_w]] = 1.0
         return out
 
+    @property
+    def refactor_period(self) -> int:
+        """Rebuild the tableau at least every ``max(n, 50)`` pivots."""
+        return max(self.n, 50)
+
+    def column(self, entering: int) -> np.ndarray:
+        """Tableau column of a nonbasic variable (a view: ``T[:, col_of[entering]]``)."""
+        return self.T[:, self.col_of[entering]]
+
+    def exchange(self, row: int, entering: int) -> None:
+        """Pivot ``entering`` into ``row`` (see :meth:`pivot`)."""
+        self.pivot(row, self.col_of[entering])
+
+
+# ---------------------------------------------------------------------------------------
+# The sparse path: revised Lemke method
+# ---------------------------------------------------------------------------------------
+
+
+def _dense_rows(matrix) -> np.ndarray:
+    """A sparse reduction (e.g. ``.max(axis=1)``) as a flat dense vector."""
+    if scipy.sparse.issparse(matrix):
+        matrix = matrix.toarray()
+    return np.asarray(matrix, dtype=float).ravel()
+
+
+class _SparseScaledLCP(_ScaledLCP):
+    """An LCP with a scipy.sparse M; ``M~ = R M C`` is stored (CSC), as is ``|M|``."""
+
+    @classmethod
+    def build(cls, M: scipy.sparse.csc_array, q: np.ndarray, d: np.ndarray) -> _SparseScaledLCP:
+        """Equilibrate the sparse M (see :func:`_ruiz_scaling`) and scale q and d."""
+        abs_M = abs(M).tocsr()
+
+        def abs_maxima(row: np.ndarray, col: np.ndarray, sweep: int) -> tuple:
+            by_col = abs_M if sweep == 0 else abs_M @ scipy.sparse.diags_array(col)
+            by_row = abs_M if sweep == 0 else scipy.sparse.diags_array(row) @ abs_M
+            rmax = _dense_rows(by_col.max(axis=1))
+            cmax = _dense_rows(by_row.max(axis=0))
+            return rmax, cmax, _dense_rows(by_col.sum(axis=1))
+
+        prob = cls(M, q, d, *_ruiz_scaling(q.size, abs_maxima))
+        prob.abs_M = abs_M
+        scaled = (
+            scipy.sparse.diags_array(prob.row_scale) @ M @ scipy.sparse.diags_array(prob.col_scale)
+        )
+        prob.Ms = scipy.sparse.csc_array(scaled)
+        prob.Ms.sort_indices()
+        return prob
+
+    @property
+    def tableau_class(self) -> type:
+        """The class that follows Lemke's path on this problem (revised method)."""
+        return _RevisedTableau
+
+    def factor(self, basic: np.ndarray, cover: np.ndarray) -> _SparseBasisFactor:
+        """Sparse LU factors of the basis with variable codes ``basic``."""
+        return _SparseBasisFactor(self, basic, cover)
+
+    def original_matvec(self, z: np.ndarray) -> np.ndarray:
+        """``M z`` with the original M."""
+        return self.M @ z
+
+    def abs_terms_norm(self, z: np.ndarray) -> float:
+        """``|| |M| z ||_2`` for ``z >= 0``."""
+        return float(np.linalg.norm(self.abs_M @ z))
+
+    def scaled_matmul(self, x: np.ndarray) -> np.ndarray:
+        """``M~ x`` for a vector or an n x m matrix x."""
+        return self.Ms @ x
+
+    def scaled_column(self, j: int) -> np.ndarray:
+        """Column j of ``M~`` as a dense vector."""
+        out = np.zeros(self.n)
+        span = slice(self.Ms.indptr[j], self.Ms.indptr[j + 1])
+        out[self.Ms.indices[span]] = self.Ms.data[span]
+        return out
+
+    def structural_columns(self, codes: np.ndarray, cover: np.ndarray) -> scipy.sparse.csc_array:
+        """``A[:, codes]`` (CSC) for z and z0 codes, ``A = [I, -M~, -cover]``."""
+        n = self.n
+        is_z = codes < 2 * n
+        columns = -self.Ms[:, codes[is_z] - n]
+        if is_z.all():
+            return scipy.sparse.csc_array(columns)
+        z0_column = scipy.sparse.csc_array(-cover[:, None])
+        stacked = scipy.sparse.hstack((columns, z0_column), format="csc")
+        order = np.empty(codes.size, dtype=np.intp)  # column of each code in `stacked`
+        order[is_z] = np.arange(is_z.sum())
+        order[~is_z] = is_z.sum()
+        return scipy.sparse.csc_array(stacked[:, order])
+
+
+class _SparseBasisFactor:
+    """Sparse LU factors (``splu``) of a basis ``B = A[:, basic]``.
+
+    As in :class:`_BasisFactor`, only the structural block ``A[R, C]`` (basic z and z0
+    columns C on the rows R not covered by a basic w) is factorized.
+    """
+
+    def __init__(self, prob: _SparseScaledLCP, basic: np.ndarray, cover: np.ndarray) -> None:
+        n = prob.n
+        is_w = basic < n
+        self.n = n
+        self.w_pos = np.flatnonzero(is_w)
+        self.s_pos = np.flatnonzero(~is_w)
+        self.w_rows = basic[self.w_pos]
+        uncovered = np.ones(n, dtype=bool)
+        uncovered[self.w_rows] = False
+        self.r_rows = np.flatnonzero(uncovered)
+        self.lu = None
+        self.coupled = None
+        if self.s_pos.size:
+            columns = prob.structural_columns(basic[self.s_pos], cover)
+            block = scipy.sparse.csc_array(columns[self.r_rows])
+            try:
+                self.lu = scipy.sparse.linalg.splu(block, permc_spec=_SPLU_ORDERING)
+            except RuntimeError as exc:  # "Factor is exactly singular"
+                raise _SingularBasis(f"basis matrix is exactly singular ({exc})") from exc
+            pivots = np.abs(self.lu.U.diagonal())
+            ratio = float(pivots.min()) / float(pivots.max())
+            if not ratio > max(10, n) * np.finfo(float).eps:
+                raise _SingularBasis(f"basis matrix is singular (pivot ratio {ratio:.1e})")
+            self.coupling = scipy.sparse.csr_array(columns[self.w_rows])  # A[W, C]
+            self.coupled = np.zeros(n, dtype=bool)  # positions of w rows that A[W, C] couples
+            self.coupled[self.w_pos] = np.diff(self.coupling.indptr) > 0
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """Solve ``B y = b`` (b a vector or n x m); rows of y follow the basis positions."""
+        y = np.empty(b.shape)
+        y[self.w_pos] = b[self.w_rows]
+        if self.lu is not None:
+            y_s = self.lu.solve(np.asfortranarray(b[self.r_rows]))
+            y[self.s_pos] = y_s
+            y[self.w_pos] -= self.coupling @ y_s
+        return y
+
+    def solve_transpose(self, v: np.ndarray) -> np.ndarray:
+        """Solve ``B^T u = v`` (v indexed by basis positions, vector or n x m)."""
+        u = np.empty(v.shape)
+        u[self.w_rows] = v[self.w_pos]
+        if self.lu is not None:
+            rhs = v[self.s_pos] - self.coupling.T @ u[self.w_rows]
+            u[self.r_rows] = self.lu.solve(np.asfortranarray(rhs), trans="T")
+        return u
+
+
+class _RevisedTableau(_PathRules):
+    """A Lemke basis in the revised form: sparse LU of ``B_0`` and an eta file.
+
+    After ``k`` pivots since the last factorization ``B = B_0 E_1 ... E_k``, where
+    ``E_i`` is the identity with column ``r_i`` replaced by the entering column
+    ``alpha_i = B_{i-1}^-1 A_s`` (the eta vector). Basis positions never move: the
+    entering variable takes the position ``r_i`` of the leaving one.
+
+    ``E_i^-1 y = y - c_i (alpha_i - e_{r_i})`` with ``c_i = y_{r_i} / alpha_i[r_i]``, so
+    all k etas together are ``y = y_0 - (H - E)^T c`` with H the k x n array of the
+    alphas, E the rows ``e_{r_i}`` and c the solution of the k x k lower triangular
+    system ``L c = y_0[r]``, ``L[i, j] = alpha_j[r_i] - [r_i = r_j]`` (j < i),
+    ``L[i, i] = alpha_i[r_i]``. FTRAN (``B^-1 b``) is one LU solve, one triangular
+    solve and one product with H; BTRAN (``B^-T v``, rows of ``B^-1`` for ties) is
+    ``B_0^-T (v - E^T d)`` with ``L^T d = (H - E) v``.
+    """
+
+    def __init__(
+        self,
+        prob: _SparseScaledLCP,
+        basic: np.ndarray,
+        cover: np.ndarray,
+        factor: _SparseBasisFactor | None = None,
+    ) -> None:
+        n = prob.n
+        self.prob = prob
+        self.n = n
+        self.cover = cover
+        self.basic = np.array(basic, dtype=np.intp)
+        self.row_of = np.full(2 * n + 1, -1, dtype=np.intp)
+        self.row_of[self.basic] = np.arange(n)
+        self.z0_start = 0.0
+        self.perturbed = False
+        self.q_path = prob.qs
+        capacity = _SPARSE_REFACTOR_EVERY + 1
+        self.etas = np.zeros((capacity, n))  # H: row i is alpha_i
+        self.eta_rows = np.zeros(capacity, dtype=np.intp)  # r_i
+        self.eta_lower = np.zeros((capacity, capacity))  # L
+        self.refactor(factor)
+        zeros = np.count_nonzero(np.abs(self.rhs) <= _TIE_ATOL * self.rhs_scale)
+        if _PERTURBATION > 0 and zeros >= max(_DEGENERATE_MIN, _DEGENERATE_FRACTION * n):
+            self.perturb()
+
+    def perturb(self) -> None:
+        """Follow the path of ``q~ + eps B_0 u`` instead of ``q~`` (degenerate start).
+
+        ``u`` is a fixed pseudo-random vector in [0.5, 1], ``eps = _PERTURBATION``
+        times ``max(1, max |B_0^-1 q~|)``, so every basic variable of the start basis
+        ``B_0`` rises by ``eps u``: the numerical counterpart of the lexicographic
+        perturbation, without its ties. The path then ends on a basis of the perturbed
+        problem, which polishing solves and verifies with the original q.
+        """
+        n = self.n
+        u = np.random.default_rng(_PERTURBATION_SEED).uniform(0.5, 1.0, n)
+        eps = _PERTURBATION * self.rhs_scale
+        shift = np.zeros(n)  # B_0 u: w columns are unit vectors, z columns -M~, z0 -cover
+        is_w = self.basic < n
+        shift[self.basic[is_w]] = u[is_w]
+        is_z = (self.basic >= n) & (self.basic < 2 * n)
+        z_part = np.zeros(n)
+        z_part[self.basic[is_z] - n] = u[is_z]
+        shift -= self.prob.scaled_matmul(z_part)
+        shift -= self.cover * u[self.basic == 2 * n].sum()
+        self.q_path = self.prob.qs + eps * shift
+        self.rhs = self.rhs + eps * u
+        self.rhs_scale = max(1.0, float(np.abs(self.rhs).max()))
+        self.perturbed = True
+
+    def path_q(self) -> np.ndarray:
+        """``q~``, or ``q~ + eps B_0 u`` if the start was degenerate."""
+        return self.q_path
+
+    @classmethod
+    def cold(cls, prob: _SparseScaledLCP) -> _RevisedTableau:
+        """Start basis: all w basic (B = I), cover ``d~``."""
+        return cls(prob, np.arange(prob.n), prob.ds)
+
+    @classmethod
+    def from_complementary(
+        cls, prob: _SparseScaledLCP, active: np.ndarray, factor: _SparseBasisFactor
+    ) -> _RevisedTableau:
+        """Complementary basis with the cover ``d~ = B e``, so ``B^-1 d~ = e``."""
+        cover = np.where(active, 0.0, 1.0) - prob.scaled_matmul(active.astype(float))
+        return cls(prob, prob.complementary_codes(active), cover, factor)
+
+    @property
+    def refactor_period(self) -> int:
+        """A fresh sparse LU every ``_SPARSE_REFACTOR_EVERY`` pivots."""
+        return _SPARSE_REFACTOR_EVERY
+
+    def refactor(self, factor: _SparseBasisFactor | None = None) -> None:
+        """Factorize the current basis afresh, empty the eta file, ``rhs = B^-1 q~``."""
+        if factor is None:
+            factor = self.prob.factor(self.basic, self.cover)
+        self.factor = factor
+        self.k = 0  # etas in use
+        self.rhs = factor.solve(self.q_path)
+        self.since_refactor = 0
+        self.since_check = 0
+        self.rhs_scale = max(1.0, float(np.abs(self.rhs).max(initial=0.0)))
+        self._cached = (-1, None)  # (entering code, its column) for the current basis
+
+    def _eta_solve(self, rhs: np.ndarray, trans: bool) -> np.ndarray:
+        """``L^-1 rhs`` (or ``L^-T rhs``) for the k etas in use."""
+        lower = self.eta_lower[: self.k, : self.k]
+        return scipy.linalg.solve_triangular(
+            lower, rhs, lower=True, trans="T" if trans else "N", check_finite=False
+        )
+
+    def ftran(self, b: np.ndarray) -> np.ndarray:
+        """``B^-1 b`` for a vector or an n x m array b."""
+        y = self.factor.solve(b)
+        if self.k:
+            rows = self.eta_rows[: self.k]
+            c = self._eta_solve(y[rows], trans=False)
+            y -= _matmul(self.etas[: self.k].T, c)
+            np.add.at(y, rows, c)
+        return y
+
+    def btran(self, v: np.ndarray) -> np.ndarray:
+        """``B^-T v`` for an n x m array v indexed by basis positions (v is modified)."""
+        if self.k:
+            rows = self.eta_rows[: self.k]
+            d = self._eta_solve(_matmul(self.etas[: self.k], v) - v[rows], trans=True)
+            np.subtract.at(v, rows, d)
+        return self.factor.solve_transpose(v)
+
+    def column(self, entering: int) -> np.ndarray:
+        """Dictionary column ``-B^-1 A_s`` (one FTRAN, cached until the basis changes)."""
+        code, cached = self._cached
+        if code == entering:
+            return cached
+        n = self.n
+        if entering < n:
+            a_s = np.zeros(n)
+            a_s[entering] = 1.0
+        elif entering < 2 * n:
+            a_s = -self.prob.scaled_column(entering - n)
+        else:
+            a_s = -self.cover
+        col = self.ftran(a_s)
+        np.negative(col, out=col)
+        self._cached = (entering, col)
+        return col
+
+    def exchange(self, row: int, entering: int) -> None:
+        """Pivot: update ``rhs``, append the eta of the entering column ``alpha``."""
+        alpha = -self.column(entering)
+        pivot = float(alpha[row])
+        step = self.rhs[row] / pivot
+        self.rhs -= step * alpha
+        self.rhs[row] = step
+        k = self.k
+        if k == self.etas.shape[0]:  # more pivots than the period: grow the eta file
+            self.etas = np.vstack((self.etas, np.zeros_like(self.etas)))
+            self.eta_rows = np.concatenate((self.eta_rows, np.zeros_like(self.eta_rows)))
+            lower = np.zeros((2 * k, 2 * k))
+            lower[:k, :k] = self.eta_lower
+            self.eta_lower = lower
+        self.etas[k] = alpha
+        self.eta_rows[k] = row
+        self.eta_lower[k, :k] = self.etas[:k, row] - (self.eta_rows[:k] == row)
+        self.eta_lower[k, k] = pivot
+        self.k = k + 1
+        leaving = self.basic[row]
+        self.basic[row] = entering
+        self.row_of[entering] = row
+        self.row_of[leaving] = -1
+        self.since_refactor += 1
+        self.since_check += 1
+        self._cached = (-1, None)
+
+    def binv_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Rows of ``B^-1``: ``B^-T e_i`` for all rows i at once (one multi-RHS BTRAN)."""
+        v = np.zeros((self.n, rows.size))
+        v[rows, np.arange(rows.size)] = 1.0
+        return self.btran(v).T
+
     def lexmin(self, rows: np.ndarray, denom: np.ndarray) -> int:
-        """Row with the lexicographically smallest ``B^-1[i, :] / denom_i`` among ``rows``.
+        """The lexicographic rule of :meth:`_PathRules.lexmin`, on fewer rows of B^-1.
 
-        Columns of B^-1 are visited in order, but only those that differ among the tied
-        rows; each visited column removes at least one row.
+        A basic ``w_j`` whose row of ``B^-1`` is the unit row ``e_j`` (untouched by the
+        etas and by the basic z: common in degenerate contact problems, where most
+        rows are such) cannot be the lexicographic minimum unless its ``j`` is the
+        largest among those rows: any other is removed at its own column ``j``, where
+        it is positive and the unit row with the larger index is 0. So only that one
+        and the other tied rows are read, by one multi-RHS BTRAN.
         """
-        ratios = self.binv_rows(rows) / denom[:, None]
-        lex_tol = _LEX_RTOL * float(np.abs(ratios).max())
-        alive = np.arange(rows.size)
-        spread = ratios.max(axis=0) - ratios.min(axis=0)
-        for j in np.flatnonzero(spread > lex_tol):
-            values = ratios[alive, j]
-            alive = alive[values <= values.min() + lex_tol]
-            if alive.size == 1:
-                break
-        best = alive[np.argmax(denom[alive])]  # numerically equal rows: largest pivot
-        return int(rows[best])
-
-    def leaving_row(self, entering: int) -> int | None:
-        """Lexicographic minimum-ratio test for ``entering``; None if its edge is unbounded.
-
-        ``x_B = rhs + T[:, s] t``: rows with ``a_i = -T[i, s] > tol`` block the step
-        ``t = min rhs_i / a_i``. Rows within the tie tolerance of the minimum are tied;
-        the row of z0 wins a tie, else the lexicographic rule decides. z0 also leaves if
-        the step takes it below ``_Z0_RTOL`` times its first value: the path is then at a
-        solution up to rounding (polishing verifies it, and repairs the basis if not).
-        """
-        col = self.T[:, self.col_of[entering]]
-        col_min = float(col.min())
-        tol = max(_PIVOT_RTOL * max(-col_min, float(col.max())), _PIVOT_ATOL)
-        if col_min >= -tol:
-            return None
-        cand = (col < -tol).nonzero()[0]
-        a = col[cand]  # negative: these basic variables decrease
-        b = self.rhs[cand]
-        np.maximum(b, 0.0, out=b)
-        ratios = b / a  # minus the step at which each one reaches zero
-        k = int(ratios.argmax())
-        step = -float(ratios[k])
-        z0_row = int(self.row_of[2 * self.n])
-        if z0_row >= 0 and col[z0_row] < -tol:
-            z0_after = max(float(self.rhs[z0_row]), 0.0) + step * float(col[z0_row])
-            if z0_after <= _Z0_RTOL * self.z0_start:
-                return z0_row
-        slack = a * step  # value of each basic variable after the step: b + step * a
-        slack += b
-        tied = self.tied(slack, b)
-        if tied.size <= 1:
-            return int(cand[k])
-        return self.lexmin(cand[tied], -a[tied])
-
-    def tied(self, slack: np.ndarray, size: np.ndarray) -> np.ndarray:
-        """Indices of the basic variables that a step leaves at zero up to rounding.
-
-        ``slack`` are their values after the step, ``size`` their values before (>= 0):
-        tied means ``slack <= 2 _TIE_RTOL size + _TIE_ATOL max(1, max |rhs|)``.
-        """
-        limit = size * (2.0 * _TIE_RTOL)
-        limit += _TIE_ATOL * self.rhs_scale
-        return (slack <= limit).nonzero()[0]
-
-    def first_row(self) -> int | None:
-        """Row that z0 replaces first: the lexicographic most infeasible row.
-
-        ``x_B = rhs + t z0`` with ``t = T[:, z0] > 0``: z0 rises to
-        ``max_i -rhs_i / t_i``; the leaving row is the lexicographic minimum of
-        ``[rhs_i, B^-1[i, :]] / t_i``, so every new row is lexicographically positive.
-        """
-        t = self.T[:, self.col_of[2 * self.n]]
-        usable = t > 0.0  # the cover is positive (cold) or all ones (warm) in this frame
-        if np.any((self.rhs < 0) & ~usable):
-            return None
-        cand = np.flatnonzero(usable)
-        rhs, tc = self.rhs[cand], t[cand]
-        step = float(np.max(-rhs / tc))
-        self.z0_start = step
-        tied = cand[self.tied(rhs + step * tc, np.abs(rhs))]
-        if tied.size == 1:
-            return int(tied[0])
-        return self.lexmin(tied, t[tied])
+        codes = self.basic[rows]
+        unit = codes < self.n
+        if self.factor.coupled is not None:
+            unit &= ~self.factor.coupled[rows]
+        if self.k:
+            unit &= ~np.any(self.etas[: self.k, rows] != 0.0, axis=0)
+            unit &= ~np.isin(rows, self.eta_rows[: self.k])
+        if np.count_nonzero(unit) > 1:
+            last = np.flatnonzero(unit)[np.argmax(codes[unit])]
+            keep = ~unit
+            keep[last] = True
+            rows, denom = rows[keep], denom[keep]
+            if rows.size == 1:
+                return int(rows[0])
+        return super().lexmin(rows, denom)
 
 
 @dataclass
@@ -736,7 +1222,7 @@ class _PathEnd:
     ray_scaled: np.ndarray | None = field(default=None, repr=False)
 
 
-def _follow_path(tab: _Tableau, budget: int) -> _PathEnd:
+def _follow_path(tab: _PathRules, budget: int) -> _PathEnd:
     """Lemke's complementary pivoting from the tableau's basis, with z0 entering first.
 
     Returns ``SOLVED`` when z0 leaves (the basis is complementary; the caller polishes
@@ -749,7 +1235,7 @@ def _follow_path(tab: _Tableau, budget: int) -> _PathEnd:
     row = tab.first_row()
     if row is None:
         return _PathEnd(LCPStatus.NUMERICAL_FAILURE, 0, "artificial column cannot cover q")
-    refactor_every = max(n, 50)
+    refactor_every = tab.refactor_period
     pivots = 0
     entering = z0
     try:
@@ -757,7 +1243,7 @@ def _follow_path(tab: _Tableau, budget: int) -> _PathEnd:
             if pivots >= budget:
                 return _PathEnd(LCPStatus.MAX_PIVOTS, pivots)
             leaving = int(tab.basic[row])
-            tab.pivot(row, tab.col_of[entering])
+            tab.exchange(row, entering)
             pivots += 1
             if leaving == z0:
                 return _PathEnd(LCPStatus.SOLVED, pivots)
@@ -771,7 +1257,7 @@ def _follow_path(tab: _Tableau, budget: int) -> _PathEnd:
                 tab.refactor()  # never report a ray that rounding errors made
                 row = tab.leaving_row(entering)
             if row is None:
-                direction = tab.values(tab.T[:, tab.col_of[entering]])
+                direction = tab.values(tab.column(entering))
                 direction[entering] = 1.0
                 return _PathEnd(LCPStatus.SECONDARY_RAY, pivots, ray_scaled=direction)
             if not np.isfinite(tab.rhs[row]):
@@ -801,18 +1287,20 @@ def _point(prob: _ScaledLCP, z: np.ndarray, tol: float | None) -> _Point:
     error unresolvable.
     """
     z = np.maximum(z, 0.0)
-    w = _matmul(prob.M, z) + prob.q
+    w = prob.original_matvec(z) + prob.q
     q_norm = max(1.0, float(np.linalg.norm(prob.q)))
     error = float(np.linalg.norm(np.minimum(z, w))) / q_norm
     if tol is None:
-        nz = np.flatnonzero(z)
-        terms = float(np.linalg.norm(_abs_matvec(np.take(prob.M, nz, axis=1), z[nz])))
+        terms = prob.abs_terms_norm(z)
         tol = DEFAULT_TOL * max(1.0, terms / q_norm)
     return _Point(z, w, error, tol)
 
 
 def _polish(
-    prob: _ScaledLCP, active: np.ndarray, tol: float | None, factor: _BasisFactor | None = None
+    prob: _ScaledLCP,
+    active: np.ndarray,
+    tol: float | None,
+    factor: _BasisFactor | _SparseBasisFactor | None = None,
 ) -> _Point:
     """Solve ``M_aa z_a = -q_a`` on the complementary basis, refine once, recompute w.
 
@@ -823,7 +1311,7 @@ def _polish(
         _SingularBasis: if ``M_aa`` is singular to working precision.
     """
     if factor is None:
-        factor = _BasisFactor(prob, prob.complementary_codes(active), prob.ds)
+        factor = prob.factor(prob.complementary_codes(active), prob.ds)
     y = factor.solve(prob.qs)
     best = _point(prob, prob.z_original(np.where(active, y, 0.0)), tol)
     tol = best.tol
@@ -837,14 +1325,14 @@ def _polish(
     return best
 
 
-def _path_point(prob: _ScaledLCP, tab: _Tableau, tol: float | None) -> tuple[_Point, float]:
+def _path_point(prob: _ScaledLCP, tab: _PathRules, tol: float | None) -> tuple[_Point, float]:
     """The current basic solution (artificial z0 dropped) and z0 in original units."""
     x = tab.values(tab.rhs)
     z0 = float(x[2 * prob.n]) * prob.q_scale / prob.d_scale
     return _point(prob, prob.z_original(x[prob.n : 2 * prob.n]), tol), z0
 
 
-def _active_set(prob: _ScaledLCP, tab: _Tableau) -> np.ndarray:
+def _active_set(prob: _ScaledLCP, tab: _PathRules) -> np.ndarray:
     return tab.row_of[prob.n : 2 * prob.n] >= 0
 
 
@@ -866,13 +1354,29 @@ def _as_finite(name: str, value: object, ndim: int) -> np.ndarray:
     return array
 
 
+def _check_sparse_matrix(M: object) -> scipy.sparse.csc_array:
+    """The checks of :func:`_as_finite` for a scipy.sparse M; returns it as float CSC."""
+    if M.ndim != 2:
+        raise ValueError(f"M must be a square matrix (2-D), got shape {M.shape}")
+    if M.dtype.kind not in "biuf":
+        raise ValueError(f"M must be a real array: its dtype is {M.dtype}")
+    M = scipy.sparse.csc_array(M, dtype=float)
+    M.sum_duplicates()
+    if not np.isfinite(M.data).all():
+        raise ValueError("M contains NaN or inf")
+    return M
+
+
 def _check_inputs(
     M: object, q: object, d: object, basis: LCPBasis | None, tol: float | None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    M = _as_finite("M", M, 2)
+) -> tuple[np.ndarray | scipy.sparse.csc_array, np.ndarray, np.ndarray]:
+    if scipy.sparse.issparse(M):
+        M = _check_sparse_matrix(M)
+    else:
+        M = _as_finite("M", M, 2)
     if M.shape[0] != M.shape[1]:
         raise ValueError(f"M must be square, got shape {M.shape}")
-    if not (M.flags.c_contiguous or M.flags.f_contiguous):
+    if not scipy.sparse.issparse(M) and not (M.flags.c_contiguous or M.flags.f_contiguous):
         M = np.ascontiguousarray(M)
     n = M.shape[0]
     q = _as_finite("q", q, 1)
@@ -943,7 +1447,7 @@ def _solution_on(
 
 
 def _solution_at_end(
-    prob: _ScaledLCP, tab: _Tableau, tol: float | None
+    prob: _ScaledLCP, tab: _PathRules, tol: float | None
 ) -> tuple[_Point | None, np.ndarray, str]:
     """Polished point of the complementary basis where a path ended, if it is a solution.
 
@@ -975,13 +1479,13 @@ def _from_complementary(
     note on what happened.
     """
     try:
-        factor = _BasisFactor(prob, prob.complementary_codes(active), prob.ds)
+        factor = prob.factor(prob.complementary_codes(active), prob.ds)
     except _SingularBasis as exc:
         return None, active, 0, f"given basis unusable: {exc}"
     point = _polish(prob, active, tol, factor)
     if point.error <= point.tol:
         return point, active, 0, "direct"
-    tab = _Tableau.from_complementary(prob, active, factor)
+    tab = prob.tableau_class.from_complementary(prob, active, factor)
     end = _follow_path(tab, budget)
     point, active, why_not = _solution_at_end(prob, tab, tol)
     if not why_not:
@@ -1004,10 +1508,13 @@ def lemke(
 
     This is METHOD.md eq. (18), solved as in §7; see the module docstring for the
     algorithm (scaling, condensed tableau with BLAS rank-1 pivots, lexicographic ratio
-    test preferring z0, refactorization, polishing, warm start).
+    test preferring z0, refactorization, polishing, warm start) and for the sparse path
+    (revised method with sparse LU and eta updates).
 
     Args:
-        M: Dense n x n matrix (need not be symmetric).
+        M: n x n matrix (need not be symmetric): a dense array, or any ``scipy.sparse``
+            matrix or array, which is solved without forming a dense n x n array when
+            ``n >= SPARSE_CROSSOVER``.
         q: Vector of length n.
         d: Covering vector of the artificial variable z0, ``w = M z + q + d z0``;
             positive, default all ones.
@@ -1037,7 +1544,13 @@ def lemke(
         empty = np.zeros(0)
         point = _Point(empty, empty, 0.0, DEFAULT_TOL if tol is None else tol)
         return _result(point, LCPStatus.SOLVED, empty.astype(bool), 0, "cold", cap)
-    prob = _ScaledLCP.build(M, q, d)
+    if scipy.sparse.issparse(M):
+        if n < SPARSE_CROSSOVER:
+            prob = _ScaledLCP.build(M.toarray(), q, d)
+        else:
+            prob = _SparseScaledLCP.build(M, q, d)
+    else:
+        prob = _ScaledLCP.build(M, q, d)
 
     pivots = 0
     start = "cold"
@@ -1049,7 +1562,7 @@ def lemke(
             return _result(point, LCPStatus.SOLVED, active, pivots, f"warm: {note}", cap)
         start = f"warm: fell back to cold ({note})"
 
-    tab = _Tableau.cold(prob)
+    tab = prob.tableau_class.cold(prob)
     end = _follow_path(tab, cap - pivots)
     pivots += end.pivots
     # Polish the final basis. After a ray or the cap this only helps if z0 is ~0 there;

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from dda_fenicsx import lcp
 from dda_fenicsx.lcp import LCPBasis, LCPError, LCPResult, LCPStatus, lemke, read_siconos
@@ -654,3 +655,262 @@ def test_result_message_and_repr_when_solved():
     assert result.message.startswith("LCP solved after 2 pivots (cold start)")  # z0, z_1
     np.testing.assert_allclose(result.z, [1.0, 0.0])
     assert "SOLVED" in repr(result) and repr(result.basis) == "LCPBasis(n=2, basic_z=1)"
+
+
+# ---------------------------------------------------------------------------------------
+# The sparse path (revised Lemke method)
+# ---------------------------------------------------------------------------------------
+
+
+def rigid_block_lcp(blocks, contacts, mu=0.6, gravity=1.0):
+    """Stewart-Trinkle LCP (force-based, 2D) of rigid blocks in frictional contact.
+
+    Args:
+        blocks: Rectangles ``(x0, x1, y0, y1)``; density 1, so mass = area, and the
+            pseudo-mass A of a block is ``diag(m, m, m (w^2 + h^2) / 12)``.
+        contacts: ``(point_body, segment_body, x, y, nx, ny)`` per contact pair, body -1
+            being the fixed base; n points from the segment body to the point body.
+        mu: Friction coefficient of every pair.
+        gravity: Weight per unit mass (downwards).
+
+    Returns:
+        ``(M, q, base_pairs, weight)``: the sparse M (CSR) and q of
+        ``z = (p_k, tau1_k, tau2_k, lam_k)``, a mask of the pairs on the base and the
+        total weight.
+    """
+    blocks = np.asarray(blocks, dtype=float)
+    n_bodies = blocks.shape[0]
+    width = blocks[:, 1] - blocks[:, 0]
+    height = blocks[:, 3] - blocks[:, 2]
+    centre = np.column_stack(((blocks[:, 0] + blocks[:, 1]) / 2, (blocks[:, 2] + blocks[:, 3]) / 2))
+    mass = width * height
+    inertia = mass * (width**2 + height**2) / 12.0
+    inv_mass = np.column_stack((1.0 / mass, 1.0 / mass, 1.0 / inertia)).ravel()
+    rows, cols, vals = [], [], []
+    for k, (point_body, segment_body, x, y, nx, ny) in enumerate(contacts):
+        tx, ty = -ny, nx
+        for body, sign in ((point_body, 1.0), (segment_body, -1.0)):
+            if body < 0:
+                continue  # the fixed base
+            dx, dy = x - centre[body, 0], y - centre[body, 1]
+            for row, (ax, ay) in ((2 * k, (nx, ny)), (2 * k + 1, (tx, ty))):
+                rows += [row] * 3
+                cols += [3 * body, 3 * body + 1, 3 * body + 2]
+                vals += [sign * ax, sign * ay, sign * (ay * dx - ax * dy)]
+    n_pairs = len(contacts)
+    G = sp.csr_array((vals, (rows, cols)), shape=(2 * n_pairs, 3 * n_bodies))
+    force = np.column_stack((np.zeros(n_bodies), -gravity * mass, np.zeros(n_bodies))).ravel()
+    free_gap = G @ (inv_mass * force)  # b = g0 + G A^-1 F with g0 = 0 (touching)
+    W = G @ sp.diags_array(inv_mass) @ G.T
+    k = np.arange(n_pairs)
+    ones = np.ones(n_pairs)
+
+    def coo(values, i, j, shape):
+        return sp.csr_array(
+            (np.concatenate(values), (np.concatenate(i), np.concatenate(j))), shape=shape
+        )
+
+    # P: (normal, tangential) force of pair k from z: p = z_4k, t = z_4k+2 - z_4k+1
+    P = coo((ones, -ones, ones), (2 * k, 2 * k + 1, 2 * k + 1), (4 * k, 4 * k + 1, 4 * k + 2),
+            (2 * n_pairs, 4 * n_pairs))  # fmt: skip
+    S = P.T.tocsr()  # rows 4k, 4k+1, 4k+2 of M are (W P)[2k], -(W P)[2k+1], (W P)[2k+1]
+    E = coo(
+        (ones, ones, mu * ones, -ones, -ones),
+        (4 * k + 1, 4 * k + 2, 4 * k + 3, 4 * k + 3, 4 * k + 3),
+        (4 * k + 3, 4 * k + 3, 4 * k, 4 * k + 1, 4 * k + 2),
+        (4 * n_pairs, 4 * n_pairs),
+    )
+    M = sp.csr_array(S @ W @ P + E)
+    q = S @ free_gap  # (b_n, -b_t, b_t, 0) per pair
+    base_pairs = np.array([c[1] < 0 for c in contacts])
+    return M, q, base_pairs, float(gravity * mass.sum())
+
+
+def block_stack_lcp(m, mu=0.6):
+    """A stack of m blocks 1 x 0.5 on the base; two corner contacts per interface."""
+    blocks = [(0.0, 1.0, 0.5 * i, 0.5 * (i + 1)) for i in range(m)]
+    contacts = [(i, i - 1, x, 0.5 * i, 0.0, 1.0) for i in range(m) for x in (0.0, 1.0)]
+    return rigid_block_lcp(blocks, contacts, mu)
+
+
+def brick_wall_lcp(n_rows, n_columns, mu=0.6, length=1.0, height=0.5):
+    """A running-bond wall on the base: bed joints and head joints, two corners each.
+
+    Even rows hold ``n_columns`` bricks, odd rows are offset by half a brick (a half
+    brick at each end). All blocks touch exactly; W is singular (redundant contacts).
+    """
+    blocks, row_of = [], []
+    for r in range(n_rows):
+        if r % 2 == 0:
+            edges = np.arange(n_columns + 1) * length
+        else:
+            inner = (np.arange(n_columns) + 0.5) * length
+            edges = np.concatenate(([0.0], inner, [n_columns * length]))
+        for x0, x1 in itertools.pairwise(edges):
+            blocks.append((x0, x1, r * height, (r + 1) * height))
+            row_of.append(r)
+    row_of = np.array(row_of)
+    contacts = []
+    for b, (x0, x1, y0, y1) in enumerate(blocks):
+        r = row_of[b]
+        if r == 0:
+            below = [(-1, 0.0, n_columns * length)]
+        else:
+            below = [(c, *blocks[c][:2]) for c in np.flatnonzero(row_of == r - 1)]
+        for c, u0, u1 in below:
+            lo, hi = max(x0, u0), min(x1, u1)
+            if hi - lo > 1e-9 * length:  # bed joint: both ends of the overlap
+                contacts += [(b, c, lo, y0, 0.0, 1.0), (b, c, hi, y0, 0.0, 1.0)]
+        if b + 1 < len(blocks) and row_of[b + 1] == r:  # head joint with the right neighbour
+            contacts += [(b + 1, b, x1, y0, 1.0, 0.0), (b + 1, b, x1, y1, 1.0, 0.0)]
+    return rigid_block_lcp(blocks, contacts, mu)
+
+
+def sparse_psd(n, seed, nonsymmetric=False):
+    """``M = B B^T + 0.05 I`` with a sparse random B (+ a sparse skew part), q normal."""
+    rng = np.random.default_rng(seed)
+    B = sp.random_array((n, n), density=4.0 / n, rng=rng, format="csr")
+    M = B @ B.T + 0.05 * sp.eye_array(n)
+    if nonsymmetric:
+        C = sp.random_array((n, n), density=2.0 / n, rng=rng, format="csr")
+        M = M + C - C.T
+    return sp.csr_array(M), rng.standard_normal(n)
+
+
+def solve_sparse(M, q, **kwargs) -> LCPResult:
+    result = lemke(M, q, **kwargs)
+    check_invariants(result, M, q)
+    return result
+
+
+@pytest.fixture
+def revised(monkeypatch):
+    """Send every sparse problem to the revised method (no densifying of small ones)."""
+    monkeypatch.setattr(lcp, "SPARSE_CROSSOVER", 0)
+
+
+@needs_siconos
+@pytest.mark.parametrize("name", sorted(SICONOS_EXPECTED))
+@pytest.mark.parametrize("fmt", ["csr", "csc", "coo"])
+def test_sparse_matches_dense_on_siconos(revised, name, fmt):
+    M, q = read_siconos(SICONOS_DIR / name)
+    dense = solve(M, q)
+    result = solve_sparse(sp.csr_array(M).asformat(fmt), q)
+    assert result.status is dense.status, result.message
+    if dense.status is LCPStatus.SOLVED:
+        np.testing.assert_allclose(result.z, dense.z, rtol=1e-9, atol=1e-9)
+    else:
+        assert result.ray is not None and np.abs(result.ray).max() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("n", "nonsymmetric"), [(300, False), (2000, False), (300, True), (1000, True)]
+)
+def test_sparse_random_problems_match_dense(revised, n, nonsymmetric):
+    M, q = sparse_psd(n, seed=n + nonsymmetric, nonsymmetric=nonsymmetric)
+    result = solve_sparse(M, q)
+    assert result.status is LCPStatus.SOLVED, result.message
+    assert result.error <= 1e-12
+    dense = solve(M.toarray(), q)
+    assert result.pivots == dense.pivots  # same path: the same rules, no ties here
+    np.testing.assert_allclose(result.z, dense.z, rtol=1e-9, atol=1e-11)
+
+
+def test_sparse_refactorization_after_every_pivot_changes_nothing(revised, monkeypatch):
+    M, q = sparse_psd(600, seed=3)
+    reference = solve_sparse(M, q)
+    monkeypatch.setattr(lcp, "_SPARSE_REFACTOR_EVERY", 1)
+    again = solve_sparse(M, q)
+    assert again.pivots == reference.pivots
+    np.testing.assert_allclose(again.z, reference.z, rtol=1e-10, atol=1e-12)
+
+
+def test_small_sparse_problem_is_densified():
+    M, q = sparse_psd(100, seed=4)
+    assert q.size < lcp.SPARSE_CROSSOVER
+    result = solve_sparse(M, q)
+    dense = solve(M.toarray(), q)
+    assert result.pivots == dense.pivots
+    np.testing.assert_allclose(result.z, dense.z, rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize(
+    ("problem", "size"),
+    [(block_stack_lcp, (60,)), (brick_wall_lcp, (4, 5)), (brick_wall_lcp, (10, 10))],
+)
+def test_degenerate_rigid_block_lcps(revised, problem, size):
+    M, q, base_pairs, weight = problem(*size)
+    assert np.mean(q == 0.0) > 0.5  # touching blocks: most free gaps vanish
+    result = solve_sparse(M, q)
+    assert result.status is LCPStatus.SOLVED, result.message
+    assert result.error <= result.tol
+    assert abs(result.z @ result.w) <= 1e-12 * max(1.0, np.abs(result.z).max())
+    normal = result.z[0::4]
+    assert normal.min() >= 0.0
+    # the base carries the weight: sum of the normal forces on the base pairs
+    assert normal[base_pairs].sum() == pytest.approx(weight, rel=1e-8)
+
+
+def test_degenerate_wall_warm_start(revised):
+    M, q, base_pairs, weight = brick_wall_lcp(10, 10)
+    cold = solve_sparse(M, q)
+    same = solve_sparse(M, q, basis=cold.basis)
+    assert same.status is LCPStatus.SOLVED and same.start == "warm: direct"
+    assert same.pivots == 0
+    heavier = solve_sparse(M, 1.02 * q, basis=cold.basis)  # 2 % more weight: same basis
+    assert heavier.status is LCPStatus.SOLVED and heavier.pivots == 0
+    assert heavier.z[0::4][base_pairs].sum() == pytest.approx(1.02 * weight, rel=1e-8)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_sparse_warm_start_after_a_small_change_of_q(revised, seed):
+    M, q = sparse_psd(2000, seed=20)
+    previous = solve_sparse(M, q)
+    rng = np.random.default_rng(seed)
+    q_new = q + 0.02 * np.linalg.norm(q) / np.sqrt(q.size) * rng.standard_normal(q.size)
+    cold = solve_sparse(M, q_new)
+    warm = solve_sparse(M, q_new, basis=previous.basis)
+    assert cold.status is LCPStatus.SOLVED and warm.status is LCPStatus.SOLVED
+    assert warm.start == "warm: pivoted"
+    assert warm.pivots <= 0.1 * cold.pivots, (warm.pivots, cold.pivots)
+    np.testing.assert_allclose(warm.z, cold.z, rtol=1e-9, atol=1e-10)
+
+
+def test_sparse_stale_and_unrelated_bases(revised):
+    M, q = sparse_psd(400, seed=6)
+    reference = solve_sparse(M, q)
+    rng = np.random.default_rng(6)
+    for active in (np.ones(400, bool), rng.random(400) < 0.5, ~reference.basis.active):
+        warm = solve_sparse(M, q, basis=LCPBasis(active))
+        assert warm.status is LCPStatus.SOLVED, warm.message
+        np.testing.assert_allclose(warm.z, reference.z, rtol=1e-9, atol=1e-10)
+
+
+def test_sparse_secondary_ray_is_a_certificate_of_infeasibility(revised):
+    rng = np.random.default_rng(11)
+    n = 600
+    B = sp.random_array((n, n // 3), density=0.02, rng=rng, format="csr")
+    M = sp.csr_array(B @ B.T)  # singular PSD
+    q = np.where(rng.random(n) < 0.7, 0.0, -np.abs(rng.standard_normal(n)))
+    result = solve_sparse(M, q)
+    assert result.status is LCPStatus.SECONDARY_RAY, result.message
+    r = result.ray
+    assert r.min() >= 0.0 and np.abs(r).max() == pytest.approx(1.0)
+    assert (M @ r).min() >= -1e-10
+    assert abs(r @ (M @ r)) <= 1e-10
+    assert q @ r < -1e-3
+
+
+@pytest.mark.parametrize(
+    ("M", "q", "match"),
+    [
+        (sp.csr_array(np.ones((2, 3))), np.ones(2), "M must be square"),
+        (sp.eye_array(3, format="csr"), np.ones(2), "shape mismatch: M is \\(3, 3\\) but q"),
+        (sp.csr_array(np.array([[1.0, np.nan], [0.0, 1.0]])), np.ones(2), "M contains NaN or inf"),
+        (sp.eye_array(2, format="csc"), np.array([1.0, np.inf]), "q contains NaN or inf"),
+        (sp.eye_array(2, dtype=complex, format="csr"), np.ones(2), "M must be a real array"),
+    ],
+)
+def test_sparse_input_checks(M, q, match):
+    with pytest.raises(ValueError, match=match):
+        lemke(M, q)
