@@ -49,6 +49,7 @@ bench: $(STAMP)
 	$(VPY) benchmarks/bench_increment.py
 	$(VPY) benchmarks/bench_sliding.py
 	$(VPY) benchmarks/bench_plasticity.py
+	$(VPY) benchmarks/bench_blocks.py
 
 clean:
 	rm -rf $(VENV) demos/output build *.egg-info

@@ -30,7 +30,7 @@ import math
 import time
 import warnings
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +39,13 @@ import ufl
 from dolfinx import fem
 
 from dda_fenicsx._compat import matrix_to_scipy
-from dda_fenicsx.condensation import CondensedSystem, condense
+from dda_fenicsx.condensation import (
+    CONDENSATIONS,
+    CondensedSystem,
+    RedundantContactError,
+    condense,
+    condense_force_based,
+)
 from dda_fenicsx.contact import (
     BoundaryTopology,
     ContactPairs,
@@ -48,6 +54,7 @@ from dda_fenicsx.contact import (
     search_pairs,
 )
 from dda_fenicsx.elements import gravity_form, mass_form, stiffness_form, strain
+from dda_fenicsx.generalized import GeneralizedCoordinates
 from dda_fenicsx.lcp import LCPBasis, LCPStatus, lemke
 from dda_fenicsx.materials import MohrCoulomb
 from dda_fenicsx.model import Model
@@ -118,6 +125,12 @@ class IncrementalAnalysis:
         update_geometry: Move the mesh with the displacements (default, the method's large
             motion); False keeps the reference geometry (a geometrically linear analysis,
             e.g. for limit loads), for a single body only.
+        condensation: How an increment becomes one LCP: ``"paper"`` (eq. 17-18: the flows
+            delta as unknowns, K_R = S^-1), ``"force"`` (the contact forces as unknowns
+            with the Delassus operator, for redundant contacts:
+            :func:`~dda_fenicsx.condensation.condense_force_based`), or ``"auto"``
+            (default: the paper's, and the force-based one in an increment where S is
+            singular, e.g. a rigid block on two corners).
     """
 
     def __init__(
@@ -128,8 +141,20 @@ class IncrementalAnalysis:
         output: str | Path | None = None,
         verbose: bool = True,
         update_geometry: bool = True,
+        condensation: str = "auto",
     ) -> None:
         model.check()
+        if condensation not in CONDENSATIONS:
+            raise ValueError(
+                f"condensation must be one of {list(CONDENSATIONS)}, got {condensation!r}"
+            )
+        if condensation == "force" and any(
+            isinstance(b.material, MohrCoulomb) for b in model.bodies.values()
+        ):
+            raise ValueError(
+                "condensation='force' does not take Mohr-Coulomb bodies: use 'paper' or 'auto'"
+            )
+        self.condensation = condensation
         if not update_geometry and len(model.bodies) > 1:
             raise ValueError(
                 "update_geometry=False keeps the reference geometry, which contact between "
@@ -151,7 +176,11 @@ class IncrementalAnalysis:
         self.search_distance = float(search_distance)
         self.state_tolerance = 1e-9 * float(np.ptp(x, axis=0).max())
         self.V = model.function_space
-        self.num_dofs = 2 * self.V.dofmap.index_map.size_local
+        self.num_nodal_dofs = 2 * self.V.dofmap.index_map.size_local
+        self.generalized = GeneralizedCoordinates(model, self.V)
+        """The map T from generalized to nodal dofs (rigid bodies, DDA blocks)."""
+        self.num_dofs = self.generalized.num
+        self._total = np.zeros(self.num_dofs)  # accumulated generalized displacement
         self._build_forms()
         self._build_supports()
         self.displacement = fem.Function(self.V, name="displacement")
@@ -170,9 +199,32 @@ class IncrementalAnalysis:
         self._bonded: dict[tuple[int, int], bool] = {}
         self._accumulated_slip: dict[tuple[int, int], float] = {}
         self.contact_force = np.zeros(self.num_dofs)
-        """Generalized nodal forces C_R R of the contacts at the last accepted increment."""
+        """Generalized forces C_R R of the contacts at the last accepted increment."""
         self._writer = ResultsWriter(output, model.mesh) if output is not None else None
         self._check_initial_contacts()
+
+    def generalized_dofs(self, body: str | int) -> np.ndarray:
+        """Return the accumulated generalized displacement of a rigid body or DDA block.
+
+        Args:
+            body: The body's name or cell tag.
+
+        Returns:
+            (u0, v0, theta) of a rigid body, (u0, v0, theta, eps_x, eps_y, gamma_xy) of a
+            DDA block: the motion of its centroid, its rotation (rad) and, for a DDA block,
+            the sum of its strain increments.
+
+        Raises:
+            ValueError: If the body is an FE body (its dofs are the nodal displacements).
+        """
+        name = self.model.body_name(self.model.body_tag(body))
+        for reduced in self.generalized.reduced:
+            if reduced.name == name:
+                return self._total[reduced.offset : reduced.offset + reduced.count].copy()
+        raise ValueError(
+            f"body {name!r} is a finite-element body: its dofs are the nodal displacements "
+            "(analysis.displacement)"
+        )
 
     # -- set-up -------------------------------------------------------------
     def _build_forms(self) -> None:
@@ -184,9 +236,9 @@ class IncrementalAnalysis:
         stiffness = 0
         gravity_loads = 0
         direction = fem.Constant(model.mesh, np.zeros(2))
-        for body in model.bodies.values():
-            dx = model.measure(body.tag)
-            material = body.material
+        groups = self._material_groups()
+        for material, tags, _ in groups:
+            dx = ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags)
             stiffness += stiffness_form(u, v, material, dx)
             if material.density > 0.0:
                 gravity_loads += gravity_form(v, material, direction, dx)
@@ -211,9 +263,14 @@ class IncrementalAnalysis:
         self._stiffness = fem.form(stiffness)
         mass = sum(
             (
-                mass_form(u, v, body.material, model.measure(body.tag))
-                for body in model.bodies.values()
-                if body.material.density > 0.0
+                mass_form(
+                    u,
+                    v,
+                    material,
+                    ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags),
+                )
+                for material, tags, _ in groups
+                if material.density > 0.0
             ),
             start=0,
         )
@@ -228,13 +285,26 @@ class IncrementalAnalysis:
         self._increment_function = fem.Function(V)
         points = self.stress_space.element.interpolation_points
         self._stress_expressions = [
-            (
-                body.cells,
-                fem.Expression(body.material.stress(strain(self._increment_function)), points),
-            )
-            for body in model.bodies.values()
+            (cells, fem.Expression(material.stress(strain(self._increment_function)), points))
+            for material, _, cells in groups
         ]
         self._stress_increment = fem.Function(self.stress_space)
+
+    def _material_groups(self) -> list[tuple[object, tuple[int, ...], np.ndarray]]:
+        """The bodies grouped by material: (material, cell tags, cells) per group.
+
+        One UFL form per material (``dx(tags)``) instead of one per body keeps the
+        set-up of models with hundreds of blocks fast.
+        """
+        groups: dict[int, tuple[object, list[int], list[np.ndarray]]] = {}
+        for body in self.model.bodies.values():
+            material, tags, cells = groups.setdefault(id(body.material), (body.material, [], []))
+            tags.append(body.tag)
+            cells.append(body.cells)
+        return [
+            (material, tuple(tags), np.sort(np.concatenate(cells)).astype(np.int32))
+            for material, tags, cells in groups.values()
+        ]
 
     def _build_supports(self) -> None:
         model = self.model
@@ -252,15 +322,21 @@ class IncrementalAnalysis:
             fixed_dofs = np.concatenate(fixed).astype(np.int64)
             order = np.argsort(fixed_dofs, kind="stable")
             fixed_dofs, unique = np.unique(fixed_dofs[order], return_index=True)
-            self.prescribed_value = np.concatenate(values)[order][unique]
-            self.prescribed_scaled = np.concatenate(scaled)[order][unique]
+            value = np.concatenate(values)[order][unique]
+            scaled_flag = np.concatenate(scaled)[order][unique]
         else:
             fixed_dofs = np.zeros(0, dtype=np.int64)
-            self.prescribed_value = np.zeros(0)
-            self.prescribed_scaled = np.zeros(0, dtype=bool)
-        self.fixed = fixed_dofs
+            value = np.zeros(0)
+            scaled_flag = np.zeros(0, dtype=bool)
+        self._nodal_fixed = fixed_dofs
+        # on the generalized dofs (a supported rigid body or DDA block is fixed entirely)
+        dofs, value, scaled_flag = self.generalized.supports(fixed_dofs, value, scaled_flag)
+        order = np.argsort(dofs)
+        self.fixed = dofs[order]
+        self.prescribed_value = value[order]
+        self.prescribed_scaled = scaled_flag[order]
         mask = np.ones(self.num_dofs, dtype=bool)
-        mask[fixed_dofs] = False
+        mask[self.fixed] = False
         self.free = np.flatnonzero(mask)
 
     def _floating_bodies(self) -> list:
@@ -271,8 +347,8 @@ class IncrementalAnalysis:
         rank 3.
         """
         coordinates = self.V.tabulate_dof_coordinates()[:, :2]
-        fixed = np.zeros(self.num_dofs, dtype=bool)
-        fixed[self.fixed] = True
+        fixed = np.zeros(self.num_nodal_dofs, dtype=bool)
+        fixed[self._nodal_fixed] = True
         floating = []
         for body in self.model.bodies.values():
             blocks = np.unique(self.V.dofmap.list[body.cells].ravel())
@@ -325,9 +401,9 @@ class IncrementalAnalysis:
 
     # -- the increment --------------------------------------------------------
     def _loads(self, load_factor: float) -> np.ndarray:
-        """External nodal forces at ``load_factor`` (gravity and tractions)."""
+        """External generalized forces T^T F at ``load_factor`` (gravity and tractions)."""
         model = self.model
-        total = np.zeros(self.num_dofs)
+        total = np.zeros(self.num_nodal_dofs)
         for kind, traction, (unit_x, unit_y) in self._unit_loads:
             if kind == "gravity":
                 factor = load_factor if model.gravity_scaled else 1.0
@@ -335,34 +411,44 @@ class IncrementalAnalysis:
             else:
                 value = np.array(traction.value) * (load_factor if traction.scaled else 1.0)
             total += value[0] * unit_x + value[1] * unit_y
-        return total
+        return self.generalized.reduce_vector(total)
 
     def _prescribed_increment(self, load_factor: float) -> np.ndarray:
-        current = self.displacement.x.array[self.fixed]
+        current = self._total[self.fixed]
         target = np.where(
             self.prescribed_scaled, load_factor * self.prescribed_value, self.prescribed_value
         )
         return target - current
 
-    def _warm_basis(self, pairs: ContactPairs, planes: np.ndarray) -> LCPBasis | None:
-        """The stored basis of the pairs (by pair key) and yield planes (by id), or None."""
+    def _warm_basis(self, pairs: ContactPairs, system: CondensedSystem) -> LCPBasis | None:
+        """The stored basis of the pairs (by pair key) and yield planes (by id), or None.
+
+        A pair's stored entries are used only if they belong to the same condensation
+        (3 unknowns per pair in the paper's, 4 in the force-based one).
+        """
         if not self._basis and not self._plastic_basis:
             return None
-        active = np.zeros((len(pairs), 3), dtype=bool)
+        width = system.unknowns_per_pair
+        active = np.zeros((len(pairs), width), dtype=bool)
         for k, key in enumerate(map(tuple, pairs.key.tolist())):
             previous = self._basis.get(key)
-            if previous is not None:
+            if previous is not None and previous.size == width:
                 active[k] = previous
+        planes = system.planes
         plastic = np.array([self._plastic_basis.get(int(p), False) for p in planes], dtype=bool)
         return LCPBasis(np.concatenate([active.ravel(), plastic]))
 
-    def _store_basis(self, pairs: ContactPairs, planes: np.ndarray, basis: LCPBasis | None) -> None:
+    def _store_basis(
+        self, pairs: ContactPairs, system: CondensedSystem, basis: LCPBasis | None
+    ) -> None:
         """Keep the LCP basis per pair key and plane id, to warm-start the next solve."""
         if basis is None:
             self._basis, self._plastic_basis = {}, {}
             return
-        count = 3 * len(pairs)
-        contact = basis.active[:count].reshape(-1, 3)
+        planes = system.planes
+        width = system.unknowns_per_pair
+        count = width * len(pairs)
+        contact = basis.active[:count].reshape(-1, width)
         self._basis = {tuple(key): contact[k].copy() for k, key in enumerate(pairs.key.tolist())}
         self._plastic_basis = {
             int(p): bool(a) for p, a in zip(planes, basis.active[count:], strict=True) if a
@@ -372,19 +458,31 @@ class IncrementalAnalysis:
         """Search the pairs and assemble the increment's operators (paper steps 1-2).
 
         Returns:
-            (pairs, contact force elements, K, external force, internal force f_int(sigma_t)).
+            (pairs, contact force elements, K, external force, internal force f_int(sigma_t)),
+            all on the generalized dofs (reduced by T on rigid bodies and DDA blocks).
         """
         self._lcp_solves = 0
+        generalized = self.generalized
+        generalized.update()  # T on the current geometry
         pairs = search_pairs(self.model, self.topology, self.search_distance, bonded=self._bonded)
-        elements = contact_force_elements(pairs, self.num_dofs)
-        K = matrix_to_scipy(fem.assemble_matrix(self._stiffness)).tocsr()
+        elements = self._contact_elements(pairs)
+        K = generalized.reduce(matrix_to_scipy(fem.assemble_matrix(self._stiffness)).tocsr())
         if self.plastic is not None:
             self.plastic.assemble()
         external = self._loads(load_factor)
-        internal = fem.assemble_vector(self._internal).array.copy()
+        internal = generalized.reduce_vector(fem.assemble_vector(self._internal).array.copy())
         if not (np.all(np.isfinite(external)) and np.all(np.isfinite(internal))):
             raise ValueError("the loads contain NaN or inf: check gravity, tractions and density")
         return pairs, elements, K, external, internal
+
+    def _contact_elements(self, pairs: ContactPairs):
+        """The contact force elements of the pairs on the generalized dofs (G T, T^T C_R)."""
+        nodal = contact_force_elements(pairs, self.num_nodal_dofs)
+        return replace(
+            nodal,
+            G=self.generalized.reduce_columns(nodal.G),
+            C_R=self.generalized.reduce_rows(nodal.C_R),
+        )
 
     def _solve_lcp(self, system, elements, force_free, increment, basis, where: str):
         """Solve the increment's LCP (eq. 18) for a right-hand side, and recover (eq. 17).
@@ -416,15 +514,73 @@ class IncrementalAnalysis:
                 solution.status,
                 solution.ray,
             )
-        delta, multipliers = system.split(solution.z)
-        R = system.contact_forces(delta, free_gap, multipliers)
+        delta, multipliers, R = system.recover(solution.z, free_gap)
         correction = system.displacement(displacement_load, R, multipliers)
         return correction, R, delta, multipliers, solution
 
-    def _condense(self, A, elements, planes, factor=None) -> CondensedSystem:
-        """Condense an increment with the given candidate yield planes (eq. 17-18)."""
-        plastic = self.plastic.operators(planes) if self.plastic is not None else None
-        return condense(A, elements, self.free, plastic, factor=factor)
+    def _condense(self, A, elements, planes, factor=None, pairs=None) -> CondensedSystem:
+        """Condense an increment with the given candidate yield planes.
+
+        The paper's condensation (eq. 17-18) is used unless ``condensation="force"``, or,
+        with ``"auto"``, the contact constraints are redundant (S singular): then the
+        force-based one (:func:`~dda_fenicsx.condensation.condense_force_based`).
+        """
+        generalized = self.generalized
+        plastic = None
+        if self.plastic is not None:
+            operators = self.plastic.operators(planes)
+            plastic = replace(
+                operators,
+                Y=generalized.reduce_columns(operators.Y),
+                C_p=generalized.reduce_rows(operators.C_p),
+            )
+        pair_bodies = None
+        if pairs is not None:
+            pair_bodies = np.column_stack([pairs.point_body, pairs.segment_body])
+        if self.condensation == "force" or (
+            self.condensation == "auto" and self._surely_redundant(elements, pair_bodies)
+        ):
+            return condense_force_based(
+                A, elements, self.free, factor=factor, **self._block_structure(pair_bodies)
+            )
+        try:
+            return condense(A, elements, self.free, plastic, factor=factor)
+        except RedundantContactError as error:
+            if self.condensation == "paper":
+                raise
+            if plastic is not None and len(plastic):
+                raise RedundantContactError(
+                    f"{error}; the force-based condensation does not take Mohr-Coulomb "
+                    "bodies (known limit): avoid redundant contacts next to yielding cells"
+                ) from error
+            return condense_force_based(
+                A, elements, self.free, **self._block_structure(pair_bodies)
+            )
+
+    def _surely_redundant(self, elements, pair_bodies: np.ndarray | None) -> bool:
+        """True if S is singular by counting: more rigid constraint rows than rigid dofs.
+
+        The rows of pairs between rigid bodies and DDA blocks with rigid joints get no
+        compliance from an FE body or a joint, so their part of W has rank at most the
+        number of free rigid-body and DDA-block dofs; with more rows it is singular, and
+        the paper's condensation need not be tried.
+        """
+        if pair_bodies is None or self.generalized.identity or not len(pair_bodies):
+            return False
+        reduced = np.array([body.tag for body in self.generalized.reduced])
+        stiff = (elements.compliance[0::2] == 0) & (elements.compliance[1::2] == 0)
+        rigid_pairs = np.isin(pair_bodies, reduced).all(axis=1) & stiff
+        rigid_dofs = np.isin(self.generalized.body_of_dof[self.free], reduced).sum()
+        return 2 * int(rigid_pairs.sum()) > int(rigid_dofs)
+
+    def _block_structure(self, pair_bodies: np.ndarray | None) -> dict:
+        """The bodies of the free dofs and of the pairs, for a sparse Delassus operator."""
+        if pair_bodies is None:
+            return {}
+        return {
+            "dof_body": self.generalized.body_of_dof[self.free],
+            "pair_bodies": pair_bodies,
+        }
 
     @staticmethod
     def _add_timings(timings: dict[str, float], system) -> None:
@@ -457,14 +613,16 @@ class IncrementalAnalysis:
                 return system, correction, R, delta, multipliers, solution, pivots
             total = increment.copy()
             total[self.free] += correction
-            violated = self.plastic.violations(total, system.planes, multipliers)
+            violated = self.plastic.violations(
+                self.generalized.expand(total), system.planes, multipliers
+            )
             if not violated.size:
                 return system, correction, R, delta, multipliers, solution, pivots
             planes = np.union1d(system.planes, violated)
             if solution is not None:
-                self._store_basis(pairs, system.planes, solution.basis)
-            system = self._condense(A, elements, planes, factor=system.factor)
-            basis = self._warm_basis(pairs, planes)
+                self._store_basis(pairs, system, solution.basis)
+            system = self._condense(A, elements, planes, factor=system.factor, pairs=pairs)
+            basis = self._warm_basis(pairs, system)
 
     def _publish(self, result: IncrementResult, line: str | None) -> None:
         """Write the result, keep it, and print its progress line."""
@@ -505,7 +663,7 @@ class IncrementalAnalysis:
             displacement=displacement,
             stress=stress,
             contacts=contacts,
-            reaction=reaction,
+            reaction=self.generalized.distribute(reaction),
             coordinates=self.model.mesh.geometry.x.copy() if self.update_geometry else None,
             **fields,
         )
@@ -527,44 +685,53 @@ class IncrementalAnalysis:
     ):
         """Accept the increment: update stress, plastic state, geometry and pairs (step 5).
 
+        The arrays are on the generalized dofs: ``increment`` is the increment's
+        displacement, ``K``, ``internal`` and ``external`` its stiffness and forces, ``R``
+        and ``delta`` the pair forces and flows, ``planes`` and ``multipliers`` the
+        plastic unknowns of the final LCP.
+
         Returns:
-            The contact results, the nodal reactions at the prescribed dofs, and the
-            plastic results (None without plasticity).
+            The contact results, the generalized reactions at the prescribed dofs, and
+            the plastic results (None without plasticity).
         """
         self.increment += 1
         self.load_factor = load_factor
+        generalized = self.generalized
         reaction = np.zeros(self.num_dofs)
-        nodal = internal + K @ increment - external - elements.C_R @ R
+        residual = internal + K @ increment - external - elements.C_R @ R
         plastic_results = None
         if self.plastic is not None:
-            nodal -= self.plastic.internal_force(planes, multipliers)
-        reaction[self.fixed] = nodal[self.fixed]
+            residual -= generalized.reduce_vector(self.plastic.internal_force(planes, multipliers))
+        reaction[self.fixed] = residual[self.fixed]
         # stress: sigma_{t+dt} = sigma_t + D (eps(Delta U) - Delta eps^p) on the configuration
-        # at t
-        self._increment_function.x.array[:] = increment
+        # at t (the linear map T: a rigid body's increment has no strain)
+        nodal = generalized.expand(increment)
+        self._increment_function.x.array[:] = nodal
         for cells, expression in self._stress_expressions:
             self._stress_increment.interpolate(expression, cells0=cells)
         self.stress.x.array[:] += self._stress_increment.x.array
         if self.plastic is not None:
             self.plastic.correct_stress(self.stress, planes, multipliers)
             plastic_results = self.plastic.accept(
-                increment, planes, multipliers, lcp_solves=self._lcp_solves
+                nodal, planes, multipliers, lcp_solves=self._lcp_solves
             )
-        # geometry update (vertex dofs) and total displacement
+        # geometry update (vertex dofs, exact rotation of rigid bodies) and total displacement
+        motion = generalized.motion(increment) if self.update_geometry else nodal
         if self.update_geometry:
             x = self.model.mesh.geometry.x
             nodes = np.flatnonzero(self.topology.dof_of_node >= 0)
             blocks = self.topology.dof_of_node[nodes]
-            x[nodes, 0] += increment[2 * blocks]
-            x[nodes, 1] += increment[2 * blocks + 1]
-        self.displacement.x.array[:] += increment
+            x[nodes, 0] += motion[2 * blocks]
+            x[nodes, 1] += motion[2 * blocks + 1]
+        self.displacement.x.array[:] += motion
+        self._total += increment
         self.contact_force = elements.C_R @ R if len(R) else np.zeros(self.num_dofs)
-        contacts = self._contact_results(pairs, elements, increment, R, delta)
+        contacts = self._contact_results(pairs, elements, increment, R, delta, motion)
         for k, key in enumerate(map(tuple, pairs.key.tolist())):
             self._bonded[key] = bool(bonded_now[k])
         return contacts, reaction, plastic_results
 
-    def _contact_results(self, pairs, elements, increment, R, delta) -> ContactResults:
+    def _contact_results(self, pairs, elements, increment, R, delta, motion) -> ContactResults:
         relative = (elements.G @ increment).reshape(-1, 2) if len(pairs) else np.zeros((0, 2))
         p, tau = R.reshape(-1, 2).T if len(pairs) else (np.zeros(0), np.zeros(0))
         flows = delta.reshape(-1, 3) if len(pairs) else np.zeros((0, 3))
@@ -582,7 +749,7 @@ class IncrementalAnalysis:
             length = np.where(pairs.tributary > 0, pairs.tributary, np.nan)
             normal_stress, shear_stress = p / length, tau / length
         return ContactResults(
-            position=pairs.position + self._point_motion(pairs, increment),
+            position=pairs.position + self._point_motion(pairs, motion),
             normal=pairs.normal,
             normal_force=p,
             shear_force=tau,
@@ -598,9 +765,10 @@ class IncrementalAnalysis:
         )
 
     @staticmethod
-    def _point_motion(pairs: ContactPairs, increment: np.ndarray) -> np.ndarray:
+    def _point_motion(pairs: ContactPairs, motion: np.ndarray) -> np.ndarray:
+        """The nodal motion of the pairs' points."""
         blocks = pairs.point_dof
-        return np.column_stack([increment[2 * blocks], increment[2 * blocks + 1]])
+        return np.column_stack([motion[2 * blocks], motion[2 * blocks + 1]])
 
 
 class StaticAnalysis(IncrementalAnalysis):
@@ -617,6 +785,8 @@ class StaticAnalysis(IncrementalAnalysis):
         verbose: Print one progress line per increment.
         update_geometry: Move the mesh with the displacements (default); False for a
             geometrically linear analysis of a single body (e.g. a limit load).
+        condensation: ``"auto"`` (default), ``"paper"`` or ``"force"`` (see
+            :class:`IncrementalAnalysis`).
 
     Example::
 
@@ -637,6 +807,7 @@ class StaticAnalysis(IncrementalAnalysis):
         output: str | Path | None = None,
         verbose: bool = True,
         update_geometry: bool = True,
+        condensation: str = "auto",
     ) -> None:
         super().__init__(
             model,
@@ -644,27 +815,34 @@ class StaticAnalysis(IncrementalAnalysis):
             output=output,
             verbose=verbose,
             update_geometry=update_geometry,
+            condensation=condensation,
         )
         self.tolerance = tolerance
         self.max_iterations = max_iterations
         self.limit: LimitReached | None = None
         u, v = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
         floating = {body.name for body in self._floating_bodies()}
-        terms = {}
+        cells = fem.functionspace(model.mesh, ("DG", 0))
+        cell_area = fem.assemble_vector(fem.form(ufl.TestFunction(cells) * ufl.dx)).array
+        # the coefficient c = PSEUDO_INERTIA E / area of each body, cell by cell
+        coefficient = np.zeros(cell_area.size)
         for body in model.bodies.values():
-            dx = model.measure(body.tag)
-            area = fem.assemble_scalar(fem.form(1.0 * dx))
-            terms[body.name] = (PSEUDO_INERTIA * body.material.E / area) * ufl.inner(u, v) * dx
+            coefficient[body.cells] = PSEUDO_INERTIA * body.material.E / cell_area[body.cells].sum()
 
         def pseudo_mass_form(names: list[str]) -> fem.Form | None:
-            forms = [terms[name] for name in names]
-            return fem.form(sum(forms[1:], forms[0])) if forms else None
+            if not names:
+                return None
+            c = fem.Function(cells)
+            for name in names:
+                body_cells = model.bodies[name].cells
+                c.x.array[body_cells] = coefficient[body_cells]
+            return fem.form(c * ufl.inner(u, v) * ufl.dx)
 
         # bodies anchored by their supports need none: their increments converge at once;
         # every body gets it only in the retry of a plastic increment past a collapse load
         self._pseudo_mass: dict[bool, fem.Form | None] = {
-            False: pseudo_mass_form([name for name in terms if name in floating]),
-            True: pseudo_mass_form(list(terms)) if self.plastic is not None else None,
+            False: pseudo_mass_form([name for name in model.bodies if name in floating]),
+            True: pseudo_mass_form(list(model.bodies)) if self.plastic is not None else None,
         }
         """Pseudo-mass forms: of the floating bodies (False), of every body (True)."""
         self._all_floating = len(floating) == len(model.bodies)
@@ -733,7 +911,7 @@ class StaticAnalysis(IncrementalAnalysis):
         pairs, elements, K, external, internal = self._assemble(load_factor)
         form = self._pseudo_mass[every_body]
         pseudo_mass = (
-            matrix_to_scipy(fem.assemble_matrix(form)).tocsr()
+            self.generalized.reduce(matrix_to_scipy(fem.assemble_matrix(form)).tocsr())
             if form is not None
             else scipy.sparse.csr_matrix(K.shape)
         )
@@ -741,14 +919,14 @@ class StaticAnalysis(IncrementalAnalysis):
 
         A = K + pseudo_mass
         planes = self.plastic.candidates() if self.plastic is not None else np.zeros(0, int)
-        system = self._condense(A, elements, planes)
+        system = self._condense(A, elements, planes, pairs=pairs)
         self._add_timings(timings, system)
 
         free = self.free
         pseudo_mass_free = pseudo_mass[free][:, free]
         increment = np.zeros(self.num_dofs)
         increment[self.fixed] = self._prescribed_increment(load_factor)
-        basis = self._warm_basis(pairs, system.planes)
+        basis = self._warm_basis(pairs, system)
         pivots, history, lost, settled, cause = 0, [], False, 0, None
         bonded_now = np.array(
             [self._bonded.get(tuple(k), True) for k in pairs.key.tolist()], dtype=bool
@@ -842,15 +1020,16 @@ class StaticAnalysis(IncrementalAnalysis):
         result = self._result(
             contacts,
             reaction,
-            lcp_size=len(delta) + len(multipliers),
+            lcp_size=system.contact_unknowns + len(multipliers),
             pivots=pivots,
             lcp_error=lcp_error,
             iterations=len(history),
             out_of_balance=history[-1] if history else 0.0,
             timings=timings,
             plastic=plastic,
+            condensation=system.condensation,
         )
-        self._store_basis(pairs, system.planes, basis)
+        self._store_basis(pairs, system, basis)
         timings["update"] += time.perf_counter() - start
         counts = contacts.states()
         plastic_line = (

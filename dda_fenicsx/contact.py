@@ -329,47 +329,57 @@ def search_pairs(
             topology,
         )
 
+    # bodies whose boundary boxes, grown by the search reach, overlap (the candidates)
+    lower = np.array([point_xy[points_of[tag]].min(axis=0) for tag in bodies])
+    upper = np.array([point_xy[points_of[tag]].max(axis=0) for tag in bodies])
+    grown = np.array([reach[tag] for tag in bodies])
+    grown = np.maximum(grown[:, None], grown[None, :])[:, :, None]
+    overlap = np.all(
+        (lower[:, None, :] - grown <= upper[None, :, :])
+        & (lower[None, :, :] - grown <= upper[:, None, :]),
+        axis=2,
+    )
     rows: list[dict[str, np.ndarray]] = []
-    for index, body_a in enumerate(bodies):
-        for body_b in bodies[index + 1 :]:
-            near_a = _near(trees[body_b], point_xy[points_of[body_a]], reach[body_b])
-            near_b = _near(trees[body_a], point_xy[points_of[body_b]], reach[body_a])
-            if not (near_a.any() or near_b.any()):
-                continue
-            slave, master = _choose_point_body(
-                body_a,
-                body_b,
-                near_a,
-                near_b,
-                points_of,
-                facets_of,
-                facet_length,
-                topology,
-            )
-            found = pair_points(points_of[slave], facets_of[master])
-            corners = points_of[master][corner[points_of[master]]]
-            corner_found = pair_points(corners, facets_of[slave])
-            # drop corners that coincide with a point of the other body already paired
-            if len(corner_found["point"]) and found["point"].size:
-                tree = cKDTree(point_xy[found["point"]])
-                distance, _ = tree.query(point_xy[corner_found["point"]])
-                keep = distance > 1e-6 * float(facet_length[facets_of[master]].min())
-                corner_found = {k: v[keep] for k, v in corner_found.items()}
-            found["tributary"] = _tributary(
-                found,
-                facets_of[master],
-                point_xy,
-                a_all,
-                b_all,
-                facet_normal,
-                search_distance,
-                topology,
-                degree,
-            )
-            corner_found["tributary"] = np.zeros(len(corner_found["point"]))
-            for part in (found, corner_found):
-                if len(part["point"]):
-                    rows.append(part)
+    for index_a, index_b in zip(*np.nonzero(np.triu(overlap, k=1)), strict=True):
+        body_a, body_b = bodies[index_a], bodies[index_b]
+        near_a = _near(trees[body_b], point_xy[points_of[body_a]], reach[body_b])
+        near_b = _near(trees[body_a], point_xy[points_of[body_b]], reach[body_a])
+        if not (near_a.any() or near_b.any()):
+            continue
+        slave, master = _choose_point_body(
+            body_a,
+            body_b,
+            near_a,
+            near_b,
+            points_of,
+            facets_of,
+            facet_length,
+            topology,
+        )
+        found = pair_points(points_of[slave], facets_of[master])
+        corners = points_of[master][corner[points_of[master]]]
+        corner_found = pair_points(corners, facets_of[slave])
+        # drop corners that coincide with a point of the other body already paired
+        if len(corner_found["point"]) and found["point"].size:
+            tree = cKDTree(point_xy[found["point"]])
+            distance, _ = tree.query(point_xy[corner_found["point"]])
+            keep = distance > 1e-6 * float(facet_length[facets_of[master]].min())
+            corner_found = {k: v[keep] for k, v in corner_found.items()}
+        found["tributary"] = _tributary(
+            found,
+            facets_of[master],
+            point_xy,
+            a_all,
+            b_all,
+            facet_normal,
+            search_distance,
+            topology,
+            degree,
+        )
+        corner_found["tributary"] = np.zeros(len(corner_found["point"]))
+        for part in (found, corner_found):
+            if len(part["point"]):
+                rows.append(part)
 
     pairs = _assemble_pairs(rows, model, topology, point_xy, a_all, b_all, degree, bonded)
     deepest = np.argmin(pairs.gap) if len(pairs) else None
@@ -447,6 +457,15 @@ def _pairs_from_points(
     valid = facing & inside & (gap <= search_distance)
     # penetration deeper than a facet half-length is the far side of a thin body, not contact
     valid &= gap >= -search_distance - half
+    # a point behind a facet is inside the body only if it is behind the body's closest
+    # facet too: else the facet is the far side of a body thinner than the search distance
+    order = np.lexsort((distance, p_index))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = p_index[order][1:] != p_index[order][:-1]
+    closest_gap = np.zeros(len(points))
+    closest_gap[p_index[order[first]]] = gap[order[first]]
+    behind = -1e-9 * max(half, 1e-300)
+    valid &= ~((gap < behind) & (closest_gap[p_index] >= behind))
     if not valid.any():
         return empty
     p_index, f_index, xi, gap, distance = (
@@ -721,6 +740,8 @@ class ContactForceElements:
         K_fc: (3P,) strength vector (c l, c l, T l).
         compliance: (2P,) joint compliance 1/(k l) per local direction (0: rigid).
         gap: (2P,) initial gap vector (g0, 0) per pair.
+        friction: (P,) tan(phi) per pair.
+        dilation: (P,) tan(psi) per pair.
     """
 
     G: scipy.sparse.csr_matrix
@@ -730,6 +751,8 @@ class ContactForceElements:
     K_fc: np.ndarray
     compliance: np.ndarray
     gap: np.ndarray
+    friction: np.ndarray
+    dilation: np.ndarray
 
 
 def contact_force_elements(pairs: ContactPairs, num_dofs: int) -> ContactForceElements:
@@ -791,4 +814,6 @@ def contact_force_elements(pairs: ContactPairs, num_dofs: int) -> ContactForceEl
     K_fc = np.column_stack([pairs.cohesion, pairs.cohesion, pairs.tension]).ravel()
     compliance = np.column_stack([pairs.normal_compliance, pairs.shear_compliance]).ravel()
     gap = np.column_stack([pairs.gap, np.zeros(count)]).ravel()
-    return ContactForceElements(G, C_R, H, M_c, K_fc, compliance, gap)
+    return ContactForceElements(
+        G, C_R, H, M_c, K_fc, compliance, gap, tan_phi.copy(), tan_psi.copy()
+    )

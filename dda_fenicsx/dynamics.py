@@ -52,8 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from dda_fenicsx.analysis import AnalysisError, IncrementalAnalysis
-from dda_fenicsx.condensation import condense
-from dda_fenicsx.contact import ContactPairs, contact_force_elements
+from dda_fenicsx.contact import ContactPairs
 from dda_fenicsx.model import Model
 from dda_fenicsx.results import IncrementResult
 
@@ -131,6 +130,8 @@ class DynamicAnalysis(IncrementalAnalysis):
         output: Optional output stem (XDMF with displacement, velocity, stress; PVD of pairs).
         progress_every: Print a progress line every this many steps (if ``verbose``).
         verbose: Print progress and step-halving messages.
+        condensation: ``"auto"`` (default), ``"paper"`` or ``"force"`` (see
+            :class:`~dda_fenicsx.analysis.IncrementalAnalysis`).
 
     Example::
 
@@ -154,6 +155,7 @@ class DynamicAnalysis(IncrementalAnalysis):
         output: str | Path | None = None,
         progress_every: int = 100,
         verbose: bool = True,
+        condensation: str = "auto",
     ) -> None:
         if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"the time step dt must be a finite number > 0, got {dt!r}")
@@ -183,7 +185,13 @@ class DynamicAnalysis(IncrementalAnalysis):
                 f"bodies {massless} have no density: a dynamic analysis needs the mass of every "
                 "body (give Elastic(..., density=...))"
             )
-        super().__init__(model, search_distance=search_distance, output=output, verbose=verbose)
+        super().__init__(
+            model,
+            search_distance=search_distance,
+            output=output,
+            verbose=verbose,
+            condensation=condensation,
+        )
         if initial is not None:
             self._take_state(initial)
         self.alpha, self.beta = alpha, beta
@@ -222,12 +230,15 @@ class DynamicAnalysis(IncrementalAnalysis):
         )
         self._steps_done = 0
         self._started = time.perf_counter()
+        self._previous_reaction: np.ndarray | None = None  # generalized, of the last step
+        self._step_mass = self.generalized.reduce(self.mass)
 
     def _take_state(self, initial: IncrementalAnalysis) -> None:
         """Start from another analysis' state (same model), at rest."""
         if initial.model is not self.model:
             raise ValueError("initial must be an analysis of the same model")
         self.displacement.x.array[:] = initial.displacement.x.array
+        self._total = initial._total.copy()
         self.stress.x.array[:] = initial.stress.x.array
         self.contact_force = initial.contact_force.copy()
         self._bonded = dict(initial._bonded)
@@ -292,7 +303,7 @@ class DynamicAnalysis(IncrementalAnalysis):
         if not math.isfinite(load_factor):
             raise ValueError(f"the load factor at t = {t_new:.6g} s is not finite")
         pairs, elements, K, external, internal = self._assemble(load_factor)
-        M = self.mass
+        M = self._step_mass = self.generalized.reduce(self.mass)  # T^T M T on this geometry
         start_contact, start_inertia = self.contact_force.copy(), M @ self.acceleration
         abar = 1.0 / self.alpha
         A = K + (abar / dt**2) * M
@@ -304,8 +315,10 @@ class DynamicAnalysis(IncrementalAnalysis):
         try:
             if self.stabilized:
                 # predictor: u_t + dt v_t projected onto the admissible set (mass norm)
-                predictor_elements = contact_force_elements(frictionless(pairs), self.num_dofs)
-                projection = condense(M / dt**2, predictor_elements, free)
+                predictor_elements = self._contact_elements(frictionless(pairs))
+                projection = self._condense(
+                    M / dt**2, predictor_elements, np.zeros(0, int), pairs=pairs
+                )
                 self._add_timings(timings, projection)
                 start = time.perf_counter()
                 guess = dt * self.velocity
@@ -335,7 +348,7 @@ class DynamicAnalysis(IncrementalAnalysis):
                     + (abar / 2 - 1) * (M @ self.acceleration)
                 )
             planes = self.plastic.candidates() if self.plastic is not None else np.zeros(0, int)
-            system = self._condense(A, elements, planes)
+            system = self._condense(A, elements, planes, pairs=pairs)
             self._add_timings(timings, system)
             start = time.perf_counter()
             first = system
@@ -346,7 +359,7 @@ class DynamicAnalysis(IncrementalAnalysis):
                 system,
                 (force - A @ increment)[free],
                 increment,
-                self._warm_basis(pairs, system.planes),
+                self._warm_basis(pairs, system),
                 where,
             )
             if system is not first:
@@ -357,7 +370,7 @@ class DynamicAnalysis(IncrementalAnalysis):
         increment[free] += correction
 
         # checks before the step is accepted
-        motion = increment.reshape(-1, 2)
+        motion = self.generalized.expand(increment).reshape(-1, 2)
         largest = float(np.linalg.norm(motion, axis=1).max())
         if largest > self.search_distance:
             return (
@@ -426,27 +439,28 @@ class DynamicAnalysis(IncrementalAnalysis):
         )
         inertia = M @ acceleration
         reaction[self.fixed] += inertia[self.fixed]
-        if self.results:
-            previous = self.results[-1].reaction
+        if self._previous_reaction is not None:
+            previous = self._previous_reaction
         else:  # the reaction of the start state: f_int - F_ext - C_R R + M a at time t
             previous = internal - self._external_previous - start_contact + start_inertia
         self.energy["support_work"] += float(
             0.5 * (reaction + previous)[self.fixed] @ increment[self.fixed]
         )
+        self._previous_reaction = reaction
         self._update_balance()
         self.time = t_new
         self.velocity = velocity
         self.acceleration = acceleration
         self._external_previous = external
         velocity_function = self.displacement.copy()
-        velocity_function.x.array[:] = velocity
+        velocity_function.x.array[:] = self.generalized.expand(velocity)
         velocity_function.name = "velocity"
-        self._store_basis(pairs, system.planes, solution.basis if solution is not None else None)
+        self._store_basis(pairs, system, solution.basis if solution is not None else None)
         timings["update"] += time.perf_counter() - start
         result = self._result(
             contacts,
             reaction,
-            lcp_size=len(delta) + len(multipliers),
+            lcp_size=system.contact_unknowns + len(multipliers),
             pivots=pivots,
             lcp_error=solution.error if solution is not None else 0.0,
             iterations=1,
@@ -456,6 +470,7 @@ class DynamicAnalysis(IncrementalAnalysis):
             velocity=velocity_function,
             energy=dict(self.energy),
             plastic=plastic,
+            condensation=system.condensation,
         )
         self._steps_done += 1
         line = None
@@ -493,11 +508,14 @@ class DynamicAnalysis(IncrementalAnalysis):
         the change of strain energy.
         """
         energy = self.energy
-        energy["kinetic"] = float(0.5 * velocity @ (self.mass @ velocity))
+        energy["kinetic"] = float(0.5 * velocity @ (self._step_mass @ velocity))
         work = internal @ increment + 0.5 * increment @ (K @ increment)
         if self.plastic is not None and planes.size:
-            work -= 0.5 * increment @ self.plastic.internal_force(planes, multipliers)
-            stress = self.plastic.stress_after(increment, planes, multipliers)
+            plastic_force = self.plastic.internal_force(planes, multipliers)
+            work -= 0.5 * increment @ self.generalized.reduce_vector(plastic_force)
+            stress = self.plastic.stress_after(
+                self.generalized.expand(increment), planes, multipliers
+            )
             plastic_strain = self.plastic.plastic_strain_increment(planes, multipliers)
             dissipation = float(np.einsum("e,ej,ej->", self.plastic.area, stress, plastic_strain))
             energy["plastic_dissipation"] += dissipation

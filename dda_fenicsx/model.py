@@ -38,12 +38,15 @@ class Body:
         tag: Its cell tag value.
         material: Its bulk material.
         cells: Indices of its cells in the mesh.
+        kind: ``"fe"`` (finite-element body), ``"rigid"`` (3 generalized dofs) or ``"dda"``
+            (Shi's first-order block: 6 dofs, rigid motion and constant strain).
     """
 
     name: str
     tag: int
     material: Elastic | None
     cells: np.ndarray
+    kind: str = "fe"
 
 
 @dataclass(frozen=True)
@@ -246,21 +249,47 @@ class Model:
         return tag
 
     # -- definitions --------------------------------------------------------
-    def body(self, name: Name, material: Elastic, *, fixed: Name | Sequence[Name] | None = None):
-        """Assign a material to a body, optionally fixing boundary parts of it.
+    def body(
+        self,
+        name: Name,
+        material: Elastic,
+        *,
+        kind: str = "fe",
+        fixed: Name | Sequence[Name] | None = None,
+    ):
+        """Assign a material and a kind to a body, optionally fixing boundary parts of it.
+
+        The kinds are the paper's generalized elements (METHOD.md section 2): ``"fe"``, a
+        finite-element body on its mesh; ``"rigid"``, a rigid body with 3 dofs (u0, v0,
+        theta) about its centroid; ``"dda"``, Shi's first-order DDA block with 6 dofs
+        (rigid motion and a constant strain). A rigid body uses only the density of its
+        material (E sets the scale of the static pseudo-inertia, which does not change
+        the answer); a DDA block uses E, nu and density. Mohr-Coulomb bodies are FE bodies.
 
         Args:
             name: Body name or cell tag.
             material: Its bulk material, e.g. :class:`dda_fenicsx.Elastic`.
+            kind: ``"fe"`` (default), ``"rigid"`` or ``"dda"``.
             fixed: Boundary part(s) where the displacement is zero.
 
         Returns:
             The :class:`Body`.
         """
+        from dda_fenicsx.generalized import BODY_KINDS
+        from dda_fenicsx.materials import MohrCoulomb
+
         if not isinstance(material, Elastic):
             raise TypeError(f"material must be a dda_fenicsx.Elastic, got {type(material)!r}")
+        if kind not in BODY_KINDS:
+            raise ValueError(f"unknown body kind {kind!r}; choose one of {list(BODY_KINDS)}")
+        if kind != "fe" and isinstance(material, MohrCoulomb):
+            raise ValueError(
+                f"a Mohr-Coulomb body must be a finite-element body (kind='fe'), not {kind!r}: "
+                "plastic flow needs the body's mesh"
+            )
         body = self.bodies[self.body_name(self.body_tag(name))]
         body.material = material
+        body.kind = kind
         if fixed is not None:
             for part in [fixed] if isinstance(fixed, str | int) else fixed:
                 self.fix(part)

@@ -90,6 +90,8 @@ class IncrementResult:
         stress: Cell-wise stress tensor (a DOLFINx Function, tension-positive).
         contacts: The contact pairs.
         reaction: Nodal reaction forces at prescribed dofs (zero elsewhere), scalar dofs.
+            A supported rigid body or DDA block gets nodal forces statically equivalent to
+            its generalized reaction (their sums are its resultant).
         lcp_size: Number of LCP unknowns.
         pivots: Lemke pivots spent in the increment (all its iterations).
         lcp_error: Complementarity error of the last LCP.
@@ -103,6 +105,7 @@ class IncrementResult:
         energy: Energy bookkeeping of a dynamic analysis (see
             :class:`dda_fenicsx.dynamics.DynamicAnalysis`).
         plastic: The plastic state of the Mohr-Coulomb cells (None without plasticity).
+        condensation: ``"paper"`` or ``"force"``: the condensation of the increment's LCP.
     """
 
     increment: int
@@ -122,6 +125,7 @@ class IncrementResult:
     velocity: fem.Function | None = None
     energy: dict[str, float] | None = None
     plastic: PlasticResults | None = None
+    condensation: str = "paper"
 
     def reaction_on(self, dofs: np.ndarray) -> np.ndarray:
         """Total reaction (Rx, Ry) over the scalar dofs ``dofs`` (e.g. a support)."""

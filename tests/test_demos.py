@@ -22,6 +22,8 @@ CASES = {
     # Prandtl with the inscribed hexagon: 0.85 to 1.03 of 5.14 c (issue 6, acceptance 2)
     "demo_strip_footing.py": 0.15,
     "demo_rough_footing.py": 0.15,  # plasticity and a frictional joint in one LCP
+    "demo_masonry_wall.py": 1e-8,  # base reaction = weight of 55 rigid bricks (issue 7)
+    "demo_mixed_bodies.py": 1e-8,  # rigid, DDA, elastic and plastic bodies (issue 7)
 }
 
 
