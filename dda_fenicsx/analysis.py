@@ -284,20 +284,25 @@ class IncrementalAnalysis:
         # stress increment expressions per body
         self._increment_function = fem.Function(V)
         points = self.stress_space.element.interpolation_points
+        # rigid bodies carry no stress (their increments have no strain)
         self._stress_expressions = [
             (cells, fem.Expression(material.stress(strain(self._increment_function)), points))
-            for material, _, cells in groups
+            for material, _, cells in self._material_groups(kinds=("fe", "dda"))
         ]
         self._stress_increment = fem.Function(self.stress_space)
 
-    def _material_groups(self) -> list[tuple[object, tuple[int, ...], np.ndarray]]:
-        """The bodies grouped by material: (material, cell tags, cells) per group.
+    def _material_groups(
+        self, kinds: tuple[str, ...] = ("fe", "rigid", "dda")
+    ) -> list[tuple[object, tuple[int, ...], np.ndarray]]:
+        """The bodies of the given kinds grouped by material: (material, cell tags, cells).
 
         One UFL form per material (``dx(tags)``) instead of one per body keeps the
         set-up of models with hundreds of blocks fast.
         """
         groups: dict[int, tuple[object, list[int], list[np.ndarray]]] = {}
         for body in self.model.bodies.values():
+            if body.kind not in kinds:
+                continue
             material, tags, cells = groups.setdefault(id(body.material), (body.material, [], []))
             tags.append(body.tag)
             cells.append(body.cells)

@@ -74,7 +74,7 @@ print(
     f"{result.contacts.states()}; LCP {result.lcp_size} unknowns ({result.condensation} "
     f"condensation), {result.pivots} pivots, {sum(result.timings.values()):.2f} s"
 )
-picture = plot_result(result, output / "masonry_wall.png", title="Rigid-block wall")
+picture = plot_result(result, output / "masonry_wall.png", scale=1.0, title="Rigid-block wall")
 
 # %% Tilted beyond the friction angle, it slides
 slope = 35.0
@@ -99,7 +99,9 @@ print(
     f"{travel.min():.5f} to {travel.max():.5f} m downslope; rigid sliding on the base: "
     f"{expected:.5f} m (error {np.abs(travel - expected).max() / expected:.1e})"
 )
-slide_picture = plot_result(results[-1], output / "masonry_wall_sliding.png", title="Sliding")
+slide_picture = plot_result(
+    results[-1], output / "masonry_wall_sliding.png", scale=1.0, title="Sliding wall"
+)
 print(f"pictures: {picture}, {slide_picture}")
 
 print(
