@@ -37,10 +37,10 @@ def total_weight(model) -> float:
 def test_rigid_block_on_two_corners_of_a_fixed_base():
     model = block_on_base("rigid")
     model.gravity((0.0, -G))
+    weight = total_weight(model)
     run = dda.StaticAnalysis(model, verbose=False)
     result = run.run([1.0])[-1]
     assert result.condensation == "force"  # S = G A^-1 C_R is singular here
-    weight = total_weight(model)
     assert abs(result.reaction[1::2].sum() - weight) <= 1e-8 * weight
     assert abs(result.reaction[0::2].sum()) <= 1e-8 * weight
     block_weight = RHO * G * 1.0 * 0.5
@@ -314,3 +314,38 @@ def test_mixed_model_runs_statically_and_dynamically():
     assert abs(energy["balance_error"]) <= 1e-3
     assert energy["plastic_dissipation"] > 0 and energy["kinetic"] > 0
     assert dynamic.generalized_dofs("rigid")[1] < 0  # the blocks drop onto the soil
+
+
+@pytest.mark.parametrize("kind", ["rigid", "dda"])
+def test_p2_rigid_and_dda_blocks_carry_their_weight(kind):
+    """The map T also reduces P2 spaces (midside dofs follow the block's motion)."""
+    layout = dda.geometry.block_on_base(
+        block_width=1.0, block_height=0.5, base_width=3.0, mesh_size=0.5, conforming=False
+    )
+    model = layout.to_model(degree=2)
+    model.body("base", ROCK, kind="rigid", fixed="base_bottom")
+    model.body("block", ROCK, kind=kind)
+    model.joint("block", "base", dda.Joint(friction_angle=30.0))
+    model.gravity((0.0, -G))
+    weight = total_weight(model)  # on the reference configuration
+    run = dda.StaticAnalysis(model, verbose=False)
+    result = run.run([1.0])[-1]
+    block_weight = RHO * G * 0.5
+    assert result.contacts.normal_force.sum() == pytest.approx(block_weight, rel=1e-12)
+    assert abs(result.reaction[1::2].sum() - weight) <= 1e-8 * weight
+    q = np.zeros(6)
+    q[: 3 if kind == "rigid" else 6] = run.generalized_dofs("block")
+    u0, v0, theta, eps_x, eps_y, gamma = q
+    # every node of the block (vertices and midsides) moved by the block's map T q
+    nodes = np.unique(run.V.dofmap.list[model.bodies["block"].cells].ravel())
+    moved = result.displacement.x.array.reshape(-1, 2)[nodes]
+    x = run.V.tabulate_dof_coordinates()[nodes, :2] - moved  # the reference positions
+    dx, dy = (x - x.mean(axis=0)).T  # the block's centroid (a symmetric mesh)
+    expected = np.column_stack(
+        [
+            u0 - theta * dy + eps_x * dx + 0.5 * gamma * dy,
+            v0 + theta * dx + eps_y * dy + 0.5 * gamma * dx,
+        ]
+    )
+    assert np.abs(moved - expected).max() <= 1e-9 * np.abs(moved).max()
+    assert np.abs(moved).max() > 0
