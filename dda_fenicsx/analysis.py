@@ -97,7 +97,8 @@ class LimitReached:
         load_factor: The load factor that could not be carried.
         last_accepted: The last load factor in equilibrium (None if none was).
         message: "equilibrium lost at load factor ...: interface ... slides".
-        interfaces: (body name, body name, "slides" | "opens") of the failing interfaces.
+        interfaces: (body name, body name, "slides" | "opens" | "hinges") of the failing
+            interfaces ("hinges": some of its pairs open, the joint rotates).
         plastic_cells: Number of Mohr-Coulomb cells flowing plastically at the failed load
             factor (a collapse mechanism when > 0).
     """
@@ -1070,6 +1071,8 @@ class StaticAnalysis(IncrementalAnalysis):
                 interfaces.append((*names, "slides", int(sliding[mask].sum()), int(mask.sum())))
             elif opening[mask].all():
                 interfaces.append((*names, "opens", int(opening[mask].sum()), int(mask.sum())))
+            elif opening[mask].any():  # part of the joint opens: it rotates about the rest
+                interfaces.append((*names, "hinges", int(opening[mask].sum()), int(mask.sum())))
         parts = [f"interface {a}-{b} {verb} ({n} of {m} pairs)" for a, b, verb, n, m in interfaces]
         if flowing:
             parts.insert(0, f"plastic flow in {flowing} cells (a collapse mechanism)")

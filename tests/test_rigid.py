@@ -349,3 +349,32 @@ def test_p2_rigid_and_dda_blocks_carry_their_weight(kind):
     )
     assert np.abs(moved - expected).max() <= 1e-9 * np.abs(moved).max()
     assert np.abs(moved).max() > 0
+
+
+def voussoir_arch(thickness: float):
+    layout = dda.geometry.voussoir_arch(
+        n_voussoirs=9, inner_radius=2.0, thickness=thickness, mesh_size=1.0
+    )
+    model = layout.to_model()
+    rock = dda.Elastic(E=1e10, nu=0.2, density=2500.0)
+    for body in layout.bodies:
+        model.body(body, rock, kind="rigid", fixed="base_side0" if body == "base" else None)
+    model.default_joint = dda.Joint(friction_angle=35.0)
+    model.gravity((0.0, -G))
+    return layout, model
+
+
+def test_rigid_voussoir_arch_stands_above_heymans_thickness_and_collapses_below():
+    """Heyman: a semicircular arch needs t / R >= 0.1075 (R the mean radius)."""
+    layout, model = voussoir_arch(0.4)  # t / R = 0.18
+    run = dda.StaticAnalysis(model, verbose=False, search_distance=0.02)
+    result = run.run([1.0])[-1]
+    weight = 2500.0 * G * sum(layout.info["areas"][f"voussoir{i}"] for i in range(9))
+    force = result.contacts.force_on(model.body_tag("base"))
+    assert force[1] == pytest.approx(-weight, rel=1e-8)
+    assert abs(force[0]) <= 1e-8 * weight
+
+    layout, model = voussoir_arch(0.1)  # t / R = 0.049, half of Heyman's minimum
+    run = dda.StaticAnalysis(model, verbose=False, search_distance=0.02)
+    assert not list(run.steps([1.0], limit_tolerance=None))
+    assert run.limit is not None and "hinges" in run.limit.message
