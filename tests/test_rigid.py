@@ -259,6 +259,12 @@ def test_body_kind_input_checks():
         dda.StaticAnalysis(model, verbose=False)
     with pytest.raises(ValueError, match="condensation"):
         dda.StaticAnalysis(block_on_base("rigid"), verbose=False, condensation="penalty")
+    plastic = dda.geometry.block_on_base(mesh_size=0.5).to_model()
+    plastic.body("base", soil, fixed="base_bottom")
+    plastic.body("block", ROCK, kind="rigid")
+    plastic.joint("block", "base", dda.Joint(friction_angle=30.0))
+    with pytest.raises(ValueError, match="Mohr-Coulomb"):
+        dda.StaticAnalysis(plastic, verbose=False, condensation="force")
     fe = dda.geometry.block_on_base(mesh_size=0.5).to_model()
     fe.body("base", ROCK, fixed="base_bottom")
     fe.body("block", ROCK)
