@@ -68,10 +68,11 @@ class GeneralizedCoordinates:
         self.num_nodal = 2 * space.dofmap.index_map.size_local
         dofmap = space.dofmap.list
         fe = np.zeros(self.num_nodal, dtype=bool)
+        nodal_body = np.zeros(self.num_nodal, dtype=np.int64)
         reduced: list[_ReducedBody] = []
-        self.body_of_dof: np.ndarray
         for body in model.bodies.values():
             blocks = np.unique(dofmap[body.cells].ravel())
+            nodal_body[2 * blocks] = nodal_body[2 * blocks + 1] = body.tag
             if body.kind == "fe":
                 fe[2 * blocks] = fe[2 * blocks + 1] = True
             else:
@@ -87,10 +88,6 @@ class GeneralizedCoordinates:
         self.num = offset
         self.identity = not reduced
         # body tag of every generalized dof (for the block structure of the operators)
-        nodal_body = np.zeros(self.num_nodal, dtype=np.int64)
-        for body in model.bodies.values():
-            blocks = np.unique(dofmap[body.cells].ravel())
-            nodal_body[2 * blocks] = nodal_body[2 * blocks + 1] = body.tag
         self.body_of_dof = np.concatenate(
             [nodal_body[self.fe_dofs]] + [np.full(b.count, b.tag) for b in reduced]
         )
