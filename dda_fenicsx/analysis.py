@@ -543,14 +543,14 @@ class IncrementalAnalysis:
         pair_bodies = None
         if pairs is not None:
             pair_bodies = np.column_stack([pairs.point_body, pairs.segment_body])
-        if self.condensation == "force" or (
-            self.condensation == "auto" and self._surely_redundant(elements, pair_bodies)
-        ):
-            return condense_force_based(
-                A, elements, self.free, factor=factor, **self._block_structure(pair_bodies)
-            )
         try:
-            return condense(A, elements, self.free, plastic, factor=factor)
+            if self.condensation == "auto" and self._surely_redundant(elements, pair_bodies):
+                raise RedundantContactError(
+                    "the contact constraints are redundant: more rigid constraint rows than "
+                    "rigid-body dofs"
+                )
+            if self.condensation != "force":
+                return condense(A, elements, self.free, plastic, factor=factor)
         except RedundantContactError as error:
             if self.condensation == "paper":
                 raise
@@ -559,9 +559,9 @@ class IncrementalAnalysis:
                     f"{error}; the force-based condensation does not take Mohr-Coulomb "
                     "bodies (known limit): avoid redundant contacts next to yielding cells"
                 ) from error
-            return condense_force_based(
-                A, elements, self.free, **self._block_structure(pair_bodies)
-            )
+        return condense_force_based(
+            A, elements, self.free, factor=factor, **self._block_structure(pair_bodies)
+        )
 
     def _surely_redundant(self, elements, pair_bodies: np.ndarray | None) -> bool:
         """True if S is singular by counting: more rigid constraint rows than rigid dofs.

@@ -93,6 +93,12 @@ class Model:
             ``"boundary<tag>"``.
         degree: Lagrange degree of the displacement (1 or 2).
 
+    Attributes:
+        bodies: The bodies by name (material and kind set by :meth:`body`).
+        default_joint: The joint of every pair between bodies for which no joint was
+            defined (set it, e.g. ``model.default_joint = dda.Joint(friction_angle=30)``
+            for a wall of many blocks); None gives frictionless pairs, with a warning.
+
     Raises:
         ValueError: If the mesh is not 2D, cells are untagged, or a named tag has no cells.
         RuntimeError: With more than one MPI rank (the analysis is serial for now).
