@@ -75,7 +75,9 @@ Sparse path (a ``scipy.sparse`` M, any format): no dense n x n array is formed.
   form of the lexicographic perturbation): no ties, and 249 pivots in 0.1 s on the same
   wall. The final basis is polished and verified with the *original* q (and repaired by
   pivoting from it if it misses the tolerance), so the perturbation never reaches the
-  result.
+  result. That basis solves the shifted q and can miss the tolerance on q by about the
+  shift, so the repair, and a retry after a ray or breakdown of a perturbed path, follow
+  the path of a shift 1000 times smaller (``_FINE_PERTURBATION``).
 
 All matrix products go through scipy's BLAS, never numpy's: the two wheels bundle
 separate OpenBLAS builds whose thread pools would otherwise compete for the cores.
@@ -123,6 +125,7 @@ SPARSE_CROSSOVER = 500
 _SPARSE_REFACTOR_EVERY = 32  # revised method: pivots (eta factors) between two sparse LUs
 _SPLU_ORDERING = "COLAMD"  # column ordering of scipy's splu for the basis factors
 _PERTURBATION = 1e-7  # revised method: relative shift of a degenerate start (0: never)
+_FINE_PERTURBATION = 1e-10  # ... of the repair, and of a retry after a perturbed path's ray
 _PERTURBATION_SEED = 20_240_613  # of the fixed pseudo-random direction u of the shift
 _DEGENERATE_FRACTION = 0.1  # a start is degenerate when this fraction of n basic values
 _DEGENERATE_MIN = 32  # ... and at least this many, are zero
@@ -770,8 +773,8 @@ class _Tableau(_PathRules):
         self.z0_start = 0.0  # value of z0 after the first pivot
 
     @classmethod
-    def cold(cls, prob: _ScaledLCP) -> _Tableau:
-        """Start basis: all w basic, ``w~ = q~ + M~ z~ + d~ z0``."""
+    def cold(cls, prob: _ScaledLCP, perturbation: float | None = None) -> _Tableau:
+        """Start basis: all w basic, ``w~ = q~ + M~ z~ + d~ z0`` (never perturbed)."""
         n = prob.n
         idx = np.arange(n)
         tab = cls(prob, idx, np.append(idx + n, 2 * n), prob.ds)
@@ -787,7 +790,11 @@ class _Tableau(_PathRules):
 
     @classmethod
     def from_complementary(
-        cls, prob: _ScaledLCP, active: np.ndarray, factor: _BasisFactor
+        cls,
+        prob: _ScaledLCP,
+        active: np.ndarray,
+        factor: _BasisFactor,
+        perturbation: float | None = None,
     ) -> _Tableau:
         """Complementary basis with the cover ``d~ = B e``, so ``B^-1 d~ = e``."""
         n = prob.n
@@ -1030,11 +1037,13 @@ class _RevisedTableau(_PathRules):
         basic: np.ndarray,
         cover: np.ndarray,
         factor: _SparseBasisFactor | None = None,
+        perturbation: float | None = None,
     ) -> None:
         n = prob.n
         self.prob = prob
         self.n = n
         self.cover = cover
+        self.perturbation = _PERTURBATION if perturbation is None else perturbation
         self.basic = np.array(basic, dtype=np.intp)
         self.row_of = np.full(2 * n + 1, -1, dtype=np.intp)
         self.row_of[self.basic] = np.arange(n)
@@ -1047,21 +1056,22 @@ class _RevisedTableau(_PathRules):
         self.eta_lower = np.zeros((capacity, capacity))  # L
         self.refactor(factor)
         zeros = np.count_nonzero(np.abs(self.rhs) <= _TIE_ATOL * self.rhs_scale)
-        if _PERTURBATION > 0 and zeros >= max(_DEGENERATE_MIN, _DEGENERATE_FRACTION * n):
+        if self.perturbation > 0 and zeros >= max(_DEGENERATE_MIN, _DEGENERATE_FRACTION * n):
             self.perturb()
 
     def perturb(self) -> None:
         """Follow the path of ``q~ + eps B_0 u`` instead of ``q~`` (degenerate start).
 
-        ``u`` is a fixed pseudo-random vector in [0.5, 1], ``eps = _PERTURBATION``
-        times ``max(1, max |B_0^-1 q~|)``, so every basic variable of the start basis
-        ``B_0`` rises by ``eps u``: the numerical counterpart of the lexicographic
-        perturbation, without its ties. The path then ends on a basis of the perturbed
-        problem, which polishing solves and verifies with the original q.
+        ``u`` is a fixed pseudo-random vector in [0.5, 1], ``eps = perturbation``
+        (``_PERTURBATION`` unless given) times ``max(1, max |B_0^-1 q~|)``, so every
+        basic variable of the start basis ``B_0`` rises by ``eps u``: the numerical
+        counterpart of the lexicographic perturbation, without its ties. The path then
+        ends on a basis of the perturbed problem, which polishing solves and verifies
+        with the original q.
         """
         n = self.n
         u = np.random.default_rng(_PERTURBATION_SEED).uniform(0.5, 1.0, n)
-        eps = _PERTURBATION * self.rhs_scale
+        eps = self.perturbation * self.rhs_scale
         shift = np.zeros(n)  # B_0 u: w columns are unit vectors, z columns -M~, z0 -cover
         is_w = self.basic < n
         shift[self.basic[is_w]] = u[is_w]
@@ -1080,17 +1090,21 @@ class _RevisedTableau(_PathRules):
         return self.q_path
 
     @classmethod
-    def cold(cls, prob: _SparseScaledLCP) -> _RevisedTableau:
+    def cold(cls, prob: _SparseScaledLCP, perturbation: float | None = None) -> _RevisedTableau:
         """Start basis: all w basic (B = I), cover ``d~``."""
-        return cls(prob, np.arange(prob.n), prob.ds)
+        return cls(prob, np.arange(prob.n), prob.ds, perturbation=perturbation)
 
     @classmethod
     def from_complementary(
-        cls, prob: _SparseScaledLCP, active: np.ndarray, factor: _SparseBasisFactor
+        cls,
+        prob: _SparseScaledLCP,
+        active: np.ndarray,
+        factor: _SparseBasisFactor,
+        perturbation: float | None = None,
     ) -> _RevisedTableau:
         """Complementary basis with the cover ``d~ = B e``, so ``B^-1 d~ = e``."""
         cover = np.where(active, 0.0, 1.0) - prob.scaled_matmul(active.astype(float))
-        return cls(prob, prob.complementary_codes(active), cover, factor)
+        return cls(prob, prob.complementary_codes(active), cover, factor, perturbation)
 
     @property
     def refactor_period(self) -> int:
@@ -1471,9 +1485,16 @@ def _solution_at_end(
 
 
 def _from_complementary(
-    prob: _ScaledLCP, active: np.ndarray, tol: float | None, budget: int
+    prob: _ScaledLCP,
+    active: np.ndarray,
+    tol: float | None,
+    budget: int,
+    perturbation: float | None = None,
 ) -> tuple[_Point | None, np.ndarray, int, str]:
     """Try a complementary basis directly, then pivot from it with cover ``B e``.
+
+    ``perturbation`` is the shift of a degenerate start (sparse path; default
+    ``_PERTURBATION``).
 
     Returns the verified point (or None), the final active set, the pivots spent and a
     note on what happened.
@@ -1485,7 +1506,7 @@ def _from_complementary(
     point = _polish(prob, active, tol, factor)
     if point.error <= point.tol:
         return point, active, 0, "direct"
-    tab = prob.tableau_class.from_complementary(prob, active, factor)
+    tab = prob.tableau_class.from_complementary(prob, active, factor, perturbation)
     end = _follow_path(tab, budget)
     point, active, why_not = _solution_at_end(prob, tab, tol)
     if not why_not:
@@ -1568,11 +1589,21 @@ def lemke(
     # Polish the final basis. After a ray or the cap this only helps if z0 is ~0 there;
     # it is verified like any other candidate, so it is safe to try.
     point, active, why_not = _solution_at_end(prob, tab, tol)
+    perturbed = getattr(tab, "perturbed", False)
+    if why_not and perturbed and end.kind is not LCPStatus.SOLVED and pivots < cap:
+        # A ray or a breakdown of the perturbed path may belong to the perturbed problem
+        # only: confirm it on the path of a much smaller shift.
+        tab = prob.tableau_class.cold(prob, _FINE_PERTURBATION)
+        end = _follow_path(tab, cap - pivots)
+        pivots += end.pivots
+        point, active, why_not = _solution_at_end(prob, tab, tol)
     if why_not and end.kind is LCPStatus.SOLVED and cap > pivots:
-        # Tie tolerances may leave the final basis slightly infeasible: repair it by
-        # pivoting from it, as from a warm start.
+        # Tie tolerances, or the shift of a perturbed path (its basis solves the shifted
+        # q, and may miss the tolerance on q by about the shift), may leave the final
+        # basis slightly infeasible: repair it by pivoting from it, as from a warm
+        # start, with a shift far below the one that made the basis.
         repaired, repaired_active, used, _ = _from_complementary(
-            prob, active, tol, min(cap - pivots, max(50, n))
+            prob, active, tol, min(cap - pivots, max(50, n)), _FINE_PERTURBATION
         )
         pivots += used
         if repaired is not None:

@@ -20,9 +20,10 @@
 # * standing: the total base reaction equals the total weight, and no brick moves;
 # * on a base tilted by 35 degrees, beyond the friction angle, the wall slides:
 #   the static analysis reports the lost equilibrium, and in a dynamic run a
-#   smaller wall (4 courses, 18 bricks) slides on its base as one body, with
-#   a = g (sin(alpha) - cos(alpha) tan(phi)). (Dynamic runs of the large wall
-#   can end in a Lemke failure: README, known limits.)
+#   squat wall (4 courses, 18 bricks) slides on its base as one body, with
+#   a = g (sin(alpha) - cos(alpha) tan(phi)). (The tall wall does not: its head
+#   joints carry no force, every bed joint is at its friction limit, and its
+#   bricks rock as they slide, so the one-body formula is no reference for it.)
 
 # %%
 from pathlib import Path

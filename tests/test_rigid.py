@@ -384,3 +384,25 @@ def test_rigid_voussoir_arch_stands_above_heymans_thickness_and_collapses_below(
     run = dda.StaticAnalysis(model, verbose=False, search_distance=0.02)
     assert not list(run.steps([1.0], limit_tolerance=None))
     assert run.limit is not None and "hinges" in run.limit.message
+
+
+def test_tall_rigid_wall_on_a_tilted_base_steps_without_lemke_failures():
+    """Degenerate LCPs (every bed joint at its friction limit, redundant contacts)."""
+    layout = dda.geometry.brick_wall(10, 5, brick_width=0.4, brick_height=0.2, mesh_size=0.4)
+    model = rigid_wall(layout, phi=30.0)
+    settled = settle_on_incline(model, 35.0, gravity=G)
+    run = dda.DynamicAnalysis(
+        model,
+        2e-3,
+        newmark="contact-stabilized",
+        initial=settled,
+        verbose=False,
+        search_distance=0.05,
+        max_halvings=0,  # any Lemke failure fails the test
+    )
+    results = run.run(10)
+    assert len(results) == 10
+    assert max(r.lcp_error for r in results) <= 1e-12
+    balance = results[-1].energy["balance_error"]
+    print(f"tall wall: energy balance error {balance:.1e} after 10 steps")
+    assert abs(balance) <= 1e-6
