@@ -3,9 +3,12 @@
 Each increment (paper, steps 1-5):
 
 1. searches the contact pairs once (:func:`dda_fenicsx.contact.search_pairs`);
-2. assembles the bodies' UFL operators and the contact force elements;
+2. assembles the bodies' UFL operators and the contact force elements, and reduces
+   them to the generalized dofs of rigid bodies and DDA blocks
+   (:mod:`dda_fenicsx.generalized`: T^T K T, T^T F, G T);
 3. condenses equilibrium, contact flow and interface strength into one LCP
-   (:mod:`dda_fenicsx.condensation`, eq. 17-18);
+   (:mod:`dda_fenicsx.condensation`, eq. 17-18, or the force-based condensation
+   where the contacts are redundant);
 4. solves it with :func:`dda_fenicsx.lcp.lemke`, warm-started from the
    previous increment's basis;
 5. updates stress, geometry, contact forces and pair states.

@@ -60,6 +60,16 @@ class GeneralizedCoordinates:
     Args:
         model: The model (bodies with their kinds).
         space: The vector Lagrange space of the displacement.
+
+    Attributes:
+        T: The sparse map (nodal dofs x generalized dofs) on the current geometry, None
+            when every body is an FE body.
+        num: Number of generalized dofs.
+        identity: True when every body is an FE body (T is the identity).
+        fe_dofs: The nodal dofs of the FE bodies (the first generalized dofs).
+        reduced: The rigid bodies and DDA blocks, with their place among the dofs.
+        body_of_dof: Body tag of every generalized dof.
+        centers: Reference points (centroids) of the reduced bodies, current geometry.
     """
 
     def __init__(self, model, space: fem.FunctionSpace) -> None:
@@ -192,11 +202,15 @@ class GeneralizedCoordinates:
         nodal[self.fe_dofs] = generalized_force[: len(self.fe_dofs)]
         for body in self.reduced:
             columns = slice(body.offset, body.offset + body.count)
-            T_b = self.T[:, columns].toarray()
-            used = np.flatnonzero(np.abs(T_b).sum(axis=1))
-            T_b = T_b[used]
-            nodal[used] = T_b @ np.linalg.solve(T_b.T @ T_b, generalized_force[columns])
+            rows = self._nodal_dofs(body)
+            T_b = self.T[rows][:, columns].toarray()
+            nodal[rows] = T_b @ np.linalg.solve(T_b.T @ T_b, generalized_force[columns])
         return nodal
+
+    @staticmethod
+    def _nodal_dofs(body: _ReducedBody) -> np.ndarray:
+        """The scalar nodal dofs (x, y interleaved) of a reduced body."""
+        return np.column_stack([2 * body.blocks, 2 * body.blocks + 1]).ravel()
 
     # -- supports -------------------------------------------------------------
     def supports(
@@ -230,7 +244,7 @@ class GeneralizedCoordinates:
         scaled_of = np.zeros(self.num_nodal, dtype=bool)
         scaled_of[nodal_dofs] = nodal_scaled
         for body in self.reduced:
-            nodal = np.column_stack([2 * body.blocks, 2 * body.blocks + 1]).ravel()
+            nodal = self._nodal_dofs(body)
             rows = nodal[prescribed[nodal]]
             if not len(rows):
                 continue
