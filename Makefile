@@ -50,6 +50,8 @@ bench: $(STAMP)
 	$(VPY) benchmarks/bench_sliding.py
 	$(VPY) benchmarks/bench_plasticity.py
 	$(VPY) benchmarks/bench_blocks.py
+	$(VPY) benchmarks/bench_rocking.py
+	$(VPY) benchmarks/fuzz_lcp.py --quick
 
 clean:
 	rm -rf $(VENV) demos/output build *.egg-info

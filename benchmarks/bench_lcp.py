@@ -63,11 +63,18 @@ Usage::
 
 Needs numpy and scipy; the comparators need ``pip install lemkelcp quadprog`` and are
 reported as "not installed" without them.
+
+Timings are taken in the default environment: the script does not set
+``OMP_NUM_THREADS`` / ``OPENBLAS_NUM_THREADS`` (it prints them and the BLAS thread pools
+first). :func:`~dda_fenicsx.lcp.lemke` limits BLAS to one thread during a solve itself
+(threadpoolctl), so its timings need no pinning; the dger reference and the comparators
+run with the default threading.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -79,10 +86,10 @@ import scipy.sparse.linalg as spla
 from scipy.linalg import blas
 
 try:
-    from dda_fenicsx.lcp import LCPStatus, lemke
+    from dda_fenicsx.lcp import _ONE_BLAS_THREAD_MIN_N, LCPStatus, lemke
 except ImportError:  # a source checkout that is not installed
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from dda_fenicsx.lcp import LCPStatus, lemke
+    from dda_fenicsx.lcp import _ONE_BLAS_THREAD_MIN_N, LCPStatus, lemke
 
 SICONOS_ANCHOR = {1000: (0.33, 506), 2000: (2.9, 1052)}  # seconds, pivots (issue 3)
 TARGET_SPEEDUP = 1.5
@@ -199,6 +206,27 @@ def lcp_error(M: np.ndarray, q: np.ndarray, z: np.ndarray | None) -> float:
         return float("nan")
     z = np.maximum(z, 0.0)
     return float(np.linalg.norm(np.minimum(z, M @ z + q)) / max(1.0, np.linalg.norm(q)))
+
+
+def blas_environment() -> str:
+    """One line on the BLAS threading the timings ran with (the default environment)."""
+    variables = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+    settings = ", ".join(f"{name}={os.environ.get(name, 'unset')}" for name in variables)
+    try:
+        from threadpoolctl import threadpool_info
+    except ImportError:
+        pools = "threadpoolctl not installed"
+    else:
+        pools = "; ".join(
+            f"{info['internal_api']} {Path(info['filepath']).name}: {info['num_threads']} threads"
+            for info in threadpool_info()
+            if info["user_api"] == "blas"
+        )
+    return (
+        f"BLAS: default environment, not pinned by this script ({settings}; {pools}); "
+        f"lemke itself runs its pivots on one BLAS thread (threadpoolctl) for n >= "
+        f"{_ONE_BLAS_THREAD_MIN_N}, the comparators and dger timings use the default"
+    )
 
 
 def dger_time(n: int, repeat: int = 20) -> float:
@@ -352,6 +380,7 @@ def main(argv: list[str] | None = None) -> int:
         return sparse_table(args.walls, args.noisy_max_pivots)
 
     print(f"numpy {np.__version__}; Lemke: dda_fenicsx.lcp; timings are best of {args.repeat}")
+    print(blas_environment())
     dger_seconds = {n: dger_time(n) for n in args.sizes}  # before anything else runs
     print(
         "one dger (rank-1 update of an n x n array): "

@@ -30,7 +30,7 @@ from dda_fenicsx import (  # noqa: E402
 )
 from dda_fenicsx.analysis import AnalysisError, LimitReached, StaticAnalysis  # noqa: E402
 from dda_fenicsx.contact import PairState, contact_force_elements, search_pairs  # noqa: E402
-from dda_fenicsx.dynamics import DynamicAnalysis  # noqa: E402
+from dda_fenicsx.dynamics import DynamicAnalysis, RayleighDamping  # noqa: E402
 from dda_fenicsx.lcp import LCPResult, LCPStatus, lemke, read_siconos  # noqa: E402
 from dda_fenicsx.materials import Elastic, Joint, MohrCoulomb  # noqa: E402
 from dda_fenicsx.model import Model  # noqa: E402
@@ -51,6 +51,7 @@ __all__ = [
     "Model",
     "MohrCoulomb",
     "PairState",
+    "RayleighDamping",
     "StaticAnalysis",
     "analysis",
     "condensation",

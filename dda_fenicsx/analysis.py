@@ -16,15 +16,28 @@ Each increment (paper, steps 1-5):
 Static equilibrium with bodies held only by their contacts (a singular K)
 follows METHOD.md section 5: the increment is solved with
 A = K + c M_1 (M_1 the unit-density mass of the bodies whose supports leave a
-rigid mode free, c = 1e-4 E / area per body, a pseudo-inertia that makes
-floating bodies solvable; anchored bodies get none) and the step is
+rigid mode free, c = 1e-4 E_ref / area per body, E_ref the smallest Young's
+modulus among the body and the bodies it touches, so a stiff block on a soft
+base gets a pseudo-mass scaled by the base; a pseudo-inertia that makes
+floating bodies solvable; anchored bodies get none; on a floating FE body it
+acts on the rigid modes only, c M Q (Q^T M Q)^-1 Q^T M, and A^-1 is applied
+split into rigid and deformation parts, so that the solves keep the accuracy
+of the body's own stiffness, see condensation.RigidModeSolver) and the step is
 repeated on the out-of-balance force, with the same pairs and the same
-factorized LCP matrix (only q changes), until the out-of-balance force is
-below ``tolerance``. The converged answer does not depend on c: it is the
-static equilibrium, not a penalty. When no static equilibrium exists (an
-interface slides or opens without bound under load control), the
-out-of-balance force stops decreasing: the analysis reports "equilibrium
-lost at load factor ..." and accepts no increment past it.
+factorized LCP matrix (only q changes; the previous iteration's contact
+forces are taken as acting, so that only their change goes through W^-1),
+until the out-of-balance force
+F - f_int - K dU + C_R R (measured after each solve) is below ``tolerance``
+or its round-off floor (the rounding-error bound n eps |K| |dU| / |F| of
+the problem). Where one slow mode dominates (a soft rocking mode), the
+iteration is extrapolated (Aitken). The converged answer does not depend on
+c: it is the static equilibrium, not a penalty. When no static equilibrium
+exists (an interface slides or opens without bound under load control), the
+out-of-balance force stops decreasing, the same correction again and again:
+the analysis reports "equilibrium lost at load factor ..." and accepts no
+increment past it. Every accepted increment reports its equilibrium residual
+(from the updated stresses), and a plastic increment that responds like a
+collapse mechanism is warned about.
 """
 
 from __future__ import annotations
@@ -45,7 +58,9 @@ from dda_fenicsx._compat import matrix_to_scipy
 from dda_fenicsx.condensation import (
     CONDENSATIONS,
     CondensedSystem,
+    FloatingBody,
     RedundantContactError,
+    RigidModeSolver,
     condense,
     condense_force_based,
 )
@@ -65,11 +80,74 @@ from dda_fenicsx.plasticity import PlasticCells
 from dda_fenicsx.results import ContactResults, IncrementResult, ResultsWriter
 
 PSEUDO_INERTIA = 1e-4
-"""c = PSEUDO_INERTIA * E / area of each body (see the module docstring)."""
+"""c = PSEUDO_INERTIA * E_ref / area of each floating body, E_ref the smallest Young's
+modulus among the body and the bodies in contact with it, directly or through others
+(see the module docstring and :meth:`StaticAnalysis._scale_pseudo_inertia`)."""
 
 
-ROUND_OFF_FLOOR = 1e-9
-"""Relative out-of-balance below which a stagnating equilibrium iteration has converged."""
+RETRY_INERTIA = 50.0
+"""An increment whose LCP fails numerically is solved again with c RETRY_INERTIA times
+larger (:meth:`StaticAnalysis._solve_increment`): the rigid modes' part 1 / (c m) of W is
+closer to the contacts' compliance. Measured on an FE block 1e6 times stiffer than its
+base: cond(M) 9e11 fails (error 3.2e-12 > tol 1.9e-12); 10 to 200 times larger c converge
+in 4 to 5 iterations (not the default: it slows soft modes, a Hertz cylinder stalls)."""
+
+ROUND_OFF_FLOOR = 10.0
+"""A stagnating equilibrium iteration has converged if its relative out-of-balance is below
+ROUND_OFF_FLOOR times the round-off floor estimated for the increment (the rounding error
+bound of F - f_int - K dU, :meth:`StaticAnalysis._round_off_floor`)."""
+
+
+MECHANISM_STIFFNESS = 1e-2
+"""A plastic increment whose secant stiffness falls below this fraction of the first
+increment's is a collapse mechanism (a warning, :meth:`StaticAnalysis._check_mechanism`).
+Measured on a P1 strip footing under load control: a locking unstructured mesh keeps
+1.5e-3 to 6e-3 of it past the exact limit (all cells flowing); a crossed-diagonal mesh has
+0.08 at 97 % of its limit, 1e-9 at the limit."""
+
+
+MECHANISM_JUMP = 1e-2
+"""... or below this fraction of the previous increment's (its displacement grows by orders
+of magnitude for a similar load step)."""
+
+
+EXTRAPOLATION_ALIGNMENT = 0.99
+"""Two consecutive equilibrium corrections this aligned (cosine) are extrapolated (Aitken,
+:meth:`StaticAnalysis._extrapolate`)."""
+
+
+PLATEAU_RATIO = 0.9
+"""An out-of-balance that falls by less than this factor per iteration, three iterations
+in a row with unchanged joint strengths, has stopped decreasing (no static equilibrium)."""
+
+
+MAX_HALVINGS = 60
+"""Halvings of the load step at most in one limit search (:meth:`StaticAnalysis.steps`)."""
+
+
+ZERO_BRACKET = 1e-6
+"""A limit search whose failed load factor falls below this fraction of the first failed
+one has found no equilibrium even at load factor ~0 (:meth:`StaticAnalysis.steps`)."""
+
+
+def rigid_modes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The three rigid motions of a set of nodes: translations and rotation about their mean.
+
+    Args:
+        points: (n, 2) node coordinates.
+
+    Returns:
+        (x, modes): the coordinates relative to their mean, and the (2n x 3) displacements
+        (x, y interleaved) of the unit translations along x and y and of the unit
+        (small) rotation, u = (-y, x).
+    """
+    x = points - points.mean(axis=0)
+    modes = np.zeros((2 * len(points), 3))
+    modes[0::2, 0] = 1.0
+    modes[1::2, 1] = 1.0
+    modes[0::2, 2] = -x[:, 1]
+    modes[1::2, 2] = x[:, 0]
+    return x, modes
 
 
 class AnalysisError(RuntimeError):
@@ -361,25 +439,156 @@ class IncrementalAnalysis:
         floating = []
         for body in self.model.bodies.values():
             blocks = np.unique(self.V.dofmap.list[body.cells].ravel())
-            x = coordinates[blocks] - coordinates[blocks].mean(axis=0)
-            modes = np.zeros((2 * len(blocks), 3))
-            modes[0::2, 0] = 1.0
-            modes[1::2, 1] = 1.0
-            modes[0::2, 2] = -x[:, 1]
-            modes[1::2, 2] = x[:, 0]
+            x, modes = rigid_modes(coordinates[blocks])
             dofs = np.column_stack([2 * blocks, 2 * blocks + 1]).ravel()
             held = modes[fixed[dofs]]
             if held.shape[0] < 3 or np.linalg.matrix_rank(held, tol=1e-9 * np.abs(x).max()) < 3:
                 floating.append(body)
         return floating
 
+    def _unheld_groups(self, pairs: ContactPairs) -> list[dict]:
+        """The groups of bodies that neither supports nor contacts hold against their loads.
+
+        Bodies are grouped by the contact pairs of the start configuration (pairs within
+        the search distance, open or closed). A group is held if one of its bodies is
+        anchored by its supports (:meth:`_floating_bodies`), if the supports of its bodies
+        together block the group's three rigid motions, or if its loads (the dead part and
+        the part scaled by the load factor, each) do no work on the rigid motions its
+        supports leave free (a self-balanced group). Vectorized over the groups: the rank
+        of the supports comes from each group's 3 x 3 Gram matrix of its rigid motions at
+        the fixed dofs.
+
+        Args:
+            pairs: The contact pairs of the start configuration.
+
+        Returns:
+            Per unheld group: ``names`` (its bodies), ``held`` (how many of its 3 rigid
+            motions the supports hold) and ``free`` (a description of the free motion when
+            one is free, else None).
+        """
+        from scipy.sparse.csgraph import connected_components
+
+        model = self.model
+        bodies = list(model.bodies.values())
+        floating = {body.name for body in self._floating_bodies()}
+        anchored = np.array([body.name not in floating for body in bodies])
+        if anchored.all():
+            return []
+        tags = np.array([body.tag for body in bodies])
+        index_of_tag = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
+        index_of_tag[tags] = np.arange(len(bodies))
+        edges = (index_of_tag[pairs.point_body], index_of_tag[pairs.segment_body])
+        graph = scipy.sparse.coo_matrix((np.ones(len(pairs)), edges), shape=(len(bodies),) * 2)
+        count, group_of_body = connected_components(graph, directed=False)
+        if np.isin(np.arange(count), group_of_body[anchored]).all():
+            return []
+
+        # every dof block (node) with its group, position, loads and supports
+        dofmap = self.V.dofmap.list
+        num_blocks = self.num_nodal_dofs // 2
+        block_body = np.full(num_blocks, -1, dtype=np.int64)
+        cell_body = np.full(dofmap.shape[0], -1, dtype=np.int64)
+        for body in bodies:
+            cell_body[body.cells] = index_of_tag[body.tag]
+        block_body[dofmap.ravel()] = np.repeat(cell_body, dofmap.shape[1])
+        on_body = block_body >= 0
+        group = np.where(on_body, group_of_body[np.maximum(block_body, 0)], count)
+        x = self.V.tabulate_dof_coordinates()[:num_blocks, :2]
+        fixed = np.zeros(self.num_nodal_dofs, dtype=bool)
+        fixed[self._nodal_fixed] = True
+        fixed = fixed.reshape(-1, 2)
+
+        def per_group(weights: np.ndarray) -> np.ndarray:
+            return np.bincount(group, weights=weights, minlength=count + 1)[:count]
+
+        nodes = np.maximum(per_group(np.ones(num_blocks)), 1.0)
+        centre = np.column_stack([per_group(x[:, 0]), per_group(x[:, 1])]) / nodes[:, None]
+        relative = x - np.vstack([centre, np.zeros((1, 2))])[group]
+        size = np.sqrt(per_group((relative**2).sum(axis=1)) / nodes)
+        size = np.where(size > 0, size, 1.0)
+        xi, eta = (relative / np.append(size, 1.0)[group][:, None]).T
+        # Gram matrix of the rigid motions (u, v, theta L) at the fixed dofs:
+        # a fixed x dof is the row (1, 0, -eta), a fixed y dof (0, 1, xi)
+        fx, fy = fixed[:, 0].astype(float), fixed[:, 1].astype(float)
+        gram = np.zeros((count, 3, 3))
+        gram[:, 0, 0] = per_group(fx)
+        gram[:, 1, 1] = per_group(fy)
+        gram[:, 0, 2] = gram[:, 2, 0] = per_group(-eta * fx)
+        gram[:, 1, 2] = gram[:, 2, 1] = per_group(xi * fy)
+        gram[:, 2, 2] = per_group(eta**2 * fx + xi**2 * fy)
+        values, vectors = np.linalg.eigh(gram)
+        free = values <= 1e-12 * values.max(axis=1, keepdims=True)
+
+        unbalanced = np.zeros(count, dtype=bool)
+        for load in self._nodal_load_parts():
+            f = load.reshape(-1, 2)
+            work = np.column_stack(
+                [per_group(f[:, 0]), per_group(f[:, 1]), per_group(xi * f[:, 1] - eta * f[:, 0])]
+            )
+            scale = per_group(np.abs(f).sum(axis=1))
+            along = np.abs(np.einsum("gij,gi->gj", vectors, work))
+            unbalanced |= (free & (along > 1e-8 * scale[:, None])).any(axis=1)
+        unheld = unbalanced & ~np.isin(np.arange(count), group_of_body[anchored])
+        order = np.argsort(group_of_body, kind="stable")
+        members = np.split(order, np.cumsum(np.bincount(group_of_body, minlength=count))[:-1])
+        groups = []
+        for g in np.flatnonzero(unheld):
+            held = int(3 - free[g].sum())
+            description = None
+            if held == 2:
+                u, v, rotation = vectors[g][:, np.flatnonzero(free[g])[0]]
+                theta = rotation / size[g]
+                if abs(rotation) <= 1e-6 * np.hypot(u, v):
+                    direction = np.round(np.array([u, v]) / np.hypot(u, v), 6) + 0.0
+                    description = (
+                        "translation along x"
+                        if abs(direction[1]) < 1e-6
+                        else "translation along y"
+                        if abs(direction[0]) < 1e-6
+                        else f"translation along {tuple(direction.tolist())}"
+                    )
+                else:
+                    point = centre[g] + np.array([-v, u]) / theta
+                    description = f"rotation about {tuple(np.round(point, 6).tolist())}"
+            groups.append(
+                {
+                    "names": [bodies[i].name for i in members[g]],
+                    "held": held,
+                    "free": description,
+                }
+            )
+        return groups
+
+    def _nodal_load_parts(self) -> tuple[np.ndarray, np.ndarray]:
+        """The nodal external forces: (the dead part, the part at load factor 1 that scales)."""
+        model = self.model
+        dead, scaled = np.zeros(self.num_nodal_dofs), np.zeros(self.num_nodal_dofs)
+        for kind, traction, (unit_x, unit_y) in self._unit_loads:
+            if kind == "gravity":
+                value, is_scaled = np.array(model.gravity_vector), model.gravity_scaled
+            else:
+                value, is_scaled = np.array(traction.value), traction.scaled
+            part = scaled if is_scaled else dead
+            part += value[0] * unit_x + value[1] * unit_y
+        return dead, scaled
+
+    def _check_supported(self, pairs: ContactPairs) -> None:
+        """Check the bodies are held at the start (a hook: a static analysis needs it).
+
+        A dynamic analysis lets bodies without support or contact move (a block dropped
+        onto a base), so this default does nothing.
+        """
+
     def _check_initial_contacts(self) -> None:
         """Search the pairs of the start configuration once.
 
-        Raises ValueError if bodies overlap (from the search), and warns about joints
-        between parts whose boundaries are not near each other.
+        Raises ValueError if bodies overlap (from the search: also a body inside
+        another) or, in a static analysis, if a body is held by neither supports nor
+        contacts (:meth:`_check_supported`), and warns about joints between parts whose
+        boundaries are not near each other.
         """
         pairs = search_pairs(self.model, self.topology, self.search_distance)
+        self._check_supported(pairs)
         touching = {
             tuple(sorted((int(a), int(b))))
             for a, b in zip(pairs.point_body, pairs.segment_body, strict=True)
@@ -493,7 +702,7 @@ class IncrementalAnalysis:
             C_R=self.generalized.reduce_rows(nodal.C_R),
         )
 
-    def _solve_lcp(self, system, elements, force_free, increment, basis, where: str):
+    def _solve_lcp(self, system, elements, force_free, increment, basis, where: str, acting=None):
         """Solve the increment's LCP (eq. 18) for a right-hand side, and recover (eq. 17).
 
         Args:
@@ -503,6 +712,11 @@ class IncrementalAnalysis:
             increment: The displacement increment so far (prescribed part, earlier iterates).
             basis: Warm-start basis or None.
             where: Description of the increment for error messages.
+            acting: Contact forces R_0 of the pairs taken as acting already (e.g. the
+                previous equilibrium iteration's), or None: the LCP is formed with
+                F + C_R R_0 and the gap e = b + W J R_0 (see
+                :meth:`~dda_fenicsx.condensation.CondensedSystem.lcp_vector`), the same
+                LCP, with only R - R_0 computed through W^{-1}.
 
         Returns:
             (displacement correction on the free dofs, R, delta, plastic multipliers,
@@ -511,9 +725,15 @@ class IncrementalAnalysis:
         Raises:
             LCPFailure: If Lemke ends without a solution (the cause is named).
         """
+        if acting is not None:
+            force_free = force_free + (elements.C_R @ acting)[self.free]
         displacement_load = system.solve(force_free)
         free_gap = elements.gap + system.G @ increment + system.G_free @ displacement_load
-        q = system.lcp_vector(free_gap, system.free_margin(increment, displacement_load))
+        if acting is not None:  # e = b + W J R_0, W = G A^-1 G^T + D_k: the joints' part
+            J_acting = acting.copy()
+            J_acting[1::2] *= -1.0
+            free_gap = free_gap + elements.compliance * J_acting
+        q = system.lcp_vector(free_gap, system.free_margin(increment, displacement_load), acting)
         if not len(q):
             return displacement_load, np.zeros(0), np.zeros(0), np.zeros(0), None
         solution = lemke(system.M, q, basis=basis)
@@ -523,8 +743,9 @@ class IncrementalAnalysis:
                 solution.status,
                 solution.ray,
             )
-        delta, multipliers, R = system.recover(solution.z, free_gap)
-        correction = system.displacement(displacement_load, R, multipliers)
+        delta, multipliers, R = system.recover(solution.z, free_gap, acting)
+        change = R if acting is None else R - acting
+        correction = system.displacement(displacement_load, change, multipliers)
         return correction, R, delta, multipliers, solution
 
     def _condense(self, A, elements, planes, factor=None, pairs=None) -> CondensedSystem:
@@ -674,8 +895,24 @@ class IncrementalAnalysis:
             contacts=contacts,
             reaction=self.generalized.distribute(reaction),
             coordinates=self.model.mesh.geometry.x.copy() if self.update_geometry else None,
+            **self._body_fields(),
             **fields,
         )
+
+    def _body_fields(self) -> dict:
+        """The bodies of the cells, their kinds and names, for pictures (built once, shared)."""
+        if getattr(self, "_bodies_of_cells", None) is None:
+            tdim = self.model.mesh.topology.dim
+            cell_body = np.zeros(self.model.mesh.topology.index_map(tdim).size_local, np.int32)
+            for body in self.model.bodies.values():
+                cell_body[body.cells] = body.tag
+            cell_body.flags.writeable = False
+            self._bodies_of_cells = {
+                "cell_body": cell_body,
+                "body_kinds": {b.tag: b.kind for b in self.model.bodies.values()},
+                "body_names": {b.tag: b.name for b in self.model.bodies.values()},
+            }
+        return self._bodies_of_cells
 
     def _update_state(
         self,
@@ -691,13 +928,22 @@ class IncrementalAnalysis:
         bonded_now,
         planes=None,
         multipliers=None,
+        *,
+        equilibrium: bool = False,
+        deformation: np.ndarray | None = None,
     ):
         """Accept the increment: update stress, plastic state, geometry and pairs (step 5).
 
         The arrays are on the generalized dofs: ``increment`` is the increment's
         displacement, ``K``, ``internal`` and ``external`` its stiffness and forces, ``R``
         and ``delta`` the pair forces and flows, ``planes`` and ``multipliers`` the
-        plastic unknowns of the final LCP.
+        plastic unknowns of the final LCP. With ``equilibrium=True`` (statics) the
+        imbalance of the accepted state, f_int(sigma_new) - F - C_R R with f_int assembled
+        from the updated stresses on the configuration at t, is kept in
+        ``self._imbalance`` (generalized dofs; nonzero at the prescribed dofs: the
+        reactions). ``deformation``, if given, is ``increment`` less rigid motions that K
+        annihilates (:meth:`StaticAnalysis._deformation`): the reactions and the strains
+        are taken from it, free of their round-off.
 
         Returns:
             The contact results, the generalized reactions at the prescribed dofs, and
@@ -707,7 +953,8 @@ class IncrementalAnalysis:
         self.load_factor = load_factor
         generalized = self.generalized
         reaction = np.zeros(self.num_dofs)
-        residual = internal + K @ increment - external - elements.C_R @ R
+        strained = increment if deformation is None else deformation
+        residual = internal + K @ strained - external - elements.C_R @ R
         plastic_results = None
         if self.plastic is not None:
             residual -= generalized.reduce_vector(self.plastic.internal_force(planes, multipliers))
@@ -715,7 +962,9 @@ class IncrementalAnalysis:
         # stress: sigma_{t+dt} = sigma_t + D (eps(Delta U) - Delta eps^p) on the configuration
         # at t (the linear map T: a rigid body's increment has no strain)
         nodal = generalized.expand(increment)
-        self._increment_function.x.array[:] = nodal
+        self._increment_function.x.array[:] = (
+            nodal if deformation is None else generalized.expand(deformation)
+        )
         for cells, expression in self._stress_expressions:
             self._stress_increment.interpolate(expression, cells0=cells)
         self.stress.x.array[:] += self._stress_increment.x.array
@@ -724,6 +973,11 @@ class IncrementalAnalysis:
             plastic_results = self.plastic.accept(
                 nodal, planes, multipliers, lcp_solves=self._lcp_solves
             )
+        if equilibrium:  # before the geometry moves: the stresses are on the configuration t
+            accepted = generalized.reduce_vector(fem.assemble_vector(self._internal).array)
+            self._imbalance = accepted - external
+            if len(R):
+                self._imbalance -= elements.C_R @ R
         # geometry update (vertex dofs, exact rotation of rigid bodies) and total displacement
         motion = generalized.motion(increment) if self.update_geometry else nodal
         if self.update_geometry:
@@ -787,7 +1041,9 @@ class StaticAnalysis(IncrementalAnalysis):
         model: The model (materials, joints, loads and supports defined).
         search_distance: Pairs with a gap up to this distance enter an increment; default:
             the median boundary facet length.
-        tolerance: Relative out-of-balance force at which an increment is in equilibrium.
+        tolerance: Relative out-of-balance force at which an increment is in equilibrium
+            (also accepted, when that is higher: the round-off floor of the problem, see
+            :meth:`_round_off_floor`; the value reached is ``result.out_of_balance``).
         max_iterations: Equilibrium iterations per increment before giving up.
         output: Optional output stem, e.g. ``"results/pull"``: writes ``pull.xdmf``
             (displacement, stress) and ``pull_contacts.pvd`` as the run goes.
@@ -818,6 +1074,14 @@ class StaticAnalysis(IncrementalAnalysis):
         update_geometry: bool = True,
         condensation: str = "auto",
     ) -> None:
+        from dda_fenicsx import _checks
+
+        tolerance = _checks.positive_real(
+            "tolerance", tolerance, hint="the relative out-of-balance force, e.g. 1e-11"
+        )
+        max_iterations = _checks.count(
+            "max_iterations", max_iterations, 1, hint="equilibrium iterations per increment"
+        )
         super().__init__(
             model,
             search_distance=search_distance,
@@ -833,28 +1097,38 @@ class StaticAnalysis(IncrementalAnalysis):
         floating = {body.name for body in self._floating_bodies()}
         cells = fem.functionspace(model.mesh, ("DG", 0))
         cell_area = fem.assemble_vector(fem.form(ufl.TestFunction(cells) * ufl.dx)).array
-        # the coefficient c = PSEUDO_INERTIA E / area of each body, cell by cell
-        coefficient = np.zeros(cell_area.size)
-        for body in model.bodies.values():
-            coefficient[body.cells] = PSEUDO_INERTIA * body.material.E / cell_area[body.cells].sum()
+        # c = PSEUDO_INERTIA E_ref / area of each body, cell by cell; E_ref is set per
+        # increment from the bodies it touches (_scale_pseudo_inertia)
+        self._body_area = {
+            name: float(cell_area[body.cells].sum()) for name, body in model.bodies.items()
+        }
+        self._body_modulus = {body.tag: float(body.material.E) for body in model.bodies.values()}
 
-        def pseudo_mass_form(names: list[str]) -> fem.Form | None:
+        def pseudo_mass_form(names: list[str]) -> tuple[fem.Form, fem.Function, list] | None:
             if not names:
                 return None
             c = fem.Function(cells)
-            for name in names:
-                body_cells = model.bodies[name].cells
-                c.x.array[body_cells] = coefficient[body_cells]
-            return fem.form(c * ufl.inner(u, v) * ufl.dx)
+            return fem.form(c * ufl.inner(u, v) * ufl.dx), c, names
 
         # bodies anchored by their supports need none: their increments converge at once;
         # every body gets it only in the retry of a plastic increment past a collapse load
-        self._pseudo_mass: dict[bool, fem.Form | None] = {
+        self._pseudo_mass: dict[bool, tuple[fem.Form, fem.Function, list] | None] = {
             False: pseudo_mass_form([name for name in model.bodies if name in floating]),
             True: pseudo_mass_form(list(model.bodies)) if self.plastic is not None else None,
         }
-        """Pseudo-mass forms: of the floating bodies (False), of every body (True)."""
+        """Pseudo-mass forms, their coefficient c and bodies: of the floating bodies (False),
+        of every body (True)."""
         self._all_floating = len(floating) == len(model.bodies)
+        self._floating_fe = [
+            body for body in model.bodies.values() if body.name in floating and body.kind == "fe"
+        ]
+        self._rigid_basis: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._first_stiffness: float | None = None
+        self._previous_response: tuple[float, float] | None = None
+        self._mechanism_warned = False
+        self._acting: np.ndarray | None = None
+        # on the reference geometry (a collapse distorts the mesh)
+        self._crossed_mesh = self._crossed_diagonal_mesh() if self.plastic is not None else True
 
     def steps(
         self, load_factors: Sequence[float], *, limit_tolerance: float | None = 1e-3
@@ -864,17 +1138,44 @@ class StaticAnalysis(IncrementalAnalysis):
         When equilibrium is lost, the load step is halved between the last accepted
         load factor and the failed one until the bracket is narrower than
         ``limit_tolerance`` (relative); then :attr:`limit` is set, its message printed,
-        and the run stops. No increment past the limit is accepted.
+        and the run stops. No increment past the limit is accepted. The search is
+        bounded: it also stops once the failed load factor falls below
+        :data:`ZERO_BRACKET` of the first failed one (no equilibrium even at load factor
+        ~0, e.g. under dead loads nothing holds), and after :data:`MAX_HALVINGS`
+        halvings. If no increment was ever accepted, :attr:`limit` reports the failure of
+        the first increment as such ("the first increment (load factor ...) has no static
+        equilibrium ...") with what to check.
 
         Args:
             load_factors: The load factors of the increments, in order.
-            limit_tolerance: Relative width to which the limit load is bracketed; None
-                stops at the first failed increment.
+            limit_tolerance: Relative width to which the limit load is bracketed, a number
+                in (0, 1); None stops at the first failed increment.
+
+        Returns:
+            An iterator over the accepted increments' results.
 
         Raises:
-            ValueError: For a NaN or infinite load factor.
+            ValueError: For an invalid ``limit_tolerance`` (at once), or a NaN or
+                infinite load factor.
             AnalysisError: If an LCP cannot be solved (the cause is named).
         """
+        if limit_tolerance is not None:
+            valid = isinstance(limit_tolerance, int | float | np.integer | np.floating)
+            if isinstance(limit_tolerance, bool | np.bool_) or not (
+                valid and math.isfinite(limit_tolerance) and 0.0 < limit_tolerance < 1.0
+            ):
+                raise ValueError(
+                    "limit_tolerance must be None (stop at the first failed increment) or a "
+                    "number in (0, 1), the relative width of the bracket of the limit load "
+                    f"(e.g. 1e-3), got {limit_tolerance!r}"
+                )
+            limit_tolerance = float(limit_tolerance)
+        return self._steps(load_factors, limit_tolerance)
+
+    def _steps(
+        self, load_factors: Sequence[float], limit_tolerance: float | None
+    ) -> Iterator[IncrementResult]:
+        """The increments of :meth:`steps`, with the bounded bisection of a limit."""
         for value in load_factors:
             load_factor = float(value)
             if not math.isfinite(load_factor):
@@ -883,18 +1184,30 @@ class StaticAnalysis(IncrementalAnalysis):
             if isinstance(outcome, IncrementResult):
                 yield outcome
                 continue
-            failed = load_factor
+            failed, halvings, unresolved = load_factor, 0, False
             while limit_tolerance is not None:
                 accepted = self.load_factor
-                if abs(failed - accepted) <= limit_tolerance * max(abs(failed), 1e-300):
-                    break
+                if abs(failed - accepted) <= limit_tolerance * abs(failed):
+                    break  # the limit is bracketed
+                if abs(failed) <= ZERO_BRACKET * abs(load_factor):
+                    break  # no equilibrium even at load factor ~0
                 trial = 0.5 * (accepted + failed)
+                if halvings >= MAX_HALVINGS or trial in (accepted, failed):
+                    unresolved = True  # the bound of the search, or no float in between
+                    break
+                halvings += 1
                 attempt = self._solve_increment(trial)
                 if isinstance(attempt, IncrementResult):
                     yield attempt
                 else:
                     failed, outcome = trial, attempt
-            self._report_limit(failed, *outcome)
+            self._report_limit(
+                failed,
+                *outcome,
+                first_failed=load_factor,
+                halvings=halvings,
+                unresolved=unresolved,
+            )
             return
 
     def run(self, load_factors: Sequence[float]) -> list[IncrementResult]:
@@ -902,7 +1215,7 @@ class StaticAnalysis(IncrementalAnalysis):
         return list(self.steps(load_factors))
 
     def _solve_increment(
-        self, load_factor: float, every_body: bool = False
+        self, load_factor: float, every_body: bool = False, inertia: float = 1.0
     ) -> IncrementResult | tuple:
         """Solve one increment.
 
@@ -910,6 +1223,9 @@ class StaticAnalysis(IncrementalAnalysis):
             load_factor: The increment's load factor.
             every_body: Give every body the pseudo-inertia, also those anchored by their
                 supports (the retry of a plastic increment whose LCP has no solution).
+            inertia: Factor on the pseudo-inertia c: RETRY_INERTIA in the retry of an
+                increment whose LCP failed numerically (the converged answer does not
+                depend on c, only the conditioning of the LCP and the convergence rate).
 
         Returns:
             Its result, or (pairs, flows, history, flowing plastic cells, cause) if no
@@ -918,23 +1234,35 @@ class StaticAnalysis(IncrementalAnalysis):
         timings = dict.fromkeys(("assembly", "factorization", "schur", "lcp", "update"), 0.0)
         start = time.perf_counter()
         pairs, elements, K, external, internal = self._assemble(load_factor)
-        form = self._pseudo_mass[every_body]
-        pseudo_mass = (
-            self.generalized.reduce(matrix_to_scipy(fem.assemble_matrix(form)).tocsr())
-            if form is not None
-            else scipy.sparse.csr_matrix(K.shape)
-        )
+        K, internal = self._exact_rigid_modes(K, internal)
+        self._rigid_basis = self._fe_rigid_modes()
+        pseudo = self._pseudo_mass[every_body]
+        if pseudo is not None:
+            form, coefficient, names = pseudo
+            self._scale_pseudo_inertia(pairs, coefficient, names)
+            coefficient.x.array[:] *= inertia
+            pseudo_mass = self.generalized.reduce(
+                matrix_to_scipy(fem.assemble_matrix(form)).tocsr()
+            )
+        else:
+            pseudo_mass = scipy.sparse.csr_matrix(K.shape)
         timings["assembly"] = time.perf_counter() - start
 
         A = K + pseudo_mass
         planes = self.plastic.candidates() if self.plastic is not None else np.zeros(0, int)
-        system = self._condense(A, elements, planes, pairs=pairs)
+        system = self._condense(
+            A, elements, planes, factor=self._rigid_mode_solver(K, pseudo_mass), pairs=pairs
+        )
         self._add_timings(timings, system)
 
         free = self.free
-        pseudo_mass_free = pseudo_mass[free][:, free]
+        absolute_K = abs(K)
         increment = np.zeros(self.num_dofs)
         increment[self.fixed] = self._prescribed_increment(load_factor)
+        # the increment less the rigid motions of the floating FE bodies, accumulated from
+        # the solves' deformation parts (RigidModeSolver.solve_split): K and the strains
+        # see it without the rounding errors of the rigid motion
+        deformation = increment.copy()
         basis = self._warm_basis(pairs, system)
         pivots, history, lost, settled, cause = 0, [], False, 0, None
         bonded_now = np.array(
@@ -944,15 +1272,28 @@ class StaticAnalysis(IncrementalAnalysis):
         scale = max(np.linalg.norm(external), np.linalg.norm(internal), 1e-300)
         where = f"increment {self.increment + 1} (load factor {load_factor:.6g})"
         delta = multipliers = np.zeros(0)
+        last = None  # (correction, LCP basis, system) of the previous iteration
+        self._acting = None  # the contact forces of the previous iteration (_solve_lcp)
         for _ in range(self.max_iterations):
             start = time.perf_counter()
-            out_of_balance = external - internal - K @ increment
+            out_of_balance = external - internal - K @ self._deformation(deformation)
             previous = system
             try:
                 system, correction, R, delta, multipliers, solution, spent = self._solve_coupled(
                     A, pairs, elements, system, out_of_balance[free], increment, basis, where
                 )
             except LCPFailure as failure:
+                if (
+                    failure.status is LCPStatus.NUMERICAL_FAILURE
+                    and pseudo is not None
+                    and inertia == 1.0
+                ):
+                    # the LCP of bodies held by contacts has W = G A^-1 G^T spanning
+                    # their rigid modes, 1 / (c m), and the contacts' compliance; with
+                    # nearly redundant pairs on a stiff FE block (1e6 times stiffer than
+                    # its base: cond(M) ~ 1e12) Lemke can miss its accuracy: retried with
+                    # c RETRY_INERTIA times larger, W spans less (a few more iterations)
+                    return self._solve_increment(load_factor, every_body, RETRY_INERTIA)
                 if self.plastic is None:
                     raise
                 if not (every_body or self._all_floating):
@@ -977,30 +1318,64 @@ class StaticAnalysis(IncrementalAnalysis):
             if solution is not None:
                 lcp_error = solution.error
                 basis = solution.basis
+            self._acting = R.copy() if len(R) else None
+            # the forces on the bodies: the out-of-balance, the contact forces C_R R and the
+            # plastic forces C_p Delta lambda; the correction is solved afresh for their sum
+            # (small near equilibrium) rather than taken as A^{-1} r + (A^{-1} C_R) R, whose
+            # two terms nearly cancel where c is small (a stiff block on a soft base:
+            # relative errors of eps cond(A), 5e-5 of the load at E_block / E_base = 1e6)
+            forces = out_of_balance.copy()
+            if len(R):
+                forces += elements.C_R @ R
+            if self.plastic is not None and multipliers.size:
+                forces += self.generalized.reduce_vector(
+                    self.plastic.internal_force(system.planes, multipliers)
+                )
+            correction, strained = system.solve_split(forces[free])
             increment[free] += correction
-            residual = np.linalg.norm(pseudo_mass_free @ correction)
+            deformation[free] += strained
+            # the out-of-balance after the iteration, F - f_int - K dU + C_R R + C_p dlambda
+            # on the free dofs: c M_1 times the correction, up to the round-off of the solve
+            step = np.zeros(self.num_dofs)
+            step[free] = strained
+            residual = np.linalg.norm((forces - K @ self._deformation(step))[free])
             # force scale: loads, contact forces, and the forces of prescribed displacements
             scale = max(
                 scale,
                 float(np.linalg.norm(elements.C_R @ R)),
-                float(np.linalg.norm(K @ increment)),
+                float(np.linalg.norm(K @ self._deformation(deformation))),
             )
             history.append(residual / scale)
+            # the round-off floor: the bound of the rounding errors of the out-of-balance
+            floor = self._round_off_floor(
+                absolute_K, self._deformation(deformation), external, internal, elements, R, scale
+            )
             # joints debond once a pair slips or opens: cohesion and tension fall to residual
             newly = self._debond(pairs, elements, delta, bonded_now)
             timings["update"] += time.perf_counter() - start
             if newly:
-                settled = 0  # strengths changed: the iteration restarts its convergence
+                settled, last = 0, None  # strengths changed: the iteration restarts
                 continue
             settled += 1
-            if history[-1] <= self.tolerance:
+            # converged: below the tolerance, or at the round-off floor of the problem
+            if history[-1] <= max(self.tolerance, floor):
                 break
-            # no static equilibrium: with unchanged strengths, the out-of-balance force
-            # stops decreasing (each iteration should cut it by about PSEUDO_INERTIA)
-            if settled >= 3 and history[-1] > 0.5 * history[-2] > 0.25 * history[-3]:
-                # stagnation far below any physical imbalance is the round-off floor of the
-                # solves (an increment in equilibrium), not a lost equilibrium
-                lost = history[-1] > ROUND_OFF_FLOOR
+            active = None if solution is None else solution.basis.active
+            if self._extrapolate(
+                increment, correction, active, system, last, (deformation, strained)
+            ):
+                last = None  # the next correction starts a new pair of iterates
+                continue
+            # stagnation: with unchanged strengths, the out-of-balance no longer falls below
+            # PLATEAU_RATIO times the best of the two iterations before (a slow but steady
+            # geometric decrease is extrapolated above, or goes on to the tolerance)
+            last = (correction, active, system)
+            if settled >= 3 and history[-1] > PLATEAU_RATIO * min(history[-3:-1]):
+                # at ROUND_OFF_FLOOR times the round-off floor: converged as far as the
+                # arithmetic allows; above it, no static equilibrium (the same correction
+                # again and again: the bodies move on without bound, or the contact
+                # states keep changing)
+                lost = history[-1] > ROUND_OFF_FLOOR * floor
                 break
         else:
             lost = True
@@ -1012,6 +1387,7 @@ class StaticAnalysis(IncrementalAnalysis):
             return pairs, delta, history, flowing, cause
 
         start = time.perf_counter()
+        previous_load_factor = self.load_factor
         contacts, reaction, plastic = self._update_state(
             load_factor,
             pairs,
@@ -1025,7 +1401,10 @@ class StaticAnalysis(IncrementalAnalysis):
             bonded_now,
             system.planes,
             multipliers,
+            equilibrium=True,
+            deformation=self._deformation(deformation),
         )
+        equilibrium_residual = float(np.linalg.norm(self._imbalance[free]) / scale)
         result = self._result(
             contacts,
             reaction,
@@ -1037,6 +1416,7 @@ class StaticAnalysis(IncrementalAnalysis):
             timings=timings,
             plastic=plastic,
             condensation=system.condensation,
+            equilibrium_residual=equilibrium_residual,
         )
         self._store_basis(pairs, system, basis)
         timings["update"] += time.perf_counter() - start
@@ -1049,11 +1429,363 @@ class StaticAnalysis(IncrementalAnalysis):
             f"increment {result.increment:4d}  load factor {load_factor:<10.6g} pairs "
             f"{len(pairs):4d} (stick {counts['stick']}, slip {counts['slip']}, open "
             f"{counts['open']}){plastic_line}  LCP {result.lcp_size} unknowns, {pivots} pivots, "
-            f"error {lcp_error:.1e}  iterations {len(history)}  {sum(timings.values()):.2f} s",
+            f"error {lcp_error:.1e}  iterations {len(history)}  equilibrium "
+            f"{equilibrium_residual:.1e}  {sum(timings.values()):.2f} s",
         )
+        if plastic is not None:
+            self._check_mechanism(previous_load_factor, load_factor, external, increment, plastic)
         return result
 
-    def _report_limit(self, load_factor, pairs, delta, history, flowing, cause) -> None:
+    def _solve_lcp(self, system, elements, force_free, increment, basis, where: str, acting=None):
+        """The LCP of an equilibrium iteration, with the previous iteration's R acting.
+
+        Formed with the contact forces R_0 of the previous iteration as acting (see
+        :meth:`IncrementalAnalysis._solve_lcp`): q and R = R_0 + K_R (H delta - e) then
+        take through W^{-1} only the change of R, so the iteration corrects R's errors
+        instead of recomputing R in full with the relative error eps cond(W) each time
+        (the floor of a stiff FE block on a soft base: its W spans its rigid modes,
+        1 / (c m), and the base's compliance).
+        """
+        if acting is None:
+            acting = self._acting
+        if acting is not None and len(acting) != elements.G.shape[0]:
+            acting = None
+        return super()._solve_lcp(
+            system, elements, force_free, increment, basis, where, acting=acting
+        )
+
+    def _scale_pseudo_inertia(
+        self, pairs: ContactPairs, coefficient: fem.Function, names: list[str]
+    ) -> None:
+        """Set c = PSEUDO_INERTIA * E_ref / area on the cells of the bodies ``names``.
+
+        E_ref is the smallest Young's modulus among the body and the bodies it is in
+        contact with, directly or through others (the connected part of the graph of the
+        increment's pairs). A stiff block on a soft base thus gets a pseudo-mass scaled by
+        the base it rests on: with c ~ E_block, each iteration would cut the out-of-balance
+        only by c m / (c m + k_base) ~ 1.
+
+        Args:
+            pairs: The increment's contact pairs.
+            coefficient: The DG0 coefficient of the pseudo-mass form (set in place).
+            names: The bodies that get pseudo-inertia.
+        """
+        from scipy.sparse.csgraph import connected_components
+
+        tags = sorted(self._body_modulus)
+        index = {tag: k for k, tag in enumerate(tags)}
+        modulus = np.array([self._body_modulus[tag] for tag in tags])
+        if len(pairs):
+            edges = (
+                np.array([index[int(t)] for t in pairs.point_body]),
+                np.array([index[int(t)] for t in pairs.segment_body]),
+            )
+            graph = scipy.sparse.coo_matrix(
+                (np.ones(len(pairs)), edges), shape=(len(tags), len(tags))
+            )
+            count, component = connected_components(graph, directed=False)
+            smallest = np.full(count, np.inf)
+            np.minimum.at(smallest, component, modulus)
+            reference = smallest[component]
+        else:
+            reference = modulus
+        for name in names:
+            body = self.model.bodies[name]
+            E_ref = reference[index[body.tag]]
+            coefficient.x.array[body.cells] = PSEUDO_INERTIA * E_ref / self._body_area[name]
+
+    def _check_mechanism(
+        self, previous_load_factor, load_factor, external, increment, plastic
+    ) -> None:
+        """Warn when an accepted plastic increment responds like a collapse mechanism.
+
+        Under load control the secant stiffness of an increment, k = ||dF|| / ||dU|| on
+        the free dofs (dF the change of the loads), falls towards 0 at a collapse load.
+        On a mesh that locks (constant-strain triangles not crossed-diagonal) the LCP
+        may still be solvable past the exact limit: the increment is accepted with a
+        displacement orders of magnitude larger than before. This warns (once) when k
+        falls below MECHANISM_STIFFNESS times the first increment's k, or below
+        MECHANISM_JUMP times the previous increment's, while cells flow. Increments with
+        prescribed displacements are not judged (their loads need not change).
+        """
+        free = self.free
+        if np.any(self._prescribed_increment(load_factor) != 0.0) or self._mechanism_warned:
+            return
+        if np.any(increment[self.fixed] != 0.0):
+            return
+        load_change = float(np.linalg.norm((external - self._loads(previous_load_factor))[free]))
+        motion = float(np.linalg.norm(increment[free]))
+        if load_change == 0.0 or motion == 0.0:
+            return
+        stiffness = load_change / motion
+        previous = self._previous_response
+        self._previous_response = stiffness
+        if self._first_stiffness is None:
+            self._first_stiffness = stiffness
+            return
+        flowing = int((plastic.zone == 2).sum())
+        falls = stiffness < MECHANISM_STIFFNESS * self._first_stiffness
+        jumps = previous is not None and stiffness < MECHANISM_JUMP * previous
+        if not flowing or not (falls or jumps):
+            return
+        self._mechanism_warned = True
+        advice = (
+            ""
+            if self._crossed_mesh
+            else " The Mohr-Coulomb mesh is not crossed-diagonal: constant-strain triangles "
+            "lock under plastic flow and can carry loads past the true limit; use a "
+            "crossed-diagonal mesh (dda.geometry.strip_footing builds them)."
+        )
+        relative = stiffness / self._first_stiffness
+        message = (
+            f"increment {self.increment} (load factor {load_factor:.6g}) responds like a "
+            f"collapse mechanism although its LCP was solved: {flowing} cells flow and its "
+            f"stiffness ||dF|| / ||dU|| is {relative:.1e} of the first increment's"
+            + (f" ({stiffness / previous:.1e} of the previous one's)" if previous else "")
+            + f"; the load may be past the limit load.{advice}"
+        )
+        warnings.warn(message, UserWarning, stacklevel=4)
+        if self.verbose:
+            print(f"warning: {message}", flush=True)
+
+    def _crossed_diagonal_mesh(self) -> bool:
+        """True if the Mohr-Coulomb bodies' triangles are crossed-diagonal.
+
+        In a crossed-diagonal mesh every quadrilateral is split by its two diagonals:
+        its centre vertex has four triangles and its four neighbours lie pairwise on
+        straight lines through it. The mesh is taken as crossed when such centres
+        account for (4 each) at least 90 % of the cells.
+        """
+        from dda_fenicsx._compat import geometry_dofmap
+
+        cells = [b.cells for b in self.model.bodies.values() if isinstance(b.material, MohrCoulomb)]
+        if not cells:
+            return True
+        cells = np.concatenate(cells)
+        triangles = geometry_dofmap(self.model.mesh)[cells][:, :3]
+        x = self.model.mesh.geometry.x[:, :2]
+        count = np.bincount(triangles.ravel(), minlength=len(x))
+        centres = 0
+        for vertex in np.flatnonzero(count == 4):
+            around = triangles[(triangles == vertex).any(axis=1)]
+            neighbours = np.unique(around[around != vertex])
+            if neighbours.size != 4:
+                continue
+            arms = x[neighbours] - x[vertex]
+            angles = np.sort(np.arctan2(arms[:, 1], arms[:, 0]))
+            opposite = np.abs(np.abs(angles[2:] - angles[:2]) - np.pi) < 1e-6
+            centres += bool(opposite.all())
+        return 4 * centres >= 0.9 * len(cells)
+
+    def _fe_rigid_modes(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Orthonormal bases of the rigid motions of the floating FE bodies (current geometry).
+
+        Returns:
+            Per floating FE body: its generalized dofs (2n,), a (2n x 3) orthonormal
+            basis Q of its translations and rotation about its centroid, and three of its
+            dofs that hold these statically determinately (both components of the node
+            farthest from the centroid, and of the node farthest from that one the
+            component across the line joining them).
+        """
+        if not self._floating_fe:
+            return []
+        generalized = self.generalized
+        position = np.full(self.num_nodal_dofs, -1, dtype=np.int64)
+        position[generalized.fe_dofs] = np.arange(len(generalized.fe_dofs))
+        coordinates = self.V.tabulate_dof_coordinates()[:, :2]
+        bases = []
+        for body in self._floating_fe:
+            blocks = np.unique(self.V.dofmap.list[body.cells].ravel())
+            x, modes = rigid_modes(coordinates[blocks])
+            dofs = position[np.column_stack([2 * blocks, 2 * blocks + 1]).ravel()]
+            first = int(np.argmax(np.linalg.norm(x, axis=1)))
+            arm = x - x[first]
+            second = int(np.argmax(np.linalg.norm(arm, axis=1)))
+            across = 1 if abs(arm[second, 0]) >= abs(arm[second, 1]) else 0
+            clamps = dofs[[2 * first, 2 * first + 1, 2 * second + across]]
+            bases.append((dofs, np.linalg.qr(modes)[0], clamps))
+        return bases
+
+    def _rigid_mode_solver(self, K, pseudo_mass) -> RigidModeSolver | None:
+        """The solver of A with the floating FE bodies' pseudo-inertia on their rigid modes.
+
+        A = K + c Pi on those bodies, Pi = M Q (Q^T M Q)^{-1} Q^T M (rank 3; see
+        :class:`~dda_fenicsx.condensation.RigidModeSolver`); their pseudo-mass c M (of
+        the form) gives c M Q. Their blocks of A are K otherwise: the deformation modes
+        are not perturbed by c, and the solves are as accurate as those of a supported
+        body (with c M, the solves of an FE block 1e6 times stiffer than its base carry
+        relative errors of eps cond(A) ~ 1e-4). Rigid bodies and DDA blocks keep c M (T^T
+        M T, their rigid modes only); so does a floating FE body with prescribed dofs.
+
+        Returns:
+            The solver, or None when there is no such body (A is factorized as it is).
+        """
+        free = self.free
+        position = np.full(self.num_dofs, -1, dtype=np.int64)
+        position[free] = np.arange(len(free))
+        bodies, split = [], np.zeros(self.num_dofs, dtype=bool)
+        for dofs, Q, clamps in self._rigid_basis:
+            if (position[dofs] < 0).any():
+                continue
+            inertia = np.asarray(pseudo_mass[dofs][:, dofs] @ Q)
+            if not np.any(inertia):
+                continue
+            bodies.append(FloatingBody(position[dofs], Q, inertia, position[clamps]))
+            split[dofs] = True
+        if not bodies:
+            return None
+        mask = scipy.sparse.diags((~split).astype(float))
+        A = (K + mask @ pseudo_mass @ mask).tocsr()
+        return RigidModeSolver(A[free][:, free].tocsr(), bodies)
+
+    def _deformation(self, increment: np.ndarray) -> np.ndarray:
+        """The increment less the rigid motion of each floating FE body: K dU = K (dU - Q Q^T dU).
+
+        A body's stiffness annihilates its rigid motions, so this changes K dU only by
+        round-off: the eps |K| |Q Q^T dU| that the rigid motion of a stiff block (its
+        settlement into a soft base, times its stiffness) would add, 2e-5 of the load
+        for E_block / E_base = 1e9. The strains (the stress update) are taken from it too.
+        The equilibrium iteration passes it the deformation accumulated from the split
+        solves (:meth:`~dda_fenicsx.condensation.RigidModeSolver.solve_split`), not the
+        increment: removing the rigid motion from the increment would leave its rounding
+        errors, eps |Q Q^T dU| (a residual of 4e-6 at 1e9, 4e-9 at 1e6, measured).
+        """
+        if not self._rigid_basis:
+            return increment
+        result = increment.copy()
+        for dofs, Q, _ in self._rigid_basis:
+            result[dofs] -= Q @ (Q.T @ increment[dofs])
+        return result
+
+    def _exact_rigid_modes(self, K, internal):
+        """Zero the rows and columns of K and f_int on rigid-body dofs (u0, v0, theta).
+
+        The rigid motion of a rigid body or DDA block strains nothing, so these entries of
+        T^T K T and T^T f_int vanish; computed, they are round-off of order eps E per
+        unit motion, a spurious stiffness of the body's rigid modes. For a stiff block on
+        a soft base (E_block / E_base = 1e9) it competes with the base's stiffness and
+        spoils the contact forces (a base reaction off by 2e-7 of the weight).
+
+        Returns:
+            (K, f_int) with those entries zero (the same objects for FE bodies only).
+        """
+        if self.generalized.identity:
+            return K, internal
+        rigid = np.concatenate(
+            [np.arange(body.offset, body.offset + 3) for body in self.generalized.reduced]
+        )
+        keep = np.ones(self.num_dofs)
+        keep[rigid] = 0.0
+        mask = scipy.sparse.diags(keep)
+        internal = internal.copy()
+        internal[rigid] = 0.0
+        return (mask @ K @ mask).tocsr(), internal
+
+    @staticmethod
+    def _same_basis(active, system, before) -> bool:
+        """True if an iteration had the LCP basis and system of the one ``before``."""
+        _, previous_active, previous_system = before
+        if system is not previous_system or (active is None) != (previous_active is None):
+            return False
+        return active is None or bool(np.array_equal(active, previous_active))
+
+    def _extrapolate(self, increment, correction, active, system, last, strained=None) -> bool:
+        """Aitken's extrapolation of the equilibrium iteration along its slowest mode.
+
+        With the same LCP basis (the same stick, slip and open pairs and flowing planes)
+        in two consecutive iterations, the pseudo-inertia iteration is affine, its error
+        multiplied each time by B = (A_c)^{-1} c M_1 (A_c the condensed A), with
+        eigenvalues c m / (c m + k) in [0, 1). Once one mode dominates (a soft rocking
+        mode, a stiff block on a soft base), the corrections decrease geometrically,
+        d_k = rho d_{k-1}, and the rest of the series is sum_{j>k} d_j = rho / (1 - rho)
+        d_k: it is added to the increment (in place). The answer is the fixed point
+        still (the next iteration measures its out-of-balance; a changed basis is
+        corrected by the next LCP); only the number of iterations changes. A plateau
+        (rho ~ 1: no static equilibrium) is not extrapolated.
+
+        Args:
+            increment: The increment's generalized displacement (updated in place).
+            correction: d_k on the free dofs.
+            active: The LCP basis of d_k (None: no LCP).
+            system: The condensed system of d_k.
+            last: (d_{k-1}, its basis, its system), or None.
+            strained: (the increment's deformation, that of d_k), the first extrapolated
+                alike (in place), or None.
+
+        Returns:
+            True if the increment was extrapolated.
+        """
+        if last is None or not self._same_basis(active, system, last):
+            return False
+        previous = last[0]
+        norms = float(np.linalg.norm(correction)) * float(np.linalg.norm(previous))
+        if norms == 0.0:
+            return False
+        rho = float(correction @ previous) / float(previous @ previous)
+        if float(correction @ previous) / norms < EXTRAPOLATION_ALIGNMENT or not (
+            0.0 < rho <= 1.0 - 1e-6
+        ):
+            return False
+        increment[self.free] += rho / (1.0 - rho) * correction
+        if strained is not None:
+            strained[0][self.free] += rho / (1.0 - rho) * strained[1]
+        return True
+
+    def _round_off_floor(self, absolute_K, increment, external, internal, elements, R, scale):
+        """The relative out-of-balance that round-off alone leaves in an increment.
+
+        The out-of-balance F - f_int - K dU is computed with rounding errors bounded by
+        gamma_n (|F| + |f_int| + |K| |dU| + |C_R| |R|), gamma_n = n eps (n the largest
+        number of entries in a row of K, eps the machine epsilon; Higham, Accuracy and
+        Stability of Numerical Algorithms, eq. 3.5), and a backward-stable solve adds
+        errors of the same form. Where |K| |dU| exceeds the loads by orders of magnitude
+        (a stiff FE block on a soft base: its rigid motion times its stiffness), this
+        floor exceeds any fixed tolerance. ``increment`` is the deformation (the rigid
+        motions of floating FE bodies apart, see :meth:`_deformation`): with the rigid
+        settlement of a stiff FE block in |dU| the bound would be eps E_block times it,
+        2e-6 of the load at E_block / E_base = 1e9, where the split solves
+        (RigidModeSolver) reach 2.5e-14. Measured plateau: 1e-12 under a bound of 5e-11
+        (graded Hertz mesh, 100:1).
+
+        Returns:
+            gamma_n || (|F| + |f_int| + |K| |dU| + |C_R| |R|) on the free dofs || / scale.
+        """
+        free = self.free
+        rows = int(np.diff(absolute_K.indptr).max()) if absolute_K.nnz else 1
+        gamma = rows * np.finfo(float).eps
+        magnitude = np.abs(external) + np.abs(internal) + absolute_K @ np.abs(increment)
+        if len(R):
+            magnitude += abs(elements.C_R) @ np.abs(R)
+        return float(gamma * np.linalg.norm(magnitude[free]) / scale)
+
+    def _report_limit(
+        self,
+        load_factor,
+        pairs,
+        delta,
+        history,
+        flowing,
+        cause,
+        *,
+        first_failed: float | None = None,
+        halvings: int = 0,
+        unresolved: bool = False,
+    ) -> None:
+        """Set :attr:`limit` from the failed increment at ``load_factor`` (and print it).
+
+        Args:
+            load_factor: The smallest failed load factor of the search.
+            pairs: The pairs of that failed increment.
+            delta: Its contact flows (empty if its LCP had no solution).
+            history: Its relative out-of-balance force per equilibrium iteration.
+            flowing: Its number of plastically flowing cells.
+            cause: Why it failed, if not the out-of-balance (e.g. a Lemke ray), or None.
+            first_failed: The load factor whose failure started the search.
+            halvings: How many times the load step was halved.
+            unresolved: The search stopped (:data:`MAX_HALVINGS`, or no load factor
+                between the bracket's ends) before the bracket reached ``limit_tolerance``.
+        """
+        first_failed = load_factor if first_failed is None else first_failed
         flows = delta.reshape(-1, 3) if len(pairs) else np.zeros((0, 3))
         if flows.shape[0] != len(pairs):  # no solution at all (a Lemke ray)
             flows = np.zeros((len(pairs), 3))
@@ -1086,13 +1818,38 @@ class StaticAnalysis(IncrementalAnalysis):
             if cause is not None
             else f"out-of-balance stayed at {history[-1]:.2e} of the load after "
             f"{len(history)} iterations"
+            if history
+            else "no equilibrium iteration ran"
         )
         headline = "limit load reached" if flowing or cause else "equilibrium lost"
-        message = (
-            f"{headline} at load factor {load_factor:.6g}: {described}. "
-            f"No static equilibrium exists there ({evidence}); the last "
-            f"accepted load factor is {f'{last:.6g}' if last is not None else 'none'}"
-        )
+        if last is not None:
+            message = (
+                f"{headline} at load factor {load_factor:.6g}: {described}. "
+                f"No static equilibrium exists there ({evidence}); the last "
+                f"accepted load factor is {last:.6g}"
+            )
+            if unresolved:
+                message += (
+                    f" (the search stopped after {halvings} halvings of the load step, with "
+                    f"the limit bracketed to {abs(load_factor - last) / abs(load_factor):.1e} "
+                    "relative, not to limit_tolerance)"
+                )
+        elif halvings == 0:  # the first increment failed, no search (or at load factor 0)
+            message = (
+                f"the first increment (load factor {load_factor:.6g}) has no static "
+                f"equilibrium: {described} ({evidence}). No load factor was accepted: check "
+                f"the supports, the joints' strengths and the dead loads (gravity, and "
+                "tractions with scaled=False, act in full at every load factor)"
+            )
+        else:
+            message = (
+                f"the first increment (load factor {first_failed:.6g}) has no static "
+                f"equilibrium, nor has any of {halvings} smaller load factors down to "
+                f"{load_factor:.3g}: no equilibrium even at load factor ~0 ({described}; "
+                f"{evidence}). No load factor was accepted: check the supports, the gravity "
+                "and the dead loads (gravity acts in full at every load factor unless "
+                "model.gravity(..., scaled=True); so do tractions with scaled=False)"
+            )
         self.limit = LimitReached(
             load_factor,
             last,
@@ -1102,3 +1859,48 @@ class StaticAnalysis(IncrementalAnalysis):
         )
         if self.verbose:
             print(message, flush=True)
+
+    def _check_supported(self, pairs: ContactPairs) -> None:
+        """Raise ValueError if a body is held by neither supports nor contacts.
+
+        Such a body (a forgotten ``fix``, a block floating above the base, a cluster of
+        blocks touching each other but no supported body) has no static equilibrium under
+        its loads: the limit search would halve the load factor towards 0. See
+        :meth:`IncrementalAnalysis._unheld_groups`.
+        """
+        groups = self._unheld_groups(pairs)
+        if not groups:
+            return
+        lines = []
+        for group in groups[:5]:
+            names, held, free = group["names"], group["held"], group["free"]
+            alone = len(names) == 1
+            its, it = ("its", "it") if alone else ("their", "them")
+            if held:
+                motions = f"the {free}" if free else f"{3 - held} of {its} 3 rigid motions"
+                why = (
+                    f"{its} supports hold {held} of {its} 3 rigid motions and leave {motions} "
+                    f"free, {its} loads act along {'it' if free else 'them'}"
+                )
+            else:
+                why = f"no support holds {it}"
+            if alone:
+                lines.append(
+                    f"body {names[0]!r} is not supported: fix one of its boundaries, or place "
+                    f"it in contact with a supported body ({why}, and no other body is within "
+                    f"the search distance {self.search_distance:.3g} of it)"
+                )
+            else:
+                shown = ", ".join(repr(n) for n in names[:8])
+                more = f" and {len(names) - 8} more" if len(names) > 8 else ""
+                lines.append(
+                    f"bodies {shown}{more} are not supported: they touch each other but no "
+                    "supported body; fix a boundary of one of them, or place them in contact "
+                    f"with a supported body ({why})"
+                )
+        if len(groups) > 5:
+            lines.append(f"and {len(groups) - 5} more unsupported groups of bodies")
+        raise ValueError(
+            "; ".join(lines) + ". A static analysis has no equilibrium for a body its loads "
+            "move as a rigid body (a DynamicAnalysis lets it move)"
+        )

@@ -47,6 +47,13 @@ CONDENSATIONS = ("auto", "paper", "force")
 """The condensations an analysis can use (see :class:`~dda_fenicsx.StaticAnalysis`)."""
 
 
+def _flip(R: np.ndarray) -> np.ndarray:
+    """Return J R: the tangential components of the pair forces change sign."""
+    J_R = np.array(R, dtype=float)
+    J_R[1::2] *= -1.0
+    return J_R
+
+
 class RedundantContactError(RuntimeError):
     """Raised when S = G A^{-1} C_R is singular: the contact constraints are redundant."""
 
@@ -137,6 +144,98 @@ class SparseCholesky:
 
 
 @dataclass
+class FloatingBody:
+    """A floating FE body whose pseudo-inertia acts on its rigid modes only.
+
+    Attributes:
+        dofs: Its dofs among the free dofs (2n,).
+        modes: Q, an orthonormal basis of its rigid motions (2n x 3).
+        inertia: c M Q, its pseudo-mass times its rigid modes (2n x 3).
+        clamps: Three of ``dofs`` (two components of a node and one of another) that
+            hold its rigid motions statically determinately.
+    """
+
+    dofs: np.ndarray
+    modes: np.ndarray
+    inertia: np.ndarray
+    clamps: np.ndarray
+
+
+class RigidModeSolver:
+    """A^{-1} for A = K + c Pi on floating FE bodies, without solving K + c M.
+
+    With A = K + c M, an FE body held only by contacts has deformation modes of order
+    its E and rigid modes held by c ~ 1e-4 E_base / area: for a block 1e6 times
+    stiffer than its base, cond(A) ~ 1e12, and the solves (so W = G A^{-1} G^T and the
+    LCP) carry relative errors of eps cond(A) ~ 1e-4. Here the pseudo-inertia of such a
+    body acts on its rigid modes Q only, c Pi = c M Q (Q^T M Q)^{-1} Q^T M (rank 3),
+    and A^{-1} is applied in its exact split form: with S = Q^T (c M Q),
+
+        a = S^{-1} Q^T b,   b_d = b - (c M Q) a   (self-equilibrated: Q^T b_d = 0),
+        K d = b_d,  Q^T M d = 0,   A^{-1} b = Q a + d.
+
+    K d = b_d is solved with the body clamped at three dofs (statically determinate
+    supports, whose reactions vanish for a self-equilibrated b_d), then d is made
+    M-orthogonal to Q. That factorization has the conditioning of a supported body of
+    the body's own stiffness, and K never multiplies a rigid motion. The other bodies'
+    blocks of A (disconnected from these) are factorized as they are.
+
+    Args:
+        A: A on the free dofs (CSR) with the floating FE bodies' blocks equal to K.
+        bodies: The floating FE bodies.
+        backend: :class:`SparseCholesky`'s backend.
+    """
+
+    def __init__(
+        self,
+        A: scipy.sparse.csr_matrix,
+        bodies: list[FloatingBody],
+        backend: str = "auto",
+    ) -> None:
+        self.shape = A.shape
+        self.bodies = bodies
+        clamps = np.concatenate([body.clamps for body in bodies])
+        keep = np.ones(A.shape[0])
+        keep[clamps] = 0.0
+        diagonal = np.zeros(A.shape[0])
+        for body in bodies:  # a unit of the body's own stiffness on its clamped dofs
+            diagonal[body.clamps] = float(np.abs(A.diagonal()[body.dofs]).max())
+        mask = scipy.sparse.diags(keep)
+        clamped = (mask @ A @ mask + scipy.sparse.diags(diagonal)).tocsr()
+        self.factor = SparseCholesky(clamped, backend)
+        self.backend = self.factor.backend
+        self._inverse = [np.linalg.inv(body.modes.T @ body.inertia) for body in bodies]
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """Return A^{-1} b (Q a + d on each floating FE body) for a vector or columns."""
+        return self.solve_split(b)[0]
+
+    def solve_split(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return A^{-1} b and its deformation: d on the floating FE bodies, A^{-1} b elsewhere.
+
+        The deformation is computed apart, so that it keeps its own accuracy; recovered
+        from A^{-1} b, x - Q Q^T x, it would carry the rounding errors eps |Q a| of the
+        rigid motion (times K: eps E_block times the settlement of a stiff block into a
+        soft base).
+        """
+        rhs = np.array(b, dtype=float)
+        amplitudes = []
+        for body, inverse in zip(self.bodies, self._inverse, strict=True):
+            a = inverse @ (body.modes.T @ rhs[body.dofs])
+            rhs[body.dofs] -= body.inertia @ a
+            rhs[body.clamps] = 0.0
+            amplitudes.append(a)
+        deformation = self.factor.solve(rhs)
+        x = deformation.copy()
+        for body, inverse, a in zip(self.bodies, self._inverse, amplitudes, strict=True):
+            d = deformation[body.dofs]
+            d -= body.modes @ (inverse @ (body.inertia.T @ d))
+            deformation[body.dofs] = d
+            x[body.dofs] = d + body.modes @ a
+        return x, deformation
+
+
+@dataclass
 class CondensedSystem:
     """The factorized operators of one increment (everything that does not depend on F).
 
@@ -189,6 +288,16 @@ class CondensedSystem:
         """Return A^{-1} f on the free dofs."""
         return self.factor.solve(force_free)
 
+    def solve_split(self, force_free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return A^{-1} f and its deformation (see :meth:`RigidModeSolver.solve_split`).
+
+        Without floating FE bodies split by a :class:`RigidModeSolver`, both are A^{-1} f.
+        """
+        if isinstance(self.factor, RigidModeSolver):
+            return self.factor.solve_split(force_free)
+        x = self.factor.solve(force_free)
+        return x, x
+
     def free_margin(self, increment: np.ndarray, displacement_load: np.ndarray) -> np.ndarray:
         """Return m = r - a.sigma_t - Y (increment + A^{-1} F): the elastic trial's margins."""
         if self.plastic is None:
@@ -196,23 +305,39 @@ class CondensedSystem:
         Y = self.plastic.Y
         return self.plastic.margin - Y @ increment - Y[:, self.free] @ displacement_load
 
-    def lcp_vector(self, free_gap: np.ndarray, free_margin: np.ndarray | None = None) -> np.ndarray:
-        """Return q of eq. (18) for the free gap b = g0 + G (A^{-1} F) and margins m."""
+    def lcp_vector(
+        self,
+        free_gap: np.ndarray,
+        free_margin: np.ndarray | None = None,
+        acting: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Return q of eq. (18) for the free gap b = g0 + G (A^{-1} F) and margins m.
+
+        With ``acting`` forces R_0, ``free_gap`` is e = b + W J R_0, the gap with R_0
+        acting (F and m then include C_R R_0), and K_R b = K_R e - R_0: the part R_0 of
+        the contact forces is carried exactly, not recomputed through W^{-1}, whose
+        relative error eps cond(W) it would otherwise get in every iteration.
+        """
         K_R_b = self.K_R @ free_gap
+        if acting is not None:
+            K_R_b = K_R_b - acting
         contact = self.elements.K_fc + self.elements.M_c @ K_R_b
         if self.plastic is None:
             return contact
-        W_inverse_b = K_R_b.copy()  # W^-1 b = J K_R b
+        W_inverse_b = self.K_R @ free_gap  # W^-1 e = J K_R e (m includes Y A^-1 C_R R_0)
         W_inverse_b[1::2] *= -1.0
         plastic = free_margin + self.yield_influence @ W_inverse_b
         return np.concatenate([contact, plastic])
 
     def recover(
-        self, z: np.ndarray, free_gap: np.ndarray
+        self, z: np.ndarray, free_gap: np.ndarray, acting: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return the flows delta, the plastic multipliers and R (eq. 17) from the LCP's z."""
+        """Return the flows delta, the plastic multipliers and R (eq. 17) from the LCP's z.
+
+        ``acting``: see :meth:`lcp_vector`.
+        """
         delta, multipliers = self.split(z)
-        return delta, multipliers, self.contact_forces(delta, free_gap, multipliers)
+        return delta, multipliers, self.contact_forces(delta, free_gap, multipliers, acting)
 
     def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Split the LCP unknowns into the contact flows delta and the multipliers."""
@@ -220,12 +345,22 @@ class CondensedSystem:
         return z[:count], z[count:]
 
     def contact_forces(
-        self, delta: np.ndarray, free_gap: np.ndarray, multipliers: np.ndarray | None = None
+        self,
+        delta: np.ndarray,
+        free_gap: np.ndarray,
+        multipliers: np.ndarray | None = None,
+        acting: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Return the pair forces R = K_R (H delta - b - G Phi Delta lambda) (eq. 17)."""
+        """Return the pair forces R = K_R (H delta - b - G Phi Delta lambda) (eq. 17).
+
+        With ``acting`` R_0 (``free_gap`` then e = b + W J R_0, see :meth:`lcp_vector`):
+        R = R_0 + K_R (H delta - e - G Phi Delta lambda).
+        """
         target = self.elements.H @ delta - free_gap
         if multipliers is not None and multipliers.size:
             target = target - self.gap_influence @ multipliers
+        if acting is not None:
+            return acting + self.K_R @ target
         return self.K_R @ target
 
     def displacement(
@@ -285,7 +420,11 @@ def condense(
         try:
             cholesky = scipy.linalg.cho_factor(W, lower=False, check_finite=False)
             pivots = np.abs(np.diag(cholesky[0]))
-            if pivots.min() < 1e-7 * pivots.max():  # condition number of W above 1e14
+            # the Cholesky diagonal spans more than 1e4 (cond(W) above about 1e8): nearly
+            # redundant pairs (e.g. a rigid block's corner pair beside a node pair) make
+            # K_R = W^-1 lose the accuracy the LCP needs (measured: Lemke ends on a false
+            # ray at a span of 3e4); the force-based condensation does not invert W
+            if pivots.min() < 1e-4 * pivots.max():
                 raise np.linalg.LinAlgError("W is numerically singular")
         except np.linalg.LinAlgError as error:
             raise RedundantContactError(
@@ -364,8 +503,19 @@ class ForceCondensedSystem(CondensedSystem):
     condensation: ClassVar[str] = "force"
     unknowns_per_pair: ClassVar[int] = 4  # p + T l, tau_1, tau_2 and lam
 
-    def lcp_vector(self, free_gap: np.ndarray, free_margin: np.ndarray | None = None) -> np.ndarray:
-        """Return q of the force-based LCP for the free gap b = g0 + G (A^{-1} F)."""
+    def lcp_vector(
+        self,
+        free_gap: np.ndarray,
+        free_margin: np.ndarray | None = None,
+        acting: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Return q of the force-based LCP for the free gap b = g0 + G (A^{-1} F).
+
+        With ``acting`` R_0, ``free_gap`` is e = b + W J R_0 (see
+        :meth:`CondensedSystem.lcp_vector`) and b = e - W J R_0.
+        """
+        if acting is not None:
+            free_gap = free_gap - self.delassus @ _flip(acting)
         tension = self.elements.K_fc[2::3]
         shift = np.zeros(free_gap.size)
         shift[0::2] = -tension  # the gap with only p = -T l acting
@@ -379,17 +529,19 @@ class ForceCondensedSystem(CondensedSystem):
         return q
 
     def recover(
-        self, z: np.ndarray, free_gap: np.ndarray
+        self, z: np.ndarray, free_gap: np.ndarray, acting: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return the flows delta (3 per pair), no multipliers, and R = (p, tau)."""
+        """Return the flows delta (3 per pair), no multipliers, and R = (p, tau).
+
+        The gap is b + W J R, or with ``acting`` R_0 (``free_gap`` e = b + W J R_0)
+        e + W J (R - R_0).
+        """
         count = self.elements.friction.size
         z = z.reshape(count, 4) * np.array([self.force_scale] * 3 + [1.0])
         R = np.empty(2 * count)
         R[0::2] = z[:, 0] - self.elements.K_fc[2::3]
         R[1::2] = z[:, 1] - z[:, 2]
-        J_R = R.copy()
-        J_R[1::2] *= -1.0
-        gap = free_gap + self.delassus @ J_R
+        gap = free_gap + self.delassus @ _flip(R if acting is None else R - acting)
         delta = np.empty((count, 3))
         delta[:, 0] = np.maximum(gap[1::2], 0.0)
         delta[:, 1] = np.maximum(-gap[1::2], 0.0)

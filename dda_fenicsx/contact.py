@@ -296,7 +296,8 @@ def search_pairs(
         The pairs, with joint properties and tributary lengths.
 
     Raises:
-        ValueError: If two bodies overlap beyond the tolerance.
+        ValueError: If two bodies overlap beyond the tolerance, or a boundary point of one
+            lies inside another far from its boundary (e.g. a body inside another).
     """
     x = model.mesh.geometry.x[:, :2]
     degree = model.degree
@@ -340,10 +341,22 @@ def search_pairs(
         axis=2,
     )
     rows: list[dict[str, np.ndarray]] = []
+    # boundary points far from the other body's boundary but inside its box: the pairs
+    # cannot see them, so they are tested for lying inside it (a body inside another)
+    far_inside_box: list[tuple[np.ndarray, int]] = []
     for index_a, index_b in zip(*np.nonzero(np.triu(overlap, k=1)), strict=True):
         body_a, body_b = bodies[index_a], bodies[index_b]
         near_a = _near(trees[body_b], point_xy[points_of[body_a]], reach[body_b])
         near_b = _near(trees[body_a], point_xy[points_of[body_b]], reach[body_a])
+        for points, other in (
+            (points_of[body_a][~near_a], index_b),
+            (points_of[body_b][~near_b], index_a),
+        ):
+            inside_box = np.all(
+                (point_xy[points] >= lower[other]) & (point_xy[points] <= upper[other]), axis=1
+            )
+            if inside_box.any():
+                far_inside_box.append((points[inside_box], bodies[other]))
         if not (near_a.any() or near_b.any()):
             continue
         slave, master = _choose_point_body(
@@ -381,6 +394,8 @@ def search_pairs(
             if len(part["point"]):
                 rows.append(part)
 
+    if far_inside_box:
+        _check_enclosed(model, topology, point_xy, far_inside_box, search_distance)
     pairs = _assemble_pairs(rows, model, topology, point_xy, a_all, b_all, degree, bonded)
     deepest = np.argmin(pairs.gap) if len(pairs) else None
     if deepest is not None and pairs.gap[deepest] < -overlap_tolerance:
@@ -391,6 +406,74 @@ def search_pairs(
             f"(tolerance {overlap_tolerance:.3g}); move them apart so they touch at most"
         )
     return pairs
+
+
+def _check_enclosed(
+    model: Model,
+    topology: BoundaryTopology,
+    point_xy: np.ndarray,
+    candidates: list[tuple[np.ndarray, int]],
+    search_distance: float,
+) -> None:
+    """Raise ValueError if a boundary point lies inside another body, far from its boundary.
+
+    The contact pairs measure penetration only near the other body's boundary: a body
+    placed entirely inside another (no boundary nearby) has no pairs. The candidates are
+    boundary points inside the other body's bounding box and farther than the search
+    reach from its boundary; each is located in the other body's triangles (the body's
+    exact region, holes and concave sides included) with DOLFINx's bounding-box tree.
+
+    Args:
+        model: The model (its mesh holds the current coordinates).
+        topology: The model's boundary topology.
+        point_xy: (P, 2) coordinates of the boundary points.
+        candidates: (boundary points, the body tag they may lie inside) per body pair.
+        search_distance: The search distance, for the message.
+
+    Raises:
+        ValueError: Naming the two bodies, if a candidate point lies inside the other body.
+    """
+    from dolfinx import geometry
+
+    points = np.concatenate([p for p, _ in candidates])
+    other = np.concatenate([np.full(len(p), tag, dtype=np.int64) for p, tag in candidates])
+    msh = model.mesh
+    tdim = msh.topology.dim
+    cell_body = np.zeros(msh.topology.index_map(tdim).size_local, dtype=np.int64)
+    cell_body[model.cell_tags.indices] = model.cell_tags.values
+    cells = np.flatnonzero(np.isin(cell_body, np.unique(other))).astype(np.int32)
+    tree = geometry.bb_tree(msh, tdim, entities=cells)
+
+    def inside(chosen: np.ndarray, body: np.ndarray) -> np.ndarray:
+        """Mask of the boundary points ``chosen`` that lie in a triangle of ``body``."""
+        xyz = np.zeros((len(chosen), 3))
+        xyz[:, :2] = point_xy[chosen]
+        colliding = geometry.compute_colliding_cells(
+            msh, geometry.compute_collisions_points(tree, xyz), xyz
+        )
+        owner = np.repeat(np.arange(len(chosen)), np.diff(colliding.offsets))
+        hit = cell_body[colliding.array] == body[owner]
+        return np.bincount(owner[hit], minlength=len(chosen)) > 0
+
+    found = inside(points, other)
+    if not found.any():
+        return
+    first = int(np.flatnonzero(found)[0])
+    body, enclosing = int(topology.point_body[points[first]]), int(other[first])
+    name, enclosing_name = model.body_name(body), model.body_name(enclosing)
+    own = np.flatnonzero(topology.point_body == body)
+    where = tuple(float(v) for v in np.round(point_xy[points[first]], 6))
+    extent = (
+        f"{name!r} lies entirely inside {enclosing_name!r}"
+        if inside(own, np.full(len(own), enclosing)).all()
+        else f"a boundary point of {name!r} lies inside {enclosing_name!r}"
+    )
+    raise ValueError(
+        f"bodies {name!r} and {enclosing_name!r} overlap: {extent} (e.g. at {where}, farther "
+        f"than the search distance {search_distance:.3g} from the boundary of "
+        f"{enclosing_name!r}); move {name!r} out of {enclosing_name!r} so they touch at most "
+        "(bodies may not overlap)"
+    )
 
 
 def _near(tree: cKDTree, points: np.ndarray, radius: float) -> np.ndarray:

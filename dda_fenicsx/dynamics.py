@@ -12,27 +12,49 @@ and the equilibrium (16a) at t + dt has A = K + abar M / dt^2 and
 
     F = F_ext(t + dt) - f_int(sigma_t) - M a_t + M (abar v_t / dt + (abar / 2) a_t).
 
+With Rayleigh damping C (``damping=``, :class:`RayleighDamping`), A gains
+(beta abar / dt) C and F the damping force of the Newmark velocity.
+
 Schemes (``newmark=``):
 
 * ``"shi"``: (1/2, 1), Shi's DDA choice; dissipative (numerical damping of the
-  elastic vibrations), exact for constant accelerations.
+  elastic vibrations), exact for constant accelerations. A block landing on a base
+  bounces.
 * ``"average-acceleration"``: (1/4, 1/2), the trapezoidal rule; conserves energy, but
-  position-level unilateral contact makes its contact forces chatter.
+  position-level unilateral contact makes its contact forces chatter, and a block
+  landing on a base bounces (it can even gain energy at the impact).
 * ``"contact-stabilized"``: (1/4, 1/2) with the contact-stabilized predictor of
   Deuflhard, Krause & Ertel (2008): the predicted position u_t + dt v_t is first
   projected onto the admissible set in the mass norm (an extra, frictionless
   complementarity solve), the contact force at t is left out of the step, and
-  v_{t+dt} = v_t + (2 / dt)(u_{t+dt} - u_pred). It conserves energy without contact
-  and removes the chatter. Its contact force of the step is reported as the step's mean
-  force (half the LCP's force, whose impulse over the step it is).
+  v_{t+dt} = v_c + (2 / dt)(u_{t+dt} - u_pred). The start velocity is corrected by the
+  projection, v_c = (u_pred - u_t) / dt (without it a landed block keeps its impact
+  speed in the velocity), and a pair closed at the end of the step whose normal
+  velocity still approaches gets a perfectly plastic impact (a velocity projection in
+  the mass norm onto non-approaching velocities). It conserves energy without contact,
+  removes the chatter, and a block landing on a rigid base stops. Its contact force of
+  the step is reported as the step's mean force (half the LCP's force, whose impulse
+  over the step it is); its damping force is C Delta U / dt.
 
-Energy bookkeeping per step, by the trapezoidal rule (exact for linear bodies):
-kinetic energy 1/2 v.Mv, strain energy, work of the external loads and of
-prescribed supports, work of the contact forces (the frictional part is the
-energy dissipated by friction), plastic dissipation of Mohr-Coulomb bodies,
-and the balance error
+Energy bookkeeping per step (``ENERGY_KEYS``), by the trapezoidal rule (exact for
+linear bodies): kinetic energy 1/2 v.Mv, strain energy, work of the external loads,
+of the contact forces (the frictional part is the energy dissipated by friction) and
+of the supports (the reactions, with their inertia and damping, on the prescribed
+motion), plastic dissipation of Mohr-Coulomb bodies, viscous dissipation, impact
+dissipation (the kinetic energy the contact-stabilized projections remove, and the
+work of a rigid pair's normal force over its closing within a step), and the balance
+error
 
-    E_kin + E_strain + D_plastic - (E_kin + E_strain)_0 - W_ext - W_contact - W_supports.
+    E_kin + E_strain + D_plastic + D_viscous + D_impact - E_kin,0
+        - W_ext - W_contact - W_supports,
+
+absolute (``balance_error_absolute``, J per unit thickness) and relative to a reference
+that cannot vanish (``balance_error``): the largest of the work done so far (the sum of
+each step's magnitudes), the energies, and m |g| L (total mass, gravity, model size).
+With the contact-stabilized scheme the balance closes to round-off for linear elastic
+bodies (its bookkeeping follows the scheme's own energy identity); the other schemes
+carry their numerical damping (Shi) and the mismatch of the start-of-step acceleration
+with the internal forces re-assembled on the moved geometry.
 
 Time step control: a step is retried as two half steps, with a message, when
 its LCP fails (secondary ray, pivot cap), when pairs penetrate beyond a
@@ -46,11 +68,14 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
+import scipy.sparse
 
+from dda_fenicsx._checks import finite_number, positive_number
 from dda_fenicsx.analysis import AnalysisError, IncrementalAnalysis
 from dda_fenicsx.contact import ContactPairs
 from dda_fenicsx.model import Model
@@ -62,6 +87,99 @@ NEWMARK_SCHEMES: dict[str, tuple[float, float]] = {
     "contact-stabilized": (0.25, 0.5),
 }
 """The paper's (alpha, beta) of the named Newmark schemes."""
+
+
+_IMPACT_ROUNDS = 8
+"""Largest number of active-set rounds of the end-of-step impact projection."""
+
+ENERGY_KEYS = (
+    "kinetic",
+    "strain",
+    "external_work",
+    "contact_work",
+    "support_work",
+    "friction_dissipation",
+    "plastic_dissipation",
+    "impact_dissipation",
+    "viscous_dissipation",
+    "balance_error",
+    "balance_error_absolute",
+)
+"""The entries of a dynamic analysis' energy dictionary (J per unit thickness)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class RayleighDamping:
+    """Rayleigh damping C = a_M M + a_K K, given by a critical damping ratio.
+
+    The damping ratio of a mode of angular frequency omega is
+    zeta(omega) = a_M / (2 omega) + a_K omega / 2. ``kind`` chooses which part is used:
+
+    * ``"stiffness"`` (default): a_K = 2 zeta / omega_1, a_M = 0; the ratio grows with the
+      frequency, so the fast (e.g. contact rocking) modes are damped most;
+    * ``"mass"``: a_M = 2 zeta omega_1, a_K = 0 (it also damps rigid-body motion);
+    * ``"rayleigh"``: the ratio ``zeta`` at both ``frequency`` and ``upper_frequency``,
+      a_M = 2 zeta omega_1 omega_2 / (omega_1 + omega_2), a_K = 2 zeta / (omega_1 + omega_2).
+
+    Rigid bodies have no stiffness: only mass-proportional damping acts on them.
+
+    Args:
+        ratio: The critical damping ratio zeta at ``frequency`` (0.03 for 3 %), >= 0.
+        frequency: The frequency f_1 (Hz, omega_1 = 2 pi f_1), > 0.
+        kind: ``"stiffness"``, ``"mass"`` or ``"rayleigh"``.
+        upper_frequency: f_2 > f_1 (Hz) for ``kind="rayleigh"``.
+        bodies: Names of the damped bodies; None damps every body.
+
+    Example::
+
+        damping = dda.RayleighDamping(ratio=0.03, frequency=400.0)  # 3 % at 400 Hz
+        run = dda.DynamicAnalysis(model, 1e-4, newmark="contact-stabilized", damping=damping)
+    """
+
+    ratio: float
+    frequency: float
+    kind: Literal["stiffness", "mass", "rayleigh"] = "stiffness"
+    upper_frequency: float | None = None
+    bodies: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        ratio = finite_number("damping ratio", self.ratio)
+        if ratio < 0:
+            raise ValueError(f"the damping ratio must be >= 0, got {self.ratio!r}")
+        frequency = positive_number("damping frequency (Hz)", self.frequency)
+        if self.kind not in ("stiffness", "mass", "rayleigh"):
+            raise ValueError(
+                f"damping kind must be 'stiffness', 'mass' or 'rayleigh', got {self.kind!r}"
+            )
+        if self.kind == "rayleigh":
+            if self.upper_frequency is None:
+                raise ValueError("kind='rayleigh' needs upper_frequency (Hz), > frequency")
+            upper = positive_number("upper_frequency (Hz)", self.upper_frequency)
+            if upper <= frequency:
+                raise ValueError(
+                    f"upper_frequency ({upper:g} Hz) must be above frequency ({frequency:g} Hz)"
+                )
+            object.__setattr__(self, "upper_frequency", upper)
+        bodies = self.bodies
+        if isinstance(bodies, str):
+            bodies = (bodies,)
+        object.__setattr__(self, "ratio", ratio)
+        object.__setattr__(self, "frequency", frequency)
+        object.__setattr__(self, "bodies", None if bodies is None else tuple(bodies))
+
+    @property
+    def coefficients(self) -> tuple[float, float]:
+        """(a_M, a_K) of C = a_M M + a_K K."""
+        omega = 2.0 * math.pi * self.frequency
+        if self.kind == "stiffness":
+            return 0.0, 2.0 * self.ratio / omega
+        if self.kind == "mass":
+            return 2.0 * self.ratio * omega, 0.0
+        upper = 2.0 * math.pi * self.upper_frequency
+        return (
+            2.0 * self.ratio * omega * upper / (omega + upper),
+            2.0 * self.ratio / (omega + upper),
+        )
 
 
 def frictionless(pairs: ContactPairs) -> ContactPairs:
@@ -132,6 +250,9 @@ class DynamicAnalysis(IncrementalAnalysis):
         verbose: Print progress and step-halving messages.
         condensation: ``"auto"`` (default), ``"paper"`` or ``"force"`` (see
             :class:`~dda_fenicsx.analysis.IncrementalAnalysis`).
+        damping: Rayleigh damping (:class:`RayleighDamping`), model-wide or per body (a
+            list with one entry per group of bodies); None (default) is undamped. Its
+            dissipation is booked as ``energy["viscous_dissipation"]``.
 
     Example::
 
@@ -156,9 +277,16 @@ class DynamicAnalysis(IncrementalAnalysis):
         progress_every: int = 100,
         verbose: bool = True,
         condensation: str = "auto",
+        damping: RayleighDamping | Sequence[RayleighDamping] | None = None,
     ) -> None:
-        if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
-            raise ValueError(f"the time step dt must be a finite number > 0, got {dt!r}")
+        from dda_fenicsx import _checks
+
+        dt = _checks.positive_real("the time step dt", dt, hint="seconds")
+        max_halvings = _checks.count("max_halvings", max_halvings, 0)
+        progress_every = _checks.count("progress_every", progress_every, 0, hint="0: never")
+        penetration_tolerance = _checks.positive_real(
+            "penetration_tolerance", penetration_tolerance, allow_none=True, hint="a length"
+        )
         if isinstance(newmark, str):
             if newmark not in NEWMARK_SCHEMES:
                 raise ValueError(
@@ -215,23 +343,44 @@ class DynamicAnalysis(IncrementalAnalysis):
         self.load_factor = float(self._factor(0.0))
         self._external_previous = self._loads(self.load_factor)
         self._shear_previous: dict[tuple[int, int], float] = {}
-        self.energy = dict.fromkeys(
-            (
-                "kinetic",
-                "strain",
-                "external_work",
-                "contact_work",
-                "friction_dissipation",
-                "plastic_dissipation",
-                "support_work",
-                "balance_error",
-            ),
-            0.0,
-        )
+        self.energy = dict.fromkeys(ENERGY_KEYS, 0.0)
         self._steps_done = 0
         self._started = time.perf_counter()
         self._previous_reaction: np.ndarray | None = None  # generalized, of the last step
-        self._step_mass = self.generalized.reduce(self.mass)
+        self._damping = self._damped_dofs(damping)
+        # the balance error's reference: the work done so far, and m |g| L
+        self._work_scale = 0.0
+        self._support_work_booked = 0.0
+        extent = float(np.ptp(x, axis=0).max())
+        along_x = np.zeros(self.num_nodal_dofs)
+        along_x[0::2] = 1.0  # a unit translation in x: its kinetic energy is m / 2
+        total_mass = float(along_x @ (self.mass @ along_x))
+        gravity = float(np.linalg.norm(model.gravity_vector))
+        self._gravity_scale = total_mass * gravity * extent
+
+    def _damped_dofs(self, damping) -> list[tuple[RayleighDamping, np.ndarray]]:
+        """Each damping with the mask of the generalized dofs of the bodies it damps."""
+        if damping is None:
+            return []
+        if isinstance(damping, RayleighDamping):
+            entries = [damping]
+        elif isinstance(damping, Sequence) and not isinstance(damping, str):
+            entries = list(damping)
+        else:
+            raise TypeError(
+                "damping must be a dda.RayleighDamping (e.g. RayleighDamping(ratio=0.05, "
+                f"frequency=100.0)) or a list of them, got {damping!r}"
+            )
+        damped = []
+        for entry in entries:
+            if not isinstance(entry, RayleighDamping):
+                raise TypeError(
+                    f"damping must be a dda.RayleighDamping or a list of them, got {entry!r}"
+                )
+            names = list(self.model.bodies) if entry.bodies is None else list(entry.bodies)
+            tags = [self.model.body_tag(name) for name in names]
+            damped.append((entry, np.isin(self.generalized.body_of_dof, tags)))
+        return damped
 
     def _take_state(self, initial: IncrementalAnalysis) -> None:
         """Start from another analysis' state (same model), at rest."""
@@ -244,8 +393,15 @@ class DynamicAnalysis(IncrementalAnalysis):
         self._bonded = dict(initial._bonded)
         self._accumulated_slip = dict(initial._accumulated_slip)
         self._basis = dict(initial._basis)
-        # dead loads and mass as assembled on the reference configuration
-        self._unit_loads = initial._unit_loads
+        # dead loads and mass as assembled on the reference configuration; a traction
+        # defined after the initial analysis keeps this analysis' own assembly
+        reference = {
+            (kind, id(traction)): vectors for kind, traction, vectors in initial._unit_loads
+        }
+        self._unit_loads = [
+            (kind, traction, reference.get((kind, id(traction)), vectors))
+            for kind, traction, vectors in self._unit_loads
+        ]
         self.mass = initial.mass
         if self.plastic is not None:
             self.plastic.copy_state(initial.plastic)
@@ -257,16 +413,26 @@ class DynamicAnalysis(IncrementalAnalysis):
         """Advance by ``n_steps`` steps of ``dt`` (or for ``duration`` seconds).
 
         Failing steps are retried as two half steps (see the module docstring); each
-        accepted (sub)step is yielded.
+        accepted (sub)step is yielded. A ``duration`` is rounded to a whole number of
+        steps (at least one).
 
         Raises:
+            ValueError: At the call, for an invalid ``n_steps`` or ``duration``.
             AnalysisError: If a step still fails after ``max_halvings`` halvings.
         """
+        from dda_fenicsx import _checks
+
         if (n_steps is None) == (duration is None):
             raise ValueError("give either n_steps or duration")
-        if n_steps is None:
+        if n_steps is not None:
+            n_steps = _checks.count("n_steps", n_steps, 1, hint="the number of steps of dt")
+        else:
+            duration = _checks.positive_real("duration", duration, hint="seconds")
             n_steps = max(1, round(duration / self.dt))
-        for _ in range(int(n_steps)):
+        return self._steps(int(n_steps))
+
+    def _steps(self, n_steps: int) -> Iterator[IncrementResult]:
+        for _ in range(n_steps):
             yield from self._advance(self.dt, 0)
 
     def run(self, n_steps: int | None = None, *, duration: float | None = None):
@@ -303,36 +469,34 @@ class DynamicAnalysis(IncrementalAnalysis):
         if not math.isfinite(load_factor):
             raise ValueError(f"the load factor at t = {t_new:.6g} s is not finite")
         pairs, elements, K, external, internal = self._assemble(load_factor)
-        M = self._step_mass = self.generalized.reduce(self.mass)  # T^T M T on this geometry
+        M = self.generalized.reduce(self.mass)  # T^T M T on this geometry
+        C = self._damping_matrix(M, K)
         start_contact, start_inertia = self.contact_force.copy(), M @ self.acceleration
         abar = 1.0 / self.alpha
-        A = K + (abar / dt**2) * M
         free = self.free
         increment = np.zeros(self.num_dofs)
         increment[self.fixed] = self._prescribed_increment(load_factor)
         timings["assembly"] = time.perf_counter() - start
         where = f"step at t = {self.time:.6g} s (dt = {dt:.3g} s)"
+        start_velocity = self.velocity
+        impact = self._no_impact()
         try:
             if self.stabilized:
-                # predictor: u_t + dt v_t projected onto the admissible set (mass norm)
+                # predictor: u_t + dt v_t projected onto the admissible set (mass norm); the
+                # start velocity is corrected with it, v_c = (u_pred - u_t) / dt
                 predictor_elements = self._contact_elements(frictionless(pairs))
                 projection = self._condense(
                     M / dt**2, predictor_elements, np.zeros(0, int), pairs=pairs
                 )
                 self._add_timings(timings, projection)
                 start = time.perf_counter()
-                guess = dt * self.velocity
-                correction, *_ = self._solve_lcp(
-                    projection,
-                    predictor_elements,
-                    (M @ (guess - increment))[free] / dt**2,
-                    increment,
-                    None,
-                    where + ", contact-stabilized predictor",
+                predicted = self._project(
+                    projection, predictor_elements, M, dt * self.velocity, increment, dt, where
                 )
-                predicted = increment.copy()
-                predicted[free] += correction
                 timings["lcp"] += time.perf_counter() - start
+                start_velocity = predicted / dt
+                impact = self._velocity_jump(M, self.velocity, start_velocity)
+                A = K + (abar / dt**2) * M + (2.0 / dt) * C  # mean damping force C Delta U / dt
                 contact_free_inertia = self._external_previous - internal  # M a_t without R_t
                 force = (
                     external
@@ -341,11 +505,17 @@ class DynamicAnalysis(IncrementalAnalysis):
                     + (abar / 2 - 1) * contact_free_inertia
                 )
             else:
+                A = K + (abar / dt**2) * M + (self.beta * abar / dt) * C
                 force = (
                     external
                     - internal
                     + (abar / dt) * (M @ self.velocity)
                     + (abar / 2 - 1) * (M @ self.acceleration)
+                    - C
+                    @ (
+                        (1 - self.beta * abar) * self.velocity
+                        + dt * (1 - self.beta * abar / 2) * self.acceleration
+                    )
                 )
             planes = self.plastic.candidates() if self.plastic is not None else np.zeros(0, int)
             system = self._condense(A, elements, planes, pairs=pairs)
@@ -389,9 +559,16 @@ class DynamicAnalysis(IncrementalAnalysis):
         # accept: velocity and acceleration (Newmark), energies, state
         start = time.perf_counter()
         if self.stabilized:
-            velocity = self.velocity + (2.0 / dt) * (increment - predicted)
-            acceleration = (velocity - self.velocity) / dt  # the step's mean acceleration
+            velocity = start_velocity + (2.0 / dt) * (increment - predicted)
+            acceleration = (velocity - start_velocity) / dt  # the step's mean acceleration
             reported_R = 0.5 * R  # the step's mean contact force (R_t is left out)
+            try:  # plastic impact at the pairs closed at the end of the step
+                landed_velocity, landing = self._stop_approach(
+                    projection, pairs, elements, M, increment, velocity, dt, where
+                )
+            except AnalysisError as error:
+                return str(error).split(": ", 1)[-1]
+            impact = impact + landing
         else:
             acceleration = (
                 abar * increment / dt**2
@@ -410,10 +587,17 @@ class DynamicAnalysis(IncrementalAnalysis):
             [self._bonded.get(tuple(k), True) for k in pairs.key.tolist()], dtype=bool
         )
         self._debond(pairs, elements, delta, bonded_now)
+        plastic_force = (
+            self.generalized.reduce_vector(self.plastic.internal_force(system.planes, multipliers))
+            if self.plastic is not None and system.planes.size
+            else np.zeros(self.num_dofs)
+        )
         self._bookkeeping(
             increment,
             velocity,
+            start_velocity,
             K,
+            C,
             internal,
             external,
             mean_contact_force,
@@ -422,7 +606,23 @@ class DynamicAnalysis(IncrementalAnalysis):
             R,
             system.planes,
             multipliers,
+            plastic_force,
+            dt,
         )
+        if self.stabilized:
+            # the support reaction of the step's mean equilibrium (its work closes the balance)
+            mean_reaction = (
+                M @ (velocity - start_velocity) / dt
+                + C @ increment / dt
+                + internal
+                + 0.5 * (K @ increment - plastic_force)
+                - 0.5 * (self._external_previous + external)
+                - mean_contact_force
+            )
+            self.energy["support_work"] += float(mean_reaction[self.fixed] @ increment[self.fixed])
+            velocity = landed_velocity
+        self._book_impact(impact)
+        self.energy["kinetic"] = float(0.5 * velocity @ (M @ velocity))
         contacts, reaction, plastic = self._update_state(
             load_factor,
             pairs,
@@ -437,15 +637,22 @@ class DynamicAnalysis(IncrementalAnalysis):
             system.planes,
             multipliers,
         )
-        inertia = M @ acceleration
+        inertia = M @ acceleration + (C @ increment / dt if self.stabilized else C @ velocity)
         reaction[self.fixed] += inertia[self.fixed]
-        if self._previous_reaction is not None:
-            previous = self._previous_reaction
-        else:  # the reaction of the start state: f_int - F_ext - C_R R + M a at time t
-            previous = internal - self._external_previous - start_contact + start_inertia
-        self.energy["support_work"] += float(
-            0.5 * (reaction + previous)[self.fixed] @ increment[self.fixed]
-        )
+        if not self.stabilized:
+            if self._previous_reaction is not None:
+                previous = self._previous_reaction
+            else:  # the reaction of the start state: f_int - F_ext - C_R R + M a + C v at t
+                previous = (
+                    internal
+                    - self._external_previous
+                    - start_contact
+                    + start_inertia
+                    + C @ self.velocity
+                )
+            self.energy["support_work"] += float(
+                0.5 * (reaction + previous)[self.fixed] @ increment[self.fixed]
+            )
         self._previous_reaction = reaction
         self._update_balance()
         self.time = t_new
@@ -480,17 +687,124 @@ class DynamicAnalysis(IncrementalAnalysis):
             line = (
                 f"step {self._steps_done:6d}  t = {t_new:<10.6g} s  dt = {dt:.3g} s  pairs "
                 f"{len(pairs)} (stick {counts['stick']}, slip {counts['slip']}, open "
-                f"{counts['open']})  energy balance error {self.energy['balance_error']:.2e}  "
-                f"{rate:.1f} steps/s"
+                f"{counts['open']})  energy balance error {self.energy['balance_error']:.2e} "
+                f"({self.energy['balance_error_absolute']:.2e} J/m)  {rate:.1f} steps/s"
             )
         self._publish(result, line)
         return result
+
+    # -- the contact-stabilized predictor and impacts -----------------------------------
+    def _project(self, system, elements, M, guess, increment, dt, where) -> np.ndarray:
+        """Project a displacement increment onto the admissible set in the mass norm.
+
+        Returns the increment closest to ``guess`` in the norm of M among those that satisfy
+        the frictionless non-penetration constraints of ``elements`` (prescribed dofs take
+        their values from ``increment``): the Deuflhard-Krause-Ertel predictor.
+        """
+        correction, *_ = self._solve_lcp(
+            system,
+            elements,
+            (M @ (guess - increment))[self.free] / dt**2,
+            increment,
+            None,
+            where + ", contact-stabilized predictor",
+        )
+        projected = increment.copy()
+        projected[self.free] += correction
+        return projected
+
+    def _stop_approach(self, projection, pairs, elements, M, increment, velocity, dt, where):
+        """Remove the approach velocity at the pairs closed at the end of the step.
+
+        A pair closed at t + dt (rigid joint, gap within the state tolerance) whose normal
+        relative velocity still points into the contact gets a perfectly plastic impact:
+        the velocity is projected, in the mass norm and without friction, onto the
+        velocities that do not approach at the closed pairs (with the predictor's
+        factorization of the mass). The projection is solved on the approaching pairs
+        first; closed pairs that the projected velocity makes approach join, and it is
+        solved again (an active set: pairs left out carry no impulse and do not
+        approach). This keeps each LCP small and its q away from zero (a wall of resting
+        blocks has hundreds of closed pairs, a few of them approaching). Without it, the
+        velocity of a block that landed within the step would keep its approach until the
+        next step's predictor.
+
+        Returns:
+            (the corrected velocity, the impact bookkeeping of the projection).
+
+        Raises:
+            AnalysisError: If a projection's LCP fails, or the active set does not settle.
+        """
+        if not len(pairs):
+            return velocity, self._no_impact()
+        gap = pairs.gap + (elements.G @ increment)[0::2]
+        closed = (gap <= self.state_tolerance) & (pairs.normal_compliance == 0)
+        frictionless_pairs = frictionless(pairs)
+        fixed_part = np.zeros(self.num_dofs)
+        fixed_part[self.fixed] = dt * velocity[self.fixed]
+        corrected = velocity
+        active = np.zeros(len(pairs), dtype=bool)
+        for _ in range(_IMPACT_ROUNDS):
+            approaching = closed & ((elements.G @ corrected)[0::2] * dt < -self.state_tolerance)
+            if not (approaching & ~active).any():
+                return corrected, self._velocity_jump(M, velocity, corrected)
+            active |= approaching
+            subset = _select_pairs(frictionless_pairs, active)
+            subset = dataclasses.replace(subset, gap=np.zeros(int(active.sum())))
+            subset_elements = self._contact_elements(subset)
+            system = self._condense(
+                M / dt**2, subset_elements, np.zeros(0, int), factor=projection.factor, pairs=subset
+            )
+            corrected = (
+                self._project(
+                    system, subset_elements, M, dt * velocity, fixed_part, dt, where + ", impact"
+                )
+                / dt
+            )
+        raise AnalysisError(
+            f"{where}: the impact projection found no stable set of approaching pairs in "
+            f"{_IMPACT_ROUNDS} rounds"
+        )
+
+    def _no_impact(self) -> np.ndarray:
+        """Impact bookkeeping of a step without impact: (dissipation, support work)."""
+        return np.zeros(2)
+
+    def _velocity_jump(self, M, before: np.ndarray, after: np.ndarray) -> np.ndarray:
+        """Energy of a velocity jump by an impulse: (impact dissipation, support work).
+
+        With delta = after - before, the kinetic energy changes by
+        (before + after) / 2 . M delta. Its part on the free dofs is the work of the contact
+        impulse (minus the impact dissipation); its part on the prescribed dofs is the work
+        of the supports' impulse.
+        """
+        mean = 0.5 * (before + after)
+        impulse = M @ (after - before)
+        fixed = self.fixed
+        on_supports = float(mean[fixed] @ impulse[fixed])
+        return np.array([-(float(mean @ impulse) - on_supports), on_supports])
+
+    def _book_impact(self, impact: np.ndarray) -> None:
+        self.energy["impact_dissipation"] += float(impact[0])
+        self.energy["support_work"] += float(impact[1])
+
+    def _damping_matrix(self, M, K):
+        """Rayleigh damping C = a_M M_b + a_K K_b on the damped bodies' dofs."""
+        if not self._damping:
+            return scipy.sparse.csr_matrix(M.shape)
+        C = scipy.sparse.csr_matrix(M.shape)
+        for damping, mask in self._damping:
+            restrict = scipy.sparse.diags(mask.astype(float))
+            mass, stiffness = damping.coefficients
+            C = C + restrict @ (mass * M + stiffness * K) @ restrict
+        return C.tocsr()
 
     def _bookkeeping(
         self,
         increment,
         velocity,
+        start_velocity,
         K,
+        C,
         internal,
         external,
         mean_contact_force,
@@ -499,20 +813,22 @@ class DynamicAnalysis(IncrementalAnalysis):
         R,
         planes,
         multipliers,
+        plastic_force,
+        dt,
     ) -> None:
         """Trapezoidal energy increments of the step (exact for linear elastic bodies).
 
         The internal work of the step is (f_int(sigma_t) + f_int(sigma_t+dt)) / 2 . Delta U
         with f_int(sigma_t+dt) = f_int(sigma_t) + K Delta U - C_p Delta lambda. Its part
         sum_e |e| sigma_e(t + dt) . Delta eps^p_e is the plastic dissipation; the rest is
-        the change of strain energy.
+        the change of strain energy. The viscous dissipation is Delta U . C (v_t + v_t+dt) / 2
+        (Delta U . C Delta U / dt with the contact-stabilized scheme, whose damping force
+        is C Delta U / dt).
         """
         energy = self.energy
-        energy["kinetic"] = float(0.5 * velocity @ (self._step_mass @ velocity))
         work = internal @ increment + 0.5 * increment @ (K @ increment)
         if self.plastic is not None and planes.size:
-            plastic_force = self.plastic.internal_force(planes, multipliers)
-            work -= 0.5 * increment @ self.generalized.reduce_vector(plastic_force)
+            work -= 0.5 * increment @ plastic_force
             stress = self.plastic.stress_after(
                 self.generalized.expand(increment), planes, multipliers
             )
@@ -521,8 +837,21 @@ class DynamicAnalysis(IncrementalAnalysis):
             energy["plastic_dissipation"] += dissipation
             work -= dissipation
         energy["strain"] += float(work)
-        energy["external_work"] += float(0.5 * (self._external_previous + external) @ increment)
-        energy["contact_work"] += float(mean_contact_force @ increment)
+        if self._damping:
+            mean_velocity = increment / dt if self.stabilized else 0.5 * (start_velocity + velocity)
+            energy["viscous_dissipation"] += float(increment @ (C @ mean_velocity))
+        external_work = float(0.5 * (self._external_previous + external) @ increment)
+        contact_work = float(mean_contact_force @ increment)
+        if self.stabilized and len(pairs):
+            # the normal force of a rigid pair works only on a pair that closes within the
+            # step (R . J G dU, its normal part): the discrete impact, a dissipation
+            rigid = pairs.normal_compliance == 0
+            closing = 0.5 * R[0::2][rigid] @ (elements.G @ increment)[0::2][rigid]
+            energy["impact_dissipation"] -= float(closing)
+            contact_work -= float(closing)
+        energy["external_work"] += external_work
+        energy["contact_work"] += contact_work
+        self._work_scale += abs(external_work) + abs(contact_work)
         if len(pairs):
             slip = (elements.G @ increment)[1::2]
             shear = R[1::2] * (0.5 if self.stabilized else 1.0)
@@ -538,8 +867,38 @@ class DynamicAnalysis(IncrementalAnalysis):
             }
 
     def _update_balance(self) -> None:
+        """The energy balance error, absolute and relative to a reference that cannot vanish.
+
+        The reference is the largest of the work done so far (the sum of the magnitudes of
+        each step's work of the loads, contacts and supports), the kinetic energy, the
+        strain energy change and the dissipations, and m |g| L (the total mass, gravity,
+        and the model size).
+        """
         energy = self.energy
-        stored = energy["kinetic"] + energy["strain"] + energy["plastic_dissipation"]
+        dissipated = (
+            energy["plastic_dissipation"]
+            + energy["impact_dissipation"]
+            + energy["viscous_dissipation"]
+        )
+        stored = energy["kinetic"] + energy["strain"] + dissipated
         supplied = energy["external_work"] + energy["contact_work"] + energy["support_work"]
-        scale = max(abs(stored), abs(energy["external_work"]), 1e-300)
-        energy["balance_error"] = (stored - supplied) / scale
+        self._work_scale += abs(energy["support_work"] - self._support_work_booked)
+        self._support_work_booked = energy["support_work"]
+        reference = max(
+            self._work_scale,
+            energy["kinetic"],
+            abs(energy["strain"]),
+            abs(dissipated),
+            self._gravity_scale,
+            1e-300,
+        )
+        energy["balance_error_absolute"] = stored - supplied
+        energy["balance_error"] = (stored - supplied) / reference
+
+
+def _select_pairs(pairs: ContactPairs, mask: np.ndarray) -> ContactPairs:
+    """The pairs where ``mask`` is True (every per-pair array restricted)."""
+    return dataclasses.replace(
+        pairs,
+        **{item.name: getattr(pairs, item.name)[mask] for item in dataclasses.fields(pairs)},
+    )

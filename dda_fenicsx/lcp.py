@@ -12,10 +12,21 @@ ray).
 
 Implementation, in the order of METHOD.md §7:
 
+* **Input.** Complex M, q or d raise ``TypeError`` (the imaginary part is never
+  dropped); NaN or inf raise ``ValueError``.
 * **Scaling.** ``M~ = R M C`` with positive diagonal ``R, C`` (Ruiz equilibration, powers
   of two so the scaling is exact), ``q~ = R q / alpha``, ``z = alpha C z~``,
   ``w = alpha R^-1 w~``. Positive diagonal scalings map complementary solutions onto
   complementary solutions, and, with the cover ``R d``, Lemke's path onto Lemke's path.
+  q is divided by the power of two nearest ``max |q|`` before anything else, and the
+  norms of the acceptance test are taken scaled by their largest entry, so q up to the
+  largest float neither overflows nor turns the error into NaN (before: q ~ 1e200 gave
+  error NaN).
+* **Covering vector.** Default ``d = e`` when the row scales R span at most a factor
+  ``_COVER_SPREAD`` (1024), else ``d = R^-1 e``, the row scales: the cover is then all
+  ones in the equilibrated problem, so each row is covered in its own scale. With
+  ``d = e`` on rows whose scales span 6 to 8 decades, the cover is 1e-4 in some
+  scaled rows and 1e4 in others, and the path ends on inaccurate bases.
 * **Condensed tableau.** With ``A = [I, -M~, -d~]`` and ``A x = q~`` the dictionary of a
   basis ``B`` is ``x_B = B^-1 q~ + T x_N`` with ``T = -B^-1 N``. Only the ``n + 1``
   nonbasic columns and the right-hand side are stored, in one Fortran-ordered
@@ -28,8 +39,9 @@ Implementation, in the order of METHOD.md §7:
   the end of the path into a false ray). The rule cannot cycle: it is Lemke's method on the
   perturbed ``q~ + (eps, eps^2, ...)``. The first pivot (z0 entering) uses the same
   rule, so every row stays lexicographically positive.
-* **Pivot tolerance**: entries below ``_PIVOT_RTOL`` times the column's largest entry are
-  no pivot candidates.
+* **Pivot tolerance**: entries below ``_PIVOT_RTOL`` (1e-9) times the column's largest
+  entry are no pivot candidates (``_REPAIR_PIVOT_RTOL``, 1e-12, on a repair path, which
+  starts from a fresh factorization).
 * **Refactorization.** Every ``_CHECK_EVERY`` pivots the basic solution and the next
   entering column are checked against the original (scaled) data ``A`` with one
   ``n x 2`` matrix product; when they drift, and at least every ``max(n, 50)`` pivots, the
@@ -37,11 +49,26 @@ Implementation, in the order of METHOD.md §7:
   block of basic z columns is factorized: basic w columns are unit vectors). A ray is
   only reported after such a rebuild has confirmed it.
 * **Polishing.** On the final complementary basis ``a = {i : z_i basic}`` the solution is
-  recomputed from the data, ``M_aa z_a = -q_a`` (with one step of iterative refinement),
-  ``w = M z + q`` with the original ``M, q``, and the error
-  ``||min(z, w)||_2 / max(1, ||q||_2)`` is checked against the tolerance. ``SOLVED`` is
-  never returned with an error above it. A basis that misses the tolerance is repaired
-  by pivoting from it (as in a warm start) before a failure is reported.
+  recomputed from the data, ``M_aa z_a = -q_a`` (with up to ``_REFINE_STEPS`` = 3 steps
+  of iterative refinement against the residual of the original data, while they help),
+  ``w = M z + q`` with the original ``M, q``.
+* **Acceptance, global and per row.** ``SOLVED`` needs both (1) the global error
+  ``||min(z, w)||_2 / max(1, ||q||_2) <= tol`` and (2) every row in its own scale
+  ``s_i = max(|q_i|, (|M| z)_i, alpha / R_i)``:
+  ``max(-w_i / s_i, min(u_i, |w_i| / s_i)) <= row_tol`` with the share
+  ``u_i = z_i max_k |M_ki| / s_k`` of z_i in the rows it enters (``row_tol`` =
+  ``DEFAULT_ROW_TOL`` = 1e-9, or ``tol`` if larger). A global norm alone accepted
+  row-scaled problems whose small rows were violated by up to 100 % of their own
+  scale. The floor ``alpha / R_i`` is the row's unit in the equilibrated problem: it
+  keeps rounding noise (a free gap of 1e-20 beside gaps of 1e-5) from being measured
+  against itself. ``SOLVED`` is never returned when either test fails (reported as
+  ``error``/``tol`` and ``row_error``/``row_tol``).
+* **Repair.** A final basis that fails the acceptance is repaired by pivoting from it
+  (as in a warm start, with the finer pivot tolerance: duplicated rows that only a
+  regularization ``1e-9 I`` tells apart end the path on entries ~1e-9 of the column
+  maximum); on the sparse path, if a perturbed path's end cannot be repaired, the path
+  of a 1000 times smaller shift is followed and repaired too, before a failure is
+  reported.
 * **Warm start** (:class:`LCPBasis`): the previous complementary basis is tried directly
   (one LU factorization); if its solution is infeasible, Lemke's method is started from
   that basis with the covering vector ``B e`` (so the artificial column is all ones in
@@ -81,10 +108,18 @@ Sparse path (a ``scipy.sparse`` M, any format): no dense n x n array is formed.
 
 All matrix products go through scipy's BLAS, never numpy's: the two wheels bundle
 separate OpenBLAS builds whose thread pools would otherwise compete for the cores.
+
+**BLAS threads.** For ``n >= _ONE_BLAS_THREAD_MIN_N`` (64) every loaded BLAS is limited
+to one thread for the whole solve (``threadpoolctl``; the caller's setting is restored
+after it). A pivot is a chain of small dependent BLAS-2 calls that OpenBLAS' threads
+only slow down, badly so under load: on 2 busy cores the dense path at n = 500 took
+1.09 s with the default threads against 0.041 s with one. The controller is made once,
+so entering the limit costs ~10 us; the limit is process-wide while a solve runs.
 """
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import os
 from dataclasses import dataclass, field
@@ -94,8 +129,10 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 from scipy.linalg import blas, lapack
+from threadpoolctl import ThreadpoolController
 
 __all__ = [
+    "DEFAULT_ROW_TOL",
     "DEFAULT_TOL",
     "LCPBasis",
     "LCPError",
@@ -110,8 +147,12 @@ __all__ = [
 DEFAULT_TOL = 1e-12
 """Relative accuracy of the default tolerance (see :func:`lemke`, argument ``tol``)."""
 
+DEFAULT_ROW_TOL = 1e-9
+"""Accepted violation of any single row in its own scale (see :func:`lemke`)."""
+
 _PIVOT_RTOL = 1e-9  # entering-column entries below this x its max |entry| are not pivots
 _PIVOT_ATOL = 1e-13  # ... nor are entries below this (scaled data have entries <= 1)
+_REPAIR_PIVOT_RTOL = 1e-12  # _PIVOT_RTOL of the repair path (from a fresh factorization)
 _TIE_RTOL = 1e-11  # ratio-test ties: relative part of the tolerance
 _TIE_ATOL = 1e-13  # ratio-test ties: absolute part, times max(1, max |basic value|)
 _Z0_RTOL = 1e-9  # z0 leaves when a step takes it below this x its first value
@@ -119,6 +160,8 @@ _LEX_RTOL = 1e-11  # lexicographic comparison of B^-1 rows, relative to their ma
 _DRIFT_TOL = 1e-10  # relative residual of the tableau against A that triggers a refactor
 _CHECK_EVERY = 32  # pivots between two residual checks (each reads M~ once)
 _RUIZ_SWEEPS = 8  # at most this many equilibration sweeps
+_COVER_SPREAD = 1024.0  # default cover: d = e if max R / min R <= this, else R^-1 e
+_REFINE_STEPS = 3  # at most this many steps of iterative refinement in polishing
 _WARM_PIVOTS_PER_N = 1.0  # pivoting from a warm basis stops after max(50, this * n)
 SPARSE_CROSSOVER = 500
 """Sparse ``M`` with fewer rows than this is densified and solved by the dense path."""
@@ -129,13 +172,14 @@ _FINE_PERTURBATION = 1e-10  # ... of the repair, and of a retry after a perturbe
 _PERTURBATION_SEED = 20_240_613  # of the fixed pseudo-random direction u of the shift
 _DEGENERATE_FRACTION = 0.1  # a start is degenerate when this fraction of n basic values
 _DEGENERATE_MIN = 32  # ... and at least this many, are zero
+_ONE_BLAS_THREAD_MIN_N = 64  # from this n on, BLAS runs on one thread during a solve
 
 
 class LCPStatus(enum.Enum):
     """How :func:`lemke` ended."""
 
     SOLVED = "solved"
-    """A complementary solution with ``error <= tol``."""
+    """A complementary solution with ``error <= tol`` and ``row_error <= row_tol``."""
     SECONDARY_RAY = "secondary ray"
     """The path ended on an unbounded edge: no solution if M is copositive-plus."""
     MAX_PIVOTS = "max pivots"
@@ -199,6 +243,10 @@ class LCPResult:
         pivots: Number of pivots, over all phases (warm start and cold start).
         error: ``||min(z, w)||_2 / max(1, ||q||_2)``.
         tol: The tolerance the error was checked against.
+        row_error: The largest violation of one row in its own scale (see
+            :func:`lemke`): ``max_i max(-w_i / s_i, min(u_i, |w_i| / s_i))`` with
+            ``s_i = max(|q_i|, (|M| z)_i)`` and ``u_i = z_i max_k |M_ki| / s_k``.
+        row_tol: The tolerance every row was checked against.
         basis: Complementary basis at the end; pass it as ``basis=`` to warm-start.
         z0: Value of the artificial variable at the end (0 when solved).
         ray: For ``SECONDARY_RAY``: the z-part of the unbounded edge (max-norm 1),
@@ -222,6 +270,8 @@ class LCPResult:
     start: str = "cold"
     detail: str = ""
     max_pivots: int = 0
+    row_error: float = 0.0
+    row_tol: float = DEFAULT_ROW_TOL
 
     @property
     def success(self) -> bool:
@@ -233,7 +283,10 @@ class LCPResult:
         """One sentence naming the outcome and, for a failure, its cause."""
         head = f"after {self.pivots} pivots ({self.start} start)"
         if self.status is LCPStatus.SOLVED:
-            return f"LCP solved {head}: error {self.error:.2e} <= tol {self.tol:.2e}."
+            return (
+                f"LCP solved {head}: error {self.error:.2e} <= tol {self.tol:.2e}, "
+                f"row error {self.row_error:.2e} <= {self.row_tol:.2e}."
+            )
         if self.status is LCPStatus.SECONDARY_RAY:
             return (
                 f"Lemke's method ended on a secondary ray {head}, artificial variable "
@@ -317,7 +370,7 @@ def _abs_matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out
 
 
-def _ruiz_scaling(n: int, abs_maxima) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _ruiz_scaling(n: int, abs_maxima) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Ruiz equilibration: ``R, C <- R, C / sqrt(max |row|, max |col|)`` of ``|R M C|``.
 
     Args:
@@ -354,7 +407,8 @@ class _ScaledLCP:
     Attributes:
         M, q: The original data (not modified).
         qs: Scaled ``q~``, max |entry| in [0.7, 1.4] unless q = 0.
-        ds: Scaled cold covering vector ``R d / beta``.
+        ds: Scaled cold covering vector ``R d / beta``; all ones for the default
+            ``d = R^-1 e`` (the row scales) of badly row-scaled problems, ``beta = 1``.
         row_scale, col_scale: The diagonals of R and C.
         q_scale, d_scale: alpha and beta.
         Ms_norm_inf: Max row sum of ``|M~|``.
@@ -386,20 +440,37 @@ class _ScaledLCP:
         self,
         M: np.ndarray,
         q: np.ndarray,
-        d: np.ndarray,
+        d: np.ndarray | None,
         row: np.ndarray,
         col: np.ndarray,
         row_sums: np.ndarray,
     ) -> None:
-        """Scale q and d for the equilibration ``R = diag(row)``, ``C = diag(col)``."""
-        qmax = float(np.abs(row * q).max(initial=0.0))
-        q_scale = float(_power_of_two(np.array(qmax))) if qmax > 0 else 1.0
-        rd = row * d
-        d_scale = float(_power_of_two(np.array(rd.max())))
+        """Scale q and d for the equilibration ``R = diag(row)``, ``C = diag(col)``.
+
+        q is first divided by the power of two nearest ``max |q|`` (so ``R q`` cannot
+        overflow for q up to the largest float), then ``q~ = R q / alpha``. The default
+        cover (``d`` None) is ``d = e`` if the row scales R span at most a factor
+        ``_COVER_SPREAD``, else ``d = R^-1 e``: all ones in the equilibrated problem,
+        ``d~ = e``, so each row is covered in its own scale.
+        """
+        qmax = float(np.abs(q).max(initial=0.0))
+        q_pre = float(_power_of_two(np.array(qmax))) if qmax > 0 else 1.0
+        rq = row * (q / q_pre)
+        rqmax = float(np.abs(rq).max(initial=0.0))
+        q_rest = float(_power_of_two(np.array(rqmax))) if rqmax > 0 else 1.0
+        q_scale = q_pre * q_rest
+        if d is None and float(row.max()) > _COVER_SPREAD * float(row.min()):
+            # d = R^-1 e, the row scales: d~ = R d / beta = e with beta = 1
+            d_scale = 1.0
+            self.ds = np.ones(q.size)
+        else:
+            d = np.ones(q.size) if d is None else d
+            rd = row * d
+            d_scale = float(_power_of_two(np.array(rd.max())))
+            self.ds = rd / d_scale
         self.M = M
         self.q = q
-        self.qs = row * q / q_scale
-        self.ds = rd / d_scale
+        self.qs = rq / q_rest
         self.row_scale = row
         self.col_scale = col
         self.q_scale = q_scale
@@ -419,10 +490,20 @@ class _ScaledLCP:
         """``M z`` with the original M."""
         return _matmul(self.M, z)
 
-    def abs_terms_norm(self, z: np.ndarray) -> float:
-        """``|| |M| z ||_2`` for ``z >= 0`` (only the columns where z > 0 are read)."""
+    def abs_terms(self, z: np.ndarray) -> np.ndarray:
+        """``|M| z`` for ``z >= 0`` (only the columns where z > 0 are read)."""
         nz = np.flatnonzero(z)
-        return float(np.linalg.norm(_abs_matvec(np.take(self.M, nz, axis=1), z[nz])))
+        return _abs_matvec(np.take(self.M, nz, axis=1), z[nz])
+
+    def weighted_column_max(self, weights: np.ndarray, columns: np.ndarray) -> np.ndarray:
+        """``max_k weights_k |M_kj|`` for the columns j in ``columns``."""
+        out = np.zeros(columns.size)
+        for start in range(0, columns.size, 256):
+            part = slice(start, start + 256)
+            block = np.abs(np.take(self.M, columns[part], axis=1))
+            block *= weights[:, None]
+            out[part] = block.max(axis=0, initial=0.0)
+        return out
 
     def scaled_column(self, j: int) -> np.ndarray:
         """Column j of ``M~`` as a dense vector."""
@@ -596,6 +677,7 @@ class _PathRules:
     rhs_scale: float
     since_refactor: int
     since_check: int
+    pivot_rtol: float | None = None  # pivot tolerance of this path (None: _PIVOT_RTOL)
 
     @property
     def refactor_period(self) -> int:
@@ -697,7 +779,8 @@ class _PathRules:
         """
         col = self.column(entering)
         col_min = float(col.min())
-        tol = max(_PIVOT_RTOL * max(-col_min, float(col.max())), _PIVOT_ATOL)
+        rtol = _PIVOT_RTOL if self.pivot_rtol is None else self.pivot_rtol
+        tol = max(rtol * max(-col_min, float(col.max())), _PIVOT_ATOL)
         if col_min >= -tol:
             return None
         cand = (col < -tol).nonzero()[0]
@@ -930,9 +1013,14 @@ class _SparseScaledLCP(_ScaledLCP):
         """``M z`` with the original M."""
         return self.M @ z
 
-    def abs_terms_norm(self, z: np.ndarray) -> float:
-        """``|| |M| z ||_2`` for ``z >= 0``."""
-        return float(np.linalg.norm(self.abs_M @ z))
+    def abs_terms(self, z: np.ndarray) -> np.ndarray:
+        """``|M| z`` for ``z >= 0``."""
+        return self.abs_M @ z
+
+    def weighted_column_max(self, weights: np.ndarray, columns: np.ndarray) -> np.ndarray:
+        """``max_k weights_k |M_kj|`` for the columns j in ``columns``."""
+        weighted = scipy.sparse.diags_array(weights) @ self.abs_M
+        return _dense_rows(weighted.max(axis=0))[columns]
 
     def scaled_matmul(self, x: np.ndarray) -> np.ndarray:
         """``M~ x`` for a vector or an n x m matrix x."""
@@ -1287,27 +1375,100 @@ def _follow_path(tab: _PathRules, budget: int) -> _PathEnd:
 
 @dataclass
 class _Point:
+    """A candidate solution in original units and how well it solves the LCP."""
+
     z: np.ndarray
     w: np.ndarray
     error: float
     tol: float
+    row_error: float = 0.0
+    row_tol: float = DEFAULT_ROW_TOL
+
+    @property
+    def ok(self) -> bool:
+        """The acceptance rule: ``error <= tol`` and ``row_error <= row_tol``."""
+        return self.error <= self.tol and self.row_error <= self.row_tol
+
+    def why_not(self) -> str:
+        """Which test of :attr:`ok` fails, with its numbers ("" if none)."""
+        if not self.error <= self.tol:
+            return f"its error {self.error:.2e} exceeds tol {self.tol:.2e}"
+        if not self.row_error <= self.row_tol:
+            return (
+                f"a row misses its own-scale tolerance: row error {self.row_error:.2e} > "
+                f"{self.row_tol:.2e}"
+            )
+        return ""
+
+
+def _norm(x: np.ndarray) -> float:
+    """``||x||_2`` without overflow or underflow (scaled by ``max |x_i|``)."""
+    big = float(np.abs(x).max(initial=0.0))
+    if big == 0.0 or not np.isfinite(big):
+        return big
+    return big * float(np.linalg.norm(x / big))
+
+
+def _row_error(prob: _ScaledLCP, z: np.ndarray, w: np.ndarray, terms: np.ndarray) -> float:
+    """Largest violation of a row of the LCP, each row measured in its own scale.
+
+    Row i has the scale ``s_i = max(|q_i|, (|M| z)_i, alpha / R_i)``: its largest term,
+    but at least its unit in the equilibrated problem (where ``max |q~| = 1`` and every
+    row of ``M~`` has entries up to 1): a q_i or z_j of rounding noise (a free gap of
+    1e-20 next to gaps of 1e-5) is not measured against itself, while the rows of a
+    badly row-scaled problem are each measured in their own unit ``alpha / R_i``.
+    ``z_i`` has the share ``u_i = z_i max_k |M_ki| / s_k`` in [0, 1] of the rows it
+    enters. The violation of row i is ``max(-w_i / s_i, min(u_i, |w_i| / s_i))``:
+    infeasibility of ``w_i``, or a complementarity gap where neither ``z_i`` nor ``w_i``
+    is negligible. Both are invariant under positive row and column scalings of the
+    LCP. A row whose terms are all zero has ``w_i = 0`` exactly.
+    """
+    floor = prob.q_scale / prob.row_scale
+    scale = np.maximum(np.maximum(np.abs(prob.q), terms), floor)
+    positive = scale > 0.0
+    inverse = np.zeros(prob.n)
+    np.divide(1.0, scale, out=inverse, where=positive)
+    w_rel = np.zeros(prob.n)
+    np.divide(w, scale, out=w_rel, where=positive)
+    w_rel[~positive & (w != 0.0)] = np.inf
+    violation = float(np.max(-w_rel, initial=0.0))
+    nz = np.flatnonzero(z)
+    if nz.size:
+        share = np.minimum(z[nz] * prob.weighted_column_max(inverse, nz), 1.0)
+        violation = max(violation, float(np.max(np.minimum(share, np.abs(w_rel[nz])))))
+    return violation
 
 
 def _point(prob: _ScaledLCP, z: np.ndarray, tol: float | None) -> _Point:
-    """Clip z to z >= 0, recompute ``w = M z + q`` from the original data, error, tol.
+    """Clip z to z >= 0, recompute ``w = M z + q`` from the original data, and judge it.
 
-    The default tolerance is ``DEFAULT_TOL * max(1, || |M| |z| ||_2 / max(1, ||q||_2))``:
-    relative to the size of the terms of ``w = M z + q``, below which rounding makes the
-    error unresolvable.
+    The global error is ``||min(z, w)||_2 / max(1, ||q||_2)``; its default tolerance is
+    ``DEFAULT_TOL * max(1, || |M| |z| ||_2 / max(1, ||q||_2))``: relative to the size of
+    the terms of ``w = M z + q``, below which rounding makes the error unresolvable.
+    Every row must besides pass its own-scale check (:func:`_row_error`) with the
+    tolerance ``max(tol, DEFAULT_ROW_TOL)``: a global norm alone lets rows of a small
+    scale be violated by most of their size when row scales span many decades.
+    ``DEFAULT_ROW_TOL`` is looser than ``DEFAULT_TOL`` because the global error is
+    absolute for ``||q|| < 1`` (the analysis' LCPs have ``||q|| ~ 1e-6``), while the
+    row check is scale-invariant: there the perturbed paths of degenerate walls end on
+    bases that are accurate to about 1e-10 in each row's own scale.
     """
     z = np.maximum(z, 0.0)
     w = prob.original_matvec(z) + prob.q
-    q_norm = max(1.0, float(np.linalg.norm(prob.q)))
-    error = float(np.linalg.norm(np.minimum(z, w))) / q_norm
+    q_norm = max(1.0, _norm(prob.q))
+    error = _norm(np.minimum(z, w)) / q_norm
+    terms = prob.abs_terms(z)
     if tol is None:
-        terms = prob.abs_terms_norm(z)
-        tol = DEFAULT_TOL * max(1.0, terms / q_norm)
-    return _Point(z, w, error, tol)
+        tol = DEFAULT_TOL * max(1.0, _norm(terms) / q_norm)
+        row_tol = DEFAULT_ROW_TOL
+    else:
+        row_tol = max(tol, DEFAULT_ROW_TOL)
+    return _Point(z, w, error, tol, _row_error(prob, z, w, terms), row_tol)
+
+
+def _badness(point: _Point) -> float:
+    """How far a point is from acceptance: ``max(error / tol, row_error / row_tol)``."""
+    return max(point.error / point.tol, point.row_error / point.row_tol)
 
 
 def _polish(
@@ -1316,10 +1477,13 @@ def _polish(
     tol: float | None,
     factor: _BasisFactor | _SparseBasisFactor | None = None,
 ) -> _Point:
-    """Solve ``M_aa z_a = -q_a`` on the complementary basis, refine once, recompute w.
+    """Solve ``M_aa z_a = -q_a`` on the complementary basis, refine, recompute w.
 
-    ``factor`` (made if None) factors the complementary basis in pair order, whose
-    structural block is ``-M~_aa``.
+    Iterative refinement in working precision (Skeel): ``-M~_aa dz~ = w~_a`` with the
+    residual ``w = M z + q`` recomputed from the original data, at most
+    ``_REFINE_STEPS`` times while it brings the point closer to acceptance
+    (:func:`_badness`). ``factor`` (made if None) factors the complementary basis in
+    pair order, whose structural block is ``-M~_aa``.
 
     Raises:
         _SingularBasis: if ``M_aa`` is singular to working precision.
@@ -1328,14 +1492,16 @@ def _polish(
         factor = prob.factor(prob.complementary_codes(active), prob.ds)
     y = factor.solve(prob.qs)
     best = _point(prob, prob.z_original(np.where(active, y, 0.0)), tol)
-    tol = best.tol
-    if active.any() and best.error > 0.0:
+    for _ in range(_REFINE_STEPS if active.any() else 0):
+        if best.error == 0.0 and best.row_error == 0.0:
+            break
         residual = np.zeros(prob.n)
         residual[active] = prob.w_scaled(best.w)[active]  # -M~_aa dz~ = w~_a
         dz = factor.solve(residual)
         refined = _point(prob, best.z + prob.z_original(np.where(active, dz, 0.0)), tol)
-        if refined.error < best.error:
-            best = refined
+        if not _badness(refined) < _badness(best):
+            break
+        best = refined
     return best
 
 
@@ -1355,7 +1521,43 @@ def _active_set(prob: _ScaledLCP, tab: _PathRules) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 
 
+class _ComplexInputError(TypeError, ValueError):
+    """Complex M, q or d: a TypeError (and, as before for a complex sparse M, a ValueError)."""
+
+
+def _refuse_complex(name: str, value: object) -> None:
+    """Raise :class:`_ComplexInputError` for complex data (never drop its imaginary part)."""
+    dtype = getattr(value, "dtype", None)
+    if (dtype is not None and dtype.kind == "c") or (dtype is None and np.iscomplexobj(value)):
+        raise _ComplexInputError(f"{name} must be a real array, got complex data")
+
+
+_blas_controller: ThreadpoolController | None = None
+
+
+def _one_blas_thread(n: int) -> contextlib.AbstractContextManager:
+    """Limit every loaded BLAS (numpy's and scipy's OpenBLAS) to one thread, if ``n`` is big.
+
+    The pivots are chains of small, dependent BLAS-2 calls (dger, dgemv): OpenBLAS'
+    threads cost more to wake and synchronize than they save, and under load from other
+    processes they were 2 to 25 times slower than one thread (n = 500 dense: 1.09 s
+    against 0.041 s on 2 busy cores). ``threadpoolctl`` limits them for the whole solve
+    and restores the caller's setting after it. The controller that finds the libraries
+    is made once (about 0.3 ms), so entering the limit costs about 10 us; below
+    ``_ONE_BLAS_THREAD_MIN_N`` nothing is done (BLAS does not thread such small calls).
+    The limit is process-wide while it lasts: BLAS calls of other Python threads during
+    a solve also run on one thread.
+    """
+    global _blas_controller
+    if n < _ONE_BLAS_THREAD_MIN_N:
+        return contextlib.nullcontext()
+    if _blas_controller is None:
+        _blas_controller = ThreadpoolController()
+    return _blas_controller.limit(limits=1, user_api="blas")
+
+
 def _as_finite(name: str, value: object, ndim: int) -> np.ndarray:
+    _refuse_complex(name, value)
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -1372,6 +1574,7 @@ def _check_sparse_matrix(M: object) -> scipy.sparse.csc_array:
     """The checks of :func:`_as_finite` for a scipy.sparse M; returns it as float CSC."""
     if M.ndim != 2:
         raise ValueError(f"M must be a square matrix (2-D), got shape {M.shape}")
+    _refuse_complex("M", M)
     if M.dtype.kind not in "biuf":
         raise ValueError(f"M must be a real array: its dtype is {M.dtype}")
     M = scipy.sparse.csc_array(M, dtype=float)
@@ -1383,7 +1586,7 @@ def _check_sparse_matrix(M: object) -> scipy.sparse.csc_array:
 
 def _check_inputs(
     M: object, q: object, d: object, basis: LCPBasis | None, tol: float | None
-) -> tuple[np.ndarray | scipy.sparse.csc_array, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray | scipy.sparse.csc_array, np.ndarray, np.ndarray | None]:
     if scipy.sparse.issparse(M):
         M = _check_sparse_matrix(M)
     else:
@@ -1396,9 +1599,7 @@ def _check_inputs(
     q = _as_finite("q", q, 1)
     if q.shape != (n,):
         raise ValueError(f"shape mismatch: M is {M.shape} but q has shape {q.shape}")
-    if d is None:
-        d = np.ones(n)
-    else:
+    if d is not None:
         d = _as_finite("d", d, 1)
         if d.shape != (n,):
             raise ValueError(f"shape mismatch: M is {M.shape} but d has shape {d.shape}")
@@ -1423,11 +1624,10 @@ def _result(
     cap: int,
     **extra: object,
 ) -> LCPResult:
-    if status is LCPStatus.SOLVED and not point.error <= point.tol:
+    if status is LCPStatus.SOLVED and not point.ok:
         status = LCPStatus.NUMERICAL_FAILURE
         extra["detail"] = (
-            f"complementary basis found, but its error {point.error:.2e} exceeds "
-            f"tol {point.tol:.2e} (ill-conditioned basis)"
+            f"complementary basis found, but {point.why_not()} (ill-conditioned basis)"
         )
     return LCPResult(
         z=point.z,
@@ -1436,6 +1636,8 @@ def _result(
         pivots=pivots,
         error=point.error,
         tol=point.tol,
+        row_error=point.row_error,
+        row_tol=point.row_tol,
         basis=LCPBasis(active),
         start=start,
         max_pivots=cap,
@@ -1455,9 +1657,9 @@ def _solution_on(
         point = _polish(prob, active, tol)
     except _SingularBasis as exc:
         return None, f"final complementary basis is singular: {exc}"
-    if point.error <= point.tol:
+    if point.ok:
         return point, ""
-    return point, f"error {point.error:.2e} of the complementary basis exceeds tol {point.tol:.2e}"
+    return point, f"on the complementary basis: {point.why_not()}"
 
 
 def _solution_at_end(
@@ -1490,11 +1692,13 @@ def _from_complementary(
     tol: float | None,
     budget: int,
     perturbation: float | None = None,
+    pivot_rtol: float | None = None,
 ) -> tuple[_Point | None, np.ndarray, int, str]:
     """Try a complementary basis directly, then pivot from it with cover ``B e``.
 
     ``perturbation`` is the shift of a degenerate start (sparse path; default
-    ``_PERTURBATION``).
+    ``_PERTURBATION``), ``pivot_rtol`` the pivot tolerance of that path (default
+    ``_PIVOT_RTOL``).
 
     Returns the verified point (or None), the final active set, the pivots spent and a
     note on what happened.
@@ -1504,9 +1708,10 @@ def _from_complementary(
     except _SingularBasis as exc:
         return None, active, 0, f"given basis unusable: {exc}"
     point = _polish(prob, active, tol, factor)
-    if point.error <= point.tol:
+    if point.ok:
         return point, active, 0, "direct"
     tab = prob.tableau_class.from_complementary(prob, active, factor, perturbation)
+    tab.pivot_rtol = pivot_rtol
     end = _follow_path(tab, budget)
     point, active, why_not = _solution_at_end(prob, tab, tol)
     if not why_not:
@@ -1514,6 +1719,41 @@ def _from_complementary(
     if end.kind is LCPStatus.SOLVED:
         return None, active, end.pivots, why_not
     return None, active, end.pivots, f"pivoting from it ended in {end.kind.value}"
+
+
+def _repair(
+    prob: _ScaledLCP,
+    point: _Point | None,
+    active: np.ndarray,
+    why_not: str,
+    tol: float | None,
+    budget: int,
+) -> tuple[_Point | None, np.ndarray, str, int]:
+    """Pivot from a complementary basis that misses the tolerance, as from a warm start.
+
+    Tie tolerances, or the shift of a perturbed path (its basis solves the shifted q,
+    and may miss the tolerance on q by about the shift), may leave the final basis
+    slightly infeasible. The repair pivots from it with a shift far below the one that
+    made the basis (``_FINE_PERTURBATION``) and with the pivot tolerance
+    ``_REPAIR_PIVOT_RTOL``: entries of the entering columns far below ``_PIVOT_RTOL``
+    may be what decides the end of the path (e.g. a duplicated row made distinct by a
+    regularization 1e-9 I), and the repair starts from a fresh factorization, so it may
+    pivot on them. At most ``max(50, n)`` pivots.
+
+    Returns the (point, active set, reason) of the repaired basis if it is a solution,
+    else those given, and the pivots spent.
+    """
+    repaired, repaired_active, used, _ = _from_complementary(
+        prob,
+        active,
+        tol,
+        min(budget, max(50, prob.n)),
+        _FINE_PERTURBATION,
+        _REPAIR_PIVOT_RTOL,
+    )
+    if repaired is not None:
+        return repaired, repaired_active, "", used
+    return point, active, why_not, used
 
 
 def lemke(
@@ -1528,9 +1768,10 @@ def lemke(
     """Solve the LCP ``w = M z + q, z >= 0, w >= 0, z^T w = 0`` by Lemke's method.
 
     This is METHOD.md eq. (18), solved as in §7; see the module docstring for the
-    algorithm (scaling, condensed tableau with BLAS rank-1 pivots, lexicographic ratio
-    test preferring z0, refactorization, polishing, warm start) and for the sparse path
-    (revised method with sparse LU and eta updates).
+    algorithm (scaling, covering vector, condensed tableau with BLAS rank-1 pivots,
+    lexicographic ratio test preferring z0, refactorization, polishing, global and
+    per-row acceptance, repair, warm start) and for the sparse path (revised method
+    with sparse LU and eta updates).
 
     Args:
         M: n x n matrix (need not be symmetric): a dense array, or any ``scipy.sparse``
@@ -1538,23 +1779,33 @@ def lemke(
             ``n >= SPARSE_CROSSOVER``.
         q: Vector of length n.
         d: Covering vector of the artificial variable z0, ``w = M z + q + d z0``;
-            positive, default all ones.
+            positive. Default: all ones, or the row scales ``R^-1 e`` of the Ruiz
+            equilibration when they span more than a factor 1024 (each row covered in
+            its own scale).
         basis: A :class:`LCPBasis` from an earlier :class:`LCPResult` (or built from an
             active set) to warm-start from. Any basis of the right size is safe: a stale
             or unrelated one only costs time, never correctness.
         tol: Accepted error ``||min(z, w)||_2 / max(1, ||q||_2)``. Default:
             ``DEFAULT_TOL * max(1, || |M| |z| ||_2 / max(1, ||q||_2))``, i.e. 1e-12
-            relative to the size of the terms in ``M z + q``.
+            relative to the size of the terms in ``M z + q``. Every row must besides
+            be solved to ``max(tol, DEFAULT_ROW_TOL)`` (default ``DEFAULT_ROW_TOL`` =
+            1e-9) in its own scale ``s_i = max(|q_i|, (|M| z)_i, alpha / R_i)``; see
+            :attr:`LCPResult.row_error`.
         max_pivots: Pivot cap over all phases; default :func:`default_max_pivots`
             (``max(10_000, 50 n)``).
 
     Returns:
-        An :class:`LCPResult`. Its status is ``SOLVED`` only if ``error <= tol``.
+        An :class:`LCPResult`. Its status is ``SOLVED`` only if ``error <= tol`` and
+        ``row_error <= row_tol``.
 
     Raises:
         ValueError: non-square M, shape mismatch, NaN or inf in the data, a d that is
             not positive, a basis of the wrong size, or a non-positive tol/max_pivots.
-        TypeError: a basis that is not an :class:`LCPBasis`.
+        TypeError: a basis that is not an :class:`LCPBasis`, or complex M, q or d
+            (the error is also a ValueError, as a complex sparse M raised before).
+
+    For ``n >= 64`` the solve runs with every BLAS limited to one thread
+    (threadpoolctl; restored afterwards).
     """
     M, q, d = _check_inputs(M, q, d, basis, tol)
     n = q.size
@@ -1563,8 +1814,24 @@ def lemke(
         raise ValueError(f"max_pivots must be >= 0, got {max_pivots!r}")
     if n == 0:
         empty = np.zeros(0)
-        point = _Point(empty, empty, 0.0, DEFAULT_TOL if tol is None else tol)
+        row_tol = DEFAULT_ROW_TOL if tol is None else max(tol, DEFAULT_ROW_TOL)
+        tol = DEFAULT_TOL if tol is None else tol
+        point = _Point(empty, empty, 0.0, tol, 0.0, row_tol)
         return _result(point, LCPStatus.SOLVED, empty.astype(bool), 0, "cold", cap)
+    with _one_blas_thread(n):
+        return _solve(M, q, d, basis, tol, cap)
+
+
+def _solve(
+    M: np.ndarray | scipy.sparse.csc_array,
+    q: np.ndarray,
+    d: np.ndarray | None,
+    basis: LCPBasis | None,
+    tol: float | None,
+    cap: int,
+) -> LCPResult:
+    """The body of :func:`lemke` for checked, non-empty data."""
+    n = q.size
     if scipy.sparse.issparse(M):
         if n < SPARSE_CROSSOVER:
             prob = _ScaledLCP.build(M.toarray(), q, d)
@@ -1589,25 +1856,19 @@ def lemke(
     # Polish the final basis. After a ray or the cap this only helps if z0 is ~0 there;
     # it is verified like any other candidate, so it is safe to try.
     point, active, why_not = _solution_at_end(prob, tab, tol)
-    perturbed = getattr(tab, "perturbed", False)
-    if why_not and perturbed and end.kind is not LCPStatus.SOLVED and pivots < cap:
-        # A ray or a breakdown of the perturbed path may belong to the perturbed problem
-        # only: confirm it on the path of a much smaller shift.
+    if why_not and end.kind is LCPStatus.SOLVED and cap > pivots:
+        point, active, why_not, used = _repair(prob, point, active, why_not, tol, cap - pivots)
+        pivots += used
+    if why_not and getattr(tab, "perturbed", False) and pivots < cap:
+        # A ray, a breakdown or an unrepairable end of the perturbed path may belong to
+        # the perturbed problem only: confirm it on the path of a much smaller shift.
         tab = prob.tableau_class.cold(prob, _FINE_PERTURBATION)
         end = _follow_path(tab, cap - pivots)
         pivots += end.pivots
         point, active, why_not = _solution_at_end(prob, tab, tol)
-    if why_not and end.kind is LCPStatus.SOLVED and cap > pivots:
-        # Tie tolerances, or the shift of a perturbed path (its basis solves the shifted
-        # q, and may miss the tolerance on q by about the shift), may leave the final
-        # basis slightly infeasible: repair it by pivoting from it, as from a warm
-        # start, with a shift far below the one that made the basis.
-        repaired, repaired_active, used, _ = _from_complementary(
-            prob, active, tol, min(cap - pivots, max(50, n)), _FINE_PERTURBATION
-        )
-        pivots += used
-        if repaired is not None:
-            point, active, why_not = repaired, repaired_active, ""
+        if why_not and end.kind is LCPStatus.SOLVED and cap > pivots:
+            point, active, why_not, used = _repair(prob, point, active, why_not, tol, cap - pivots)
+            pivots += used
     if not why_not:
         return _result(point, LCPStatus.SOLVED, active, pivots, start, cap)
     if end.kind is LCPStatus.SOLVED:

@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 import ufl
 
-from dda_fenicsx._checks import finite_number
+from dda_fenicsx._checks import finite_number, warn_if_radians
 
 PlaneCondition = Literal["strain", "stress"]
 
@@ -124,7 +124,8 @@ class MohrCoulomb(Elastic):
         nu: Poisson's ratio, -1 < nu < 0.5.
         density: Mass density (kg/m^3), >= 0.
         cohesion: c (Pa), >= 0.
-        friction_angle: phi in degrees, 0 <= phi < 90.
+        friction_angle: phi in degrees, 0 <= phi < 90 (a value in (0, 1.6), almost always
+            radians by mistake, warns).
         dilatancy: The paper's dilatancy factor psi, 1 (associated) by default;
             admissible from the value where the plastic modulus mu + (lambda + mu)
             cos^2(pi/N) psi sin^2(phi) vanishes (flow ill-posed) up to 1.
@@ -133,6 +134,10 @@ class MohrCoulomb(Elastic):
 
     Raises:
         ValueError: For a constant outside its admissible range; the message names it.
+
+    Warns:
+        UserWarning: For a friction angle in (0, 1.6) degrees, almost always an angle in
+            radians given by mistake (once, when the material is made).
     """
 
     cohesion: float
@@ -187,6 +192,7 @@ class MohrCoulomb(Elastic):
         object.__setattr__(self, "friction_angle", phi)
         object.__setattr__(self, "dilatancy", psi)
         object.__setattr__(self, "planes", int(self.planes))
+        warn_if_radians("MohrCoulomb", "friction_angle", phi)
 
     def yield_planes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return the linearized yield surface and flow directions in Voigt form.
@@ -235,10 +241,12 @@ class Joint:
     (normal, tangential) give slip with dilation and opening.
 
     Args:
-        friction_angle: phi in degrees, 0 <= phi < 90.
+        friction_angle: phi in degrees, 0 <= phi < 90 (a value in (0, 1.6), almost always
+            radians by mistake, warns).
         cohesion: Peak cohesion c (Pa), >= 0.
         tensile_strength: Peak tensile strength T (Pa), >= 0.
-        dilation_angle: psi in degrees, 0 <= psi <= phi (0: no dilation).
+        dilation_angle: psi in degrees, 0 <= psi <= phi (0: no dilation; a value in
+            (0, 1.6) warns).
         residual_cohesion: Cohesion once the pair has slipped or opened (default 0).
         residual_tensile_strength: Tensile strength once the pair has slipped or opened
             (default 0).
@@ -248,6 +256,10 @@ class Joint:
 
     Raises:
         ValueError: For a constant outside its admissible range.
+
+    Warns:
+        UserWarning: For a friction or dilation angle in (0, 1.6) degrees, almost always an
+            angle in radians given by mistake (once, when the joint is made).
     """
 
     friction_angle: float = 0.0
@@ -291,6 +303,8 @@ class Joint:
                 raise ValueError(f"{name} must be > 0 (or None for a rigid joint), got {value!r}")
         object.__setattr__(self, "friction_angle", phi)
         object.__setattr__(self, "dilation_angle", psi)
+        warn_if_radians("Joint", "friction_angle", phi)
+        warn_if_radians("Joint", "dilation_angle", psi)
 
     @property
     def friction_coefficient(self) -> float:

@@ -22,8 +22,14 @@ import ufl
 from dolfinx import fem
 from dolfinx import mesh as dmesh
 
-from dda_fenicsx._checks import finite_vector
-from dda_fenicsx._compat import gmsh_io
+from dda_fenicsx._checks import (
+    describe,
+    finite_vector,
+    has_ufl_component,
+    is_ufl,
+    tangled_cells,
+)
+from dda_fenicsx._compat import geometry_dofmap, gmsh_io
 from dda_fenicsx.materials import Elastic, Joint
 
 Name = str | int
@@ -100,7 +106,8 @@ class Model:
             for a wall of many blocks); None gives frictionless pairs, with a warning.
 
     Raises:
-        ValueError: If the mesh is not 2D, cells are untagged, or a named tag has no cells.
+        ValueError: If the mesh is not 2D or not of triangles, cells are untagged, a named
+            tag has no cells, or cells are inverted, folded over a neighbour or of zero area.
         RuntimeError: With more than one MPI rank (the analysis is serial for now).
     """
 
@@ -125,8 +132,18 @@ class Model:
                 "MPI ranks; run without mpirun (parallel contact is not implemented, and running "
                 "it would give wrong results)"
             )
-        if self.mesh.geometry.dim != 2 and self.mesh.topology.dim != 2:
-            raise ValueError("dda-fenicsx models are 2D: give a mesh of triangles in the plane")
+        if self.mesh.geometry.dim != 2 or self.mesh.topology.dim != 2:
+            raise ValueError(
+                "dda-fenicsx models are 2D: give a mesh of triangles in the plane (geometric "
+                f"dimension 2, got {self.mesh.geometry.dim}; e.g. gdim=2 in "
+                "dolfinx.io.gmsh.model_to_mesh)"
+            )
+        if self.mesh.topology.cell_type != dmesh.CellType.triangle:
+            raise ValueError(
+                "dda-fenicsx models need a mesh of triangles, got "
+                f"{self.mesh.topology.cell_type.name} cells: mesh the bodies with triangles "
+                "(gmsh's default)"
+            )
         if self.degree not in (1, 2):
             raise ValueError(f"degree must be 1 or 2, got {self.degree!r}")
         tdim = self.mesh.topology.dim
@@ -164,6 +181,7 @@ class Model:
         self.tractions = []
         self.displacements = []
         self._function_space: fem.FunctionSpace | None = None
+        self._check_cells()
 
     # -- construction -----------------------------------------------------
     @classmethod
@@ -297,7 +315,7 @@ class Model:
         body.material = material
         body.kind = kind
         if fixed is not None:
-            for part in [fixed] if isinstance(fixed, str | int) else fixed:
+            for part in [fixed] if isinstance(fixed, str | int | np.integer) else fixed:
                 self.fix(part)
         return body
 
@@ -337,22 +355,44 @@ class Model:
         """Set the gravitational acceleration (m/s^2) acting on every body's density.
 
         Args:
-            vector: (gx, gy).
+            vector: (gx, gy), a vector of 2 numbers (not a single number).
             scaled: Multiply by the load factor (default: a dead load, always full).
+
+        Raises:
+            TypeError: If ``vector`` is not a vector of 2 numbers (e.g. a single number).
+            ValueError: If a component is NaN or inf.
         """
-        self.gravity_vector = finite_vector("gravity", vector)
+        self.gravity_vector = finite_vector("gravity", vector, components="(gx, gy)")
         self.gravity_scaled = scaled
 
     def traction(self, boundary: Name, value: Sequence[float], *, scaled: bool = True) -> None:
         """Apply a traction (force per unit length) on a boundary part.
 
+        Only a constant traction is supported: the same vector on the whole boundary part,
+        multiplied by the load factor if ``scaled``. For a traction that varies along a
+        boundary, split it into boundary parts (physical curves) of constant tractions.
+
         Args:
             boundary: Boundary-part name or facet tag.
-            value: (tx, ty) in Pa.
+            value: (tx, ty) in Pa, a vector of 2 numbers.
             scaled: Multiply by the analysis' load factor (default True).
+
+        Raises:
+            TypeError: If ``value`` is not a constant vector of 2 numbers: a single number,
+                a UFL expression or a Python function.
+            ValueError: If a component is NaN or inf.
         """
+        tag = self.boundary_tag(boundary)
+        if is_ufl(value) or callable(value) or has_ufl_component(value):
+            raise TypeError(
+                f"traction on {boundary!r}: got {describe(value)}, but only a "
+                "constant traction vector (tx, ty) of 2 numbers is supported (the same on the "
+                "whole boundary part, multiplied by the load factor when scaled=True); UFL "
+                "expressions and functions of position or time are not: split the boundary "
+                "into parts with constant tractions"
+            )
         self.tractions.append(
-            Traction(self.boundary_tag(boundary), finite_vector("traction", value), scaled)
+            Traction(tag, finite_vector("traction", value, components="(tx, ty)"), scaled)
         )
 
     def fix(self, boundary: Name, components: Sequence[int] = (0, 1)) -> None:
@@ -369,16 +409,42 @@ class Model:
 
         Args:
             boundary: Boundary-part name or facet tag.
-            value: (ux, uy) per unit load factor; None leaves a component free.
+            value: (ux, uy) per unit load factor, a vector of 2 numbers; None leaves a
+                component free.
             scaled: If True (default) the displacement is ``load_factor * value``, so
                 each increment prescribes ``(load_factor - previous) * value``.
         """
         self.displacements.append(
             PrescribedDisplacement(
                 self.boundary_tag(boundary),
-                finite_vector("prescribed displacement", value, allow_none=True),
+                finite_vector(
+                    "prescribed displacement", value, allow_none=True, components="(ux, uy)"
+                ),
                 scaled,
             )
+        )
+
+    def _check_cells(self) -> None:
+        """Refuse inverted, folded and zero-area cells, naming the bodies that have them."""
+        tangled = tangled_cells(self.mesh.geometry.x, geometry_dofmap(self.mesh))
+        if not tangled.any():
+            return
+        x = self.mesh.geometry.x
+        dofmap = geometry_dofmap(self.mesh)
+        found = []
+        for body in self.bodies.values():
+            bad = body.cells[tangled[body.cells]]
+            if len(bad):
+                centre = x[dofmap[bad[0], :3], :2].mean(axis=0)
+                found.append(
+                    f"body {body.name!r} has {len(bad)} inverted, folded or zero-area cells "
+                    f"(e.g. cell {int(bad[0])} near ({centre[0]:.4g}, {centre[1]:.4g}))"
+                )
+        raise ValueError(
+            "; ".join(found) + ": each lies on the same side of an edge as the cell across it "
+            "(a node moved across the opposite edge of its cell) or has no area, so the mesh "
+            "overlaps itself and areas, weights and stiffness would be wrong; fix the node "
+            "coordinates or remesh the body"
         )
 
     # -- derived ------------------------------------------------------------
@@ -423,8 +489,11 @@ class Model:
         """Check the model is complete and consistent before an analysis.
 
         Raises:
-            ValueError: If a body has no material, or two bodies share nodes.
+            ValueError: If a body has no material, two bodies share nodes, or cells are
+                inverted, folded over a neighbour or of zero area (e.g. after the mesh
+                coordinates were moved).
         """
+        self._check_cells()
         missing = [name for name, body in self.bodies.items() if body.material is None]
         if missing:
             raise ValueError(

@@ -96,7 +96,10 @@ class IncrementResult:
         pivots: Lemke pivots spent in the increment (all its iterations).
         lcp_error: Complementarity error of the last LCP.
         iterations: Equilibrium iterations of the static increment.
-        out_of_balance: Relative out-of-balance force at acceptance.
+        out_of_balance: Relative out-of-balance force at acceptance, || F - f_int - K dU +
+            C_R R || on the free dofs over the load scale, after the last equilibrium
+            iteration (below the analysis' tolerance, or at the round-off floor or the noise
+            level the iteration reached).
         timings: Seconds per phase ('assembly', 'factorization', 'schur', 'lcp', 'update').
         coordinates: Mesh geometry coordinates at the end of the increment (None when the
             analysis keeps the reference geometry).
@@ -106,6 +109,18 @@ class IncrementResult:
             :class:`dda_fenicsx.dynamics.DynamicAnalysis`).
         plastic: The plastic state of the Mohr-Coulomb cells (None without plasticity).
         condensation: ``"paper"`` or ``"force"``: the condensation of the increment's LCP.
+        cell_body: Body (cell tag value) of each local mesh cell, in cell order (None:
+            unknown; pictures then take the mesh's connected parts as the bodies).
+        body_kinds: Kind (``"fe"``, ``"rigid"``, ``"dda"``) of each body, by cell tag value
+            (pictures colour rigid bodies by body, not by their zero stress).
+        body_names: Name of each body, by cell tag value (for picture legends).
+        equilibrium_residual: Relative residual of equilibrium of the accepted state (static
+            analyses; None in dynamics): || f_int(sigma_new) - F - C_R R || on the free
+            dofs over the load scale, f_int assembled from the updated stresses of every
+            body, supported or not, after the stress update (independent of the
+            iteration's own measure ``out_of_balance``; e.g. 3e-6 for an FE block 1e9 times
+            stiffer than its base, whose strains its nodal displacements resolve only so
+            far).
     """
 
     increment: int
@@ -126,6 +141,10 @@ class IncrementResult:
     energy: dict[str, float] | None = None
     plastic: PlasticResults | None = None
     condensation: str = "paper"
+    cell_body: np.ndarray | None = None
+    body_kinds: dict[int, str] | None = None
+    body_names: dict[int, str] | None = None
+    equilibrium_residual: float | None = None
 
     def reaction_on(self, dofs: np.ndarray) -> np.ndarray:
         """Total reaction (Rx, Ry) over the scalar dofs ``dofs`` (e.g. a support)."""
@@ -136,9 +155,25 @@ class IncrementResult:
 class ResultsWriter:
     """Write increments as they are accepted: ``<stem>.xdmf`` and ``<stem>_contacts.pvd``.
 
+    Time values. Each increment is written at a physical time value, the same in both
+    files: the simulated time ``result.time`` of a dynamic step, else the load factor
+    ``result.load_factor`` of a static increment, so that ParaView's time axis reads in
+    seconds or in load factor. XDMF and ParaView need strictly increasing times, which a
+    load factor is not always (unloading, a repeated factor; a limit-load bisection is: only
+    accepted increments are written, e.g. 0.9 then 0.95 after 1.0 failed). So the time
+    value is that parameter as long as it increases; from the first increment where it
+    does not, the time value becomes the length of the load (or time) path: the previous
+    time value plus ``|change of the parameter|`` (at least ``1e-6 * max(1, time)`` when
+    the parameter repeats). The time values written are in :attr:`times`; every contact
+    file also carries ``increment``, ``load_factor``, ``time`` (NaN in statics) and
+    ``time_value`` as field data.
+
     Args:
         path: Output stem, e.g. ``"results/pull"`` (a suffix such as ``.xdmf`` is dropped).
         mesh: The model's mesh (written once, in the reference configuration).
+
+    Attributes:
+        times: The time value of every increment written, in order.
     """
 
     def __init__(self, path: str | Path, mesh) -> None:
@@ -150,6 +185,9 @@ class ResultsWriter:
         self.contact_dir.mkdir(exist_ok=True)
         self.collection = self.stem.parent / f"{self.stem.name}_contacts.pvd"
         self._entries: list[tuple[float, str]] = []
+        self.times: list[float] = []
+        self._parameter: float | None = None
+        self._path_length = False
         with dio.XDMFFile(mesh.comm, str(self.mesh_file), "w") as xdmf:
             xdmf.write_mesh(mesh)
         self._mesh = mesh
@@ -166,10 +204,35 @@ class ResultsWriter:
         if result.plastic is not None:
             fields.extend(self._plastic_fields(result.plastic))
         mesh = result.displacement.function_space.mesh
+        time = self._time_value(result)
         with dio.XDMFFile(mesh.comm, str(self.mesh_file), "a") as xdmf:
             for function in fields:
-                xdmf.write_function(function, float(result.increment))
-        self._write_contacts(result)
+                xdmf.write_function(function, time)
+        self.times.append(time)
+        self._write_contacts(result, time)
+
+    def _time_value(self, result: IncrementResult) -> float:
+        """The time value of ``result``, the next to be written (see the class docstring).
+
+        Args:
+            result: The increment about to be written.
+
+        Returns:
+            Its time value (larger than every time value written before).
+        """
+        parameter = float(result.time if result.time is not None else result.load_factor)
+        if not self.times:
+            time = parameter
+        else:
+            last = self.times[-1]
+            if not self._path_length and parameter > last:
+                time = parameter
+            else:  # the parameter no longer orders the increments: follow the path length
+                self._path_length = True
+                step = abs(parameter - self._parameter)
+                time = last + max(step, 1e-6 * max(1.0, abs(last)))
+        self._parameter = parameter
+        return time
 
     def _vertex_field(self, u: fem.Function) -> fem.Function:
         """``u`` itself if it is P1, else interpolated to P1 (XDMF writes vertex values)."""
@@ -237,7 +300,7 @@ class ResultsWriter:
             function.x.array[(block * dofs[:, None] + np.arange(block)).ravel()] = values.ravel()
         return list(functions.values())
 
-    def _write_contacts(self, result: IncrementResult) -> None:
+    def _write_contacts(self, result: IncrementResult, time: float) -> None:
         import pyvista
 
         c = result.contacts
@@ -259,17 +322,19 @@ class ResultsWriter:
         ):
             if len(c):  # pyvista refuses empty arrays; a model without pairs writes no fields
                 cloud.point_data[name] = values
+        cloud.field_data["increment"] = np.array([result.increment], dtype=np.int64)
+        cloud.field_data["load_factor"] = np.array([float(result.load_factor)])
+        cloud.field_data["time"] = np.array([np.nan if result.time is None else result.time])
+        cloud.field_data["time_value"] = np.array([time])
         name = f"{result.increment:06d}.vtp"
         cloud.save(str(self.contact_dir / name))
-        self._entries.append((float(result.increment), f"{self.contact_dir.name}/{name}"))
+        self._entries.append((time, f"{self.contact_dir.name}/{name}"))
         lines = [
             '<?xml version="1.0"?>',
             '<VTKFile type="Collection" version="0.1">',
             "  <Collection>",
         ]
-        lines += [
-            f'    <DataSet timestep="{t:.12g}" part="0" file="{f}"/>' for t, f in self._entries
-        ]
+        lines += [f'    <DataSet timestep="{t!r}" part="0" file="{f}"/>' for t, f in self._entries]
         lines += ["  </Collection>", "</VTKFile>", ""]
         temporary = self.collection.with_suffix(".pvd.tmp")
         temporary.write_text("\n".join(lines))

@@ -22,7 +22,9 @@
 # * Shi's DDA choice (1/2, 1): dissipative, exact for a constant acceleration;
 # * average acceleration (1/4, 1/2): energy-conserving, but its position-level
 #   contact forces chatter (known for trapezoidal Newmark with unilateral contact);
-# * contact-stabilized Newmark (Deuflhard, Krause & Ertel 2008).
+# * contact-stabilized Newmark (Deuflhard, Krause & Ertel 2008);
+#
+# and the contact-stabilized scheme with Rayleigh (stiffness-proportional) damping.
 #
 # A stiff block (E = 50 GPa) is the rigid-block reference case. The softer
 # E = 1 GPa block of the chatter trial sticks for its first steps while shear
@@ -49,7 +51,7 @@ duration = 1.05  # about 1 m of travel
 output = Path("output")
 
 
-def slide(E: float, dt: float, newmark: str, until: float = duration):
+def slide(E: float, dt: float, newmark: str, until: float = duration, damping=None):
     """Release the block on the incline; return times, travel, normal force, run."""
     rock = dda.Elastic(E=E, nu=0.25, density=rho)
     model = dda.geometry.block_on_base(
@@ -59,7 +61,9 @@ def slide(E: float, dt: float, newmark: str, until: float = duration):
     model.body("block", rock)
     model.joint("block", "base", dda.Joint(friction_angle=phi))
     settled = settle_on_incline(model, slope, gravity=g)
-    run = dda.DynamicAnalysis(model, dt, newmark=newmark, initial=settled, verbose=False)
+    run = dda.DynamicAnalysis(
+        model, dt, newmark=newmark, initial=settled, verbose=False, damping=damping
+    )
     nodes = model.body_nodes("block")
     dofs = run.topology.dof_of_node[nodes]
     start = run.displacement.x.array[2 * dofs].mean()
@@ -73,6 +77,7 @@ def slide(E: float, dt: float, newmark: str, until: float = duration):
 
 
 weight_normal = rho * g * width * height * np.cos(np.radians(slope))
+transient = 0.3  # s: the normal force ranges "after the transient" are for t > 0.3 s
 
 
 def errors(t, travel, normal):
@@ -83,6 +88,12 @@ def errors(t, travel, normal):
     largest = float(np.max(np.abs(travel[beyond] - reference[beyond]) / reference[beyond]))
     window = normal[-100:] / weight_normal
     return final, largest, float(window.min()), float(window.max())
+
+
+def after_transient(t, normal):
+    """Range of N / (W cos alpha) for t > 0.3 s."""
+    window = normal[t > transient] / weight_normal
+    return [float(window.min()), float(window.max())]
 
 
 # %% Shi's scheme on the stiff block: error against the time step
@@ -102,25 +113,56 @@ for dt in (4e-3, 2e-3, 1e-3):
         f"[{low:.4f}, {high:.4f}] |"
     )
 
-# %% The three schemes on the 1 GPa block of the chatter trial (dt = 1e-3)
+# %% [markdown]
+# The last row damps the block and the base with Rayleigh damping C = a_K K,
+# 5 % of critical at 104 Hz, the first rocking mode of the block tied to the base (a
+# modal analysis of K and M restricted to the motions that keep the closed pairs closed
+# gave 103.7 Hz; it needs the analysis' internal operators, so the frequency is given
+# here as measured). Stiffness-proportional damping grows with the frequency: the
+# rocking seen in the normal force while sliding (about 190 Hz) gets 9 % of critical.
+
+# %% The three schemes, and the damped contact-stabilized one, on the 1 GPa block (dt = 1e-3)
+rocking_frequency = 104.0  # Hz, first rocking mode of the block tied to the base (measured)
+damping = dda.dynamics.RayleighDamping(ratio=0.05, frequency=rocking_frequency)
 print("\nE = 1 GPa block, dt = 1e-3 s:")
-print("| scheme | error at the end | largest error beyond 0.1 m | N / (W cos alpha), last 100 |")
-print("|---|---|---|---|")
+print(
+    "| scheme | error at the end | largest error beyond 0.1 m | N / (W cos alpha), last 100 "
+    "| N / (W cos alpha), t > 0.3 s |"
+)
+print("|---|---|---|---|---|")
 scheme_rows = {}
-for scheme in ("shi", "average-acceleration", "contact-stabilized"):
-    t, travel, normal, run = slide(1e9, 1e-3, scheme)
+for scheme, label, damped in (
+    ("shi", "shi", None),
+    ("average-acceleration", "average-acceleration", None),
+    ("contact-stabilized", "contact-stabilized", None),
+    ("contact-stabilized", "contact-stabilized, damped 5 % at 104 Hz", damping),
+):
+    t, travel, normal, run = slide(1e9, 1e-3, scheme, damping=damped)
     final, largest, low, high = errors(t, travel, normal)
-    scheme_rows[scheme] = (final, largest, low, high, run.results[-1].energy)
-    print(f"| {scheme} | {final:.3%} | {largest:.3%} | [{low:.3f}, {high:.3f}] |")
+    key = "contact-stabilized-damped" if damped else scheme
+    settled_range = after_transient(t, normal)
+    scheme_rows[key] = (final, largest, low, high, run.results[-1].energy, settled_range)
+    print(
+        f"| {label} | {final:.3%} | {largest:.3%} | [{low:.3f}, {high:.3f}] | "
+        f"[{settled_range[0]:.3f}, {settled_range[1]:.3f}] |"
+    )
+energy = scheme_rows["contact-stabilized-damped"][4]
+print(
+    f"damped run: viscous dissipation {energy['viscous_dissipation']:.3g} J, friction "
+    f"{energy['friction_dissipation']:.1f} J, balance error {energy['balance_error']:.1e}"
+)
 
 # %% [markdown]
-# The energy-conserving schemes' normal force oscillates and grows on this soft
-# block. Is that the time integrator or the model? Halving the time step twice
+# The undamped energy-conserving schemes' normal force oscillates and grows on this
+# soft block. Is that the time integrator or the model? Halving the time step twice
 # with the contact-stabilized scheme gives the same normal force at the same
-# physical times: the growth is converged in the time step. It is a self-excited
-# (friction-induced) vibration of the elastic block on the elastic base under
-# Coulomb friction, which an energy-conserving scheme reproduces and Shi's
-# numerical damping at dt = 1e-3 hides (at dt = 1e-4 Shi's scheme shows it too).
+# physical times: the growth is converged in the time step. benchmarks/bench_rocking.py
+# measures its growth rate, 110 to 125 1/s at about 190 Hz: it does not change with the
+# time step or the mesh, nor with Shi's scheme at a small time step, so it is neither an
+# ill-posed (mesh-dependent) instability nor a defect of the integrator, but a
+# self-excited (friction-induced) vibration of the elastic block on the elastic base
+# under Coulomb friction (docs/dynamics.md). Shi's numerical damping at dt = 1e-3
+# hides it, as does physical damping of a few per cent of critical.
 
 # %% The growth is converged in the time step
 times = (0.009, 0.015, 0.021, 0.027)
@@ -185,6 +227,18 @@ print(
             "shi_errors_vs_dt": {f"{r[0]:g}": r[1] for r in shi_rows},
             "soft_block_errors": {k: v[0] for k, v in scheme_rows.items()},
             "soft_block_normal_force_range": {k: [v[2], v[3]] for k, v in scheme_rows.items()},
+            "soft_block_normal_force_range_after_0.3s": {k: v[5] for k, v in scheme_rows.items()},
+            "damping": {
+                "kind": damping.kind,
+                "ratio": damping.ratio,
+                "frequency_hz": damping.frequency,
+                "a_K": damping.coefficients[1],
+            },
+            "damped_travel_error": scheme_rows["contact-stabilized-damped"][0],
+            "damped_normal_force_range_after_0.3s": scheme_rows["contact-stabilized-damped"][5],
+            "damped_viscous_dissipation": scheme_rows["contact-stabilized-damped"][4][
+                "viscous_dissipation"
+            ],
             "soft_block_normal_force_growth_vs_dt": {f"{k:g}": v for k, v in growth.items()},
         },
     )

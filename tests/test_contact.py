@@ -13,6 +13,22 @@ def _pairs(model, search_distance=0.05):
     return search_pairs(model, BoundaryTopology.build(model), search_distance)
 
 
+def _stiffness_with_pseudo_mass(model):
+    """K of all bodies plus a small pseudo-mass on the floating block (own UFL forms)."""
+    import ufl
+    from dolfinx import fem
+
+    V = model.function_space
+    u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
+    form = sum(
+        dda.elements.stiffness_form(u, v, body.material, model.measure(name))
+        for name, body in model.bodies.items()
+    )
+    block = model.bodies["block"].material
+    form += 1e-4 * block.E / (WIDTH * HEIGHT) * ufl.inner(u, v) * model.measure("block")
+    return dda._compat.matrix_to_scipy(fem.assemble_matrix(fem.form(form))).tocsr()
+
+
 @pytest.mark.parametrize("conforming", [True, False])
 def test_block_pairs_cover_the_contact_length(block_on_base, conforming):
     model = block_on_base(dda.Joint(friction_angle=30.0), conforming=conforming)
@@ -126,21 +142,13 @@ def test_relative_displacement_is_body_j_minus_body_i(block_on_base):
 
 def test_associated_joint_gives_a_symmetric_lcp(block_on_base):
     """With psi = phi the paper's M = -M^c K_R H is symmetric positive semidefinite."""
-    import scipy.sparse
-
     model = block_on_base(dda.Joint(friction_angle=25.0, dilation_angle=25.0))
     pairs = _pairs(model)
     V = model.function_space
     num_dofs = 2 * V.dofmap.index_map.size_local
     elements = contact_force_elements(pairs, num_dofs)
     run = dda.StaticAnalysis(model, verbose=False)
-    stiffness = dda.analysis.matrix_to_scipy(
-        dda.analysis.fem.assemble_matrix(run._stiffness)
-    ).tocsr()
-    pseudo_mass = dda.analysis.matrix_to_scipy(
-        dda.analysis.fem.assemble_matrix(run._pseudo_mass[False])
-    ).tocsr()
-    system = condense(scipy.sparse.csr_matrix(stiffness + pseudo_mass), elements, run.free)
+    system = condense(_stiffness_with_pseudo_mass(model), elements, run.free)
     M = system.M
     assert np.abs(M - M.T).max() <= 1e-10 * np.abs(M).max()
     assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() >= -1e-9 * np.abs(M).max()
@@ -152,11 +160,7 @@ def test_sparse_cholesky_backends_agree(block_on_base):
 
     model = block_on_base(dda.Joint(friction_angle=30.0))
     run = dda.StaticAnalysis(model, verbose=False)
-    K = dda.analysis.matrix_to_scipy(dda.analysis.fem.assemble_matrix(run._stiffness)).tocsr()
-    pseudo_mass = dda.analysis.matrix_to_scipy(
-        dda.analysis.fem.assemble_matrix(run._pseudo_mass[False])
-    ).tocsr()
-    A = (K + pseudo_mass)[run.free][:, run.free].tocsr()
+    A = _stiffness_with_pseudo_mass(model)[run.free][:, run.free].tocsr()
     B = np.random.default_rng(3).standard_normal((A.shape[0], 7))
     superlu = SparseCholesky(A, backend="superlu")
     X = superlu.solve(B)

@@ -86,6 +86,16 @@ def test_sliding_demo_error_against_dt_and_steady_normal_force():
     assert 0.9 <= low <= high <= 1.1
 
 
+def test_sliding_demo_damped_soft_block_slides_steadily():
+    """5 % stiffness-proportional damping at 104 Hz: N within 10 %, travel within 0.5 %."""
+    params = run_demo("demo_sliding_block.py")[0]["params"]
+    assert params["damping"]["kind"] == "stiffness"
+    low, high = params["damped_normal_force_range_after_0.3s"]
+    assert 0.9 <= low <= high <= 1.1
+    assert params["damped_travel_error"] <= 0.005
+    assert params["damped_viscous_dissipation"] > 0
+
+
 @pytest.mark.parametrize("name", ["demo_strip_footing.py", "demo_rough_footing.py"])
 def test_footing_limits_are_within_the_hexagon_bounds(name):
     """Issue 6: 0.85 <= q / (2 + pi) c <= 1.03 with six planes, on a reached plateau."""

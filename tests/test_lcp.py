@@ -914,3 +914,162 @@ def test_sparse_secondary_ray_is_a_certificate_of_infeasibility(revised):
 def test_sparse_input_checks(M, q, match):
     with pytest.raises(ValueError, match=match):
         lemke(M, q)
+
+
+# ---------------------------------------------------------------------------------------
+# Robustness (issue: false SOLVED on row-scaled problems, degenerate duplicates,
+# spurious failures, overflow, complex input, BLAS threads)
+# ---------------------------------------------------------------------------------------
+
+
+def per_row_violation(M: np.ndarray, q: np.ndarray, z: np.ndarray) -> float:
+    """Independent check of a solution, every row in its own scale.
+
+    With ``s_i = max(|q_i|, sum_j |M_ij| z_j)`` and ``w = M z + q``: the largest of
+    ``-w_i / s_i`` (feasibility), ``min(z_i, |w_i|) / s_i`` (complementarity, z in the
+    unscaled units of these problems) and ``min(u_i, |w_i| / s_i)`` with
+    ``u_i = max_k |M_ki| z_i / s_k`` (complementarity, scale-free).
+    """
+    assert np.all(z >= 0.0)
+    w = M @ z + q
+    terms = np.abs(M) * z[None, :]
+    scale = np.maximum(np.abs(q), terms.sum(axis=1))
+    assert np.all(scale > 0.0)
+    share = (terms / scale[:, None]).max(axis=0)
+    return float(
+        max(
+            (-w / scale).max(),
+            (np.minimum(z, np.abs(w)) / scale).max(),
+            np.minimum(share, np.abs(w) / scale).max(),
+        )
+    )
+
+
+def row_scaled_problem(seed: tuple, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """``D M, D q`` with ``D = 10^U(-4, 4)`` per row, n ~ U{20..100}.
+
+    ``kind``: ``"psd"`` (``A A^T / n + 1e-6 I``) or ``"triangular"`` (a permuted
+    triangular P-matrix with off-diagonal ``10 N(0, 1) / sqrt(n)``).
+    """
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(20, 101))
+    if kind == "psd":
+        A = rng.standard_normal((n, n))
+        M = A @ A.T / n + 1e-6 * np.eye(n)
+    else:
+        U = np.triu(10.0 * rng.standard_normal((n, n)) / np.sqrt(n), 1)
+        U += np.diag(rng.uniform(0.5, 2.0, n))
+        perm = rng.permutation(n)
+        M = U[np.ix_(perm, perm)]
+    q = rng.standard_normal(n)
+    D = 10.0 ** rng.uniform(-4, 4, n)
+    return D[:, None] * M, D * q
+
+
+# (seed, kind) of row-scaled problems that the solver before the per-row acceptance
+# returned as SOLVED with a row violated by 1e-5 to 100 % of its own scale
+FALSE_SOLVED_BEFORE = [
+    ((7, 8), "psd"),
+    ((7, 46), "psd"),
+    ((11, 70), "triangular"),
+    ((11, 153), "triangular"),
+    ((11, 156), "triangular"),
+    ((11, 158), "triangular"),
+    ((11, 178), "triangular"),
+]
+
+
+@pytest.mark.parametrize(("seed", "kind"), FALSE_SOLVED_BEFORE)
+def test_row_scaled_problem_is_solved_in_every_row(seed, kind):
+    M, q = row_scaled_problem(seed, kind)
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED, result.message
+    assert per_row_violation(M, q, result.z) <= 1e-9
+    assert result.row_error <= result.row_tol
+
+
+def test_row_scaled_sample_has_no_false_solved():
+    solved = 0
+    for k in range(60):
+        M, q = row_scaled_problem((12, k), ("psd", "triangular")[k % 2])
+        result = solve(M, q)
+        if result.status is LCPStatus.SOLVED:
+            solved += 1
+            assert per_row_violation(M, q, result.z) <= 1e-8, (k, result)
+    assert solved >= 55
+
+
+def psd_with_duplicates(seed: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """``G G^T / m`` (G: m x 2m) with m / 5 rows and columns duplicated, ``+ 1e-9 I``."""
+    rng = np.random.default_rng(seed)
+    G = rng.standard_normal((m, 2 * m))
+    W = G @ G.T / m
+    index = np.concatenate((np.arange(m), rng.choice(m, m // 5, replace=False)))
+    M = W[np.ix_(index, index)] + 1e-9 * np.eye(index.size)
+    return M, rng.standard_normal(m)[index]
+
+
+@pytest.mark.parametrize(("seed", "m"), [(31, 300), (32, 300), (33, 50), (34, 100), (35, 150)])
+def test_psd_with_duplicated_rows_and_a_tiny_regularization(seed, m):
+    # The duplicates differ only by the 1e-9 I: the solution needs both members of a
+    # pair basic; ending with one of them leaves w = -1e-9 z in the other (before:
+    # NUMERICAL_FAILURE with error ~2e-10 against tol ~6e-12 on every such problem).
+    M, q = psd_with_duplicates(seed, m)
+    result = solve(M, q)
+    assert result.status is LCPStatus.SOLVED, result.message
+    assert result.error <= 1e-14
+    assert per_row_violation(M, q, result.z) <= 1e-9
+
+
+def test_copositive_plus_family_has_no_numerical_failure():
+    # skew-symmetric plus positive semidefinite, n = 40, condition number about 80
+    rng = np.random.default_rng(41)
+    n = 40
+    for _ in range(300):
+        A = rng.standard_normal((n, n))
+        B = rng.standard_normal((n, n))
+        P = A @ A.T / n
+        eigenvalues = np.linalg.eigvalsh(P)
+        c = max(0.0, (eigenvalues[-1] - 80.0 * eigenvalues[0]) / 79.0)
+        M = P + (B - B.T) / np.sqrt(n) + c * np.eye(n)
+        q = rng.standard_normal(n)
+        result = solve(M, q)
+        assert result.status is LCPStatus.SOLVED, result.message
+        assert per_row_violation(M, q, result.z) <= 1e-9
+
+
+@pytest.mark.parametrize("size", [1e200, 1e300, 1e-200])
+def test_huge_and_tiny_q_do_not_overflow(size):
+    rng = np.random.default_rng(51)
+    M, q = psd_family(rng, 30)
+    reference = lemke(M, q)
+    result = lemke(M, size * q)
+    assert result.status is LCPStatus.SOLVED, result.message
+    assert np.isfinite(result.error) and np.isfinite(result.tol)
+    np.testing.assert_allclose(result.z / size, reference.z, rtol=1e-10, atol=1e-12)
+    assert np.all(np.isfinite(result.w))
+
+
+@pytest.mark.parametrize(
+    ("M", "q", "kwargs", "name"),
+    [
+        (np.eye(2) * (1 + 1j), np.ones(2), {}, "M"),
+        (np.eye(2), np.array([1.0, 1j]), {}, "q"),
+        (np.eye(2), np.array([-1.0 + 0j, 1.0]), {}, "q"),  # complex dtype, real values
+        ([[1.0, 0.0], [0.0, 1j]], [1.0, 1.0], {}, "M"),  # nested lists
+        (np.eye(2), -np.ones(2), {"d": np.array([1.0, 1.0 + 1j])}, "d"),
+        (sp.eye_array(2, dtype=complex, format="csr"), np.ones(2), {}, "M"),
+    ],
+)
+def test_complex_input_is_a_type_error(M, q, kwargs, name):
+    with pytest.raises(TypeError, match=f"{name} must be a real array"):
+        lemke(M, q, **kwargs)
+
+
+def test_blas_thread_setting_is_restored():
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    before = [info["num_threads"] for info in threadpoolctl.threadpool_info()]
+    rng = np.random.default_rng(61)
+    M, q = psd_family(rng, 200)
+    assert solve(M, q).status is LCPStatus.SOLVED
+    assert [info["num_threads"] for info in threadpoolctl.threadpool_info()] == before

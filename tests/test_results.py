@@ -16,6 +16,20 @@ class Interrupted(Exception):
     pass
 
 
+def xdmf_steps(path, name: str) -> list[tuple[float, str]]:
+    """(time value, HDF5 dataset path) of each step of the function ``name`` in an XDMF."""
+    steps = []
+    for grid in ET.parse(path).iter("Grid"):
+        if grid.get("Name") == name and grid.get("GridType") == "Uniform":
+            item = grid.find("Attribute/DataItem").text.strip()
+            steps.append((float(grid.find("Time").get("Value")), item.split(":", 1)[1]))
+    return steps
+
+
+def pvd_times(path) -> list[float]:
+    return [float(d.get("timestep")) for d in ET.parse(path).iter("DataSet")]
+
+
 def test_interrupted_run_keeps_every_finished_increment(block_on_base, tmp_path):
     model = block_on_base(dda.Joint(friction_angle=30.0))
     model.traction("block_left", (friction_strength() / HEIGHT, 0.0))
@@ -28,15 +42,17 @@ def test_interrupted_run_keeps_every_finished_increment(block_on_base, tmp_path)
                 raise Interrupted  # the user stops the run (or it crashes) here
 
     # mesh fields: one time step per finished increment, values as in the results
-    tree = ET.parse(tmp_path / "pull.xdmf")
-    times = [float(t.get("Value")) for t in tree.iter("Time")]
-    assert times.count(3.0) == 2 and max(times) == 3.0  # displacement and stress at step 3
+    datasets = {
+        name: xdmf_steps(tmp_path / "pull.xdmf", name) for name in ("displacement", "stress")
+    }
+    for steps in datasets.values():  # at the load factors of the increments
+        assert [t for t, _ in steps] == pytest.approx([0.2, 0.4, 0.6], rel=1e-15)
     with h5py.File(tmp_path / "pull.h5", "r") as h5:
-        for result in kept:
-            stored = h5[f"/Function/displacement/{result.increment}"][:, :2]
+        for index, result in enumerate(kept):
+            stored = h5[datasets["displacement"][index][1]][:, :2]
             np.testing.assert_allclose(stored, _vertex_values(result.displacement), atol=1e-15)
             # a 3 x 3 cell tensor with zz = 0; compare each in-plane component as a set
-            stored = h5[f"/Function/stress/{result.increment}"][:].reshape(-1, 3, 3)
+            stored = h5[datasets["stress"][index][1]][:].reshape(-1, 3, 3)
             computed = result.stress.x.array.reshape(-1, 2, 2)
             for i, j in ((0, 0), (0, 1), (1, 1)):
                 np.testing.assert_allclose(
@@ -46,7 +62,7 @@ def test_interrupted_run_keeps_every_finished_increment(block_on_base, tmp_path)
 
     # contact pairs: a point cloud per increment in a ParaView collection
     reader = pyvista.get_reader(str(tmp_path / "pull_contacts.pvd"))
-    assert list(reader.time_values) == [1.0, 2.0, 3.0]
+    assert list(reader.time_values) == [r.load_factor for r in kept]
     for index, result in enumerate(kept):
         reader.set_active_time_point(index)
         cloud = reader.read()[0]
@@ -75,3 +91,39 @@ def test_picture_is_written(block_on_base, tmp_path):
     result = dda.StaticAnalysis(model, verbose=False).run([1.0])[-1]
     path = plot_result(result, tmp_path / "state.png", title="test")
     assert path.stat().st_size > 10_000
+
+
+def test_time_values_are_load_factors_and_stay_increasing(block_on_base, tmp_path):
+    """Statics: the time axis is the load factor; unloading or a repeat keeps it increasing."""
+    model = block_on_base(dda.Joint(friction_angle=30.0))
+    run = dda.StaticAnalysis(model, output=tmp_path / "load", verbose=False)
+    results = run.run([0.3, 0.6, 1.0, 0.5, 0.5])
+    # loading: the load factors; then the load path length (+0.5 unloading, a repeat: +1e-6)
+    expected = [0.3, 0.6, 1.0, 1.5, 1.5 + 1.5e-6]
+    for name in ("displacement", "stress"):
+        times = [t for t, _ in xdmf_steps(tmp_path / "load.xdmf", name)]
+        assert times == pytest.approx(expected, rel=1e-12)
+        assert np.all(np.diff(times) > 0)
+    assert pvd_times(tmp_path / "load_contacts.pvd") == pytest.approx(expected, rel=1e-12)
+    reader = pyvista.get_reader(str(tmp_path / "load_contacts.pvd"))
+    for index, result in enumerate(results):
+        reader.set_active_time_point(index)
+        cloud = reader.read()[0]
+        assert cloud.field_data["load_factor"][0] == result.load_factor
+        assert cloud.field_data["increment"][0] == result.increment
+        assert cloud.field_data["time_value"][0] == pytest.approx(expected[index], rel=1e-12)
+
+
+def test_dynamic_time_values_are_the_simulated_times(block_on_base, tmp_path):
+    model = block_on_base(dda.Joint(friction_angle=30.0))
+    static = dda.StaticAnalysis(model, verbose=False)
+    static.run([1.0])
+    run = dda.DynamicAnalysis(
+        model, 1e-3, newmark="shi", initial=static, output=tmp_path / "dyn", verbose=False
+    )
+    results = run.run(duration=3e-3)
+    times = [r.time for r in results]
+    assert times == pytest.approx([1e-3, 2e-3, 3e-3])
+    for name in ("displacement", "velocity", "stress"):
+        assert [t for t, _ in xdmf_steps(tmp_path / "dyn.xdmf", name)] == times
+    assert pvd_times(tmp_path / "dyn_contacts.pvd") == times
