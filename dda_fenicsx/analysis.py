@@ -1293,6 +1293,12 @@ class StaticAnalysis(IncrementalAnalysis):
                     # nearly redundant pairs on a stiff FE block (1e6 times stiffer than
                     # its base: cond(M) ~ 1e12) Lemke can miss its accuracy: retried with
                     # c RETRY_INERTIA times larger, W spans less (a few more iterations)
+                    if self.verbose:
+                        print(
+                            f"{where}: {str(failure).split(': ', 1)[-1]}; solving it again with a "
+                            f"{RETRY_INERTIA:g} times larger pseudo-inertia",
+                            flush=True,
+                        )
                     return self._solve_increment(load_factor, every_body, RETRY_INERTIA)
                 if self.plastic is None:
                     raise

@@ -109,12 +109,18 @@ Sparse path (a ``scipy.sparse`` M, any format): no dense n x n array is formed.
 All matrix products go through scipy's BLAS, never numpy's: the two wheels bundle
 separate OpenBLAS builds whose thread pools would otherwise compete for the cores.
 
-**BLAS threads.** For ``n >= _ONE_BLAS_THREAD_MIN_N`` (64) every loaded BLAS is limited
-to one thread for the whole solve (``threadpoolctl``; the caller's setting is restored
-after it). A pivot is a chain of small dependent BLAS-2 calls that OpenBLAS' threads
-only slow down, badly so under load: on 2 busy cores the dense path at n = 500 took
-1.09 s with the default threads against 0.041 s with one. The controller is made once,
-so entering the limit costs ~10 us; the limit is process-wide while a solve runs.
+**BLAS threads.** For ``_ONE_BLAS_THREAD_MIN_N <= n < _THREADED_BLAS_MIN_N`` (64 to
+1000), and for every n >= 64 while the machine is busy (a 1-minute load average above the
+number of cores less a half: more than this process runs), every loaded BLAS is limited
+to one thread for the whole solve
+(``threadpoolctl``; the caller's setting is restored after it). A pivot is a chain of
+dependent BLAS-2 calls whose threads cost more to wake than they save at moderate n, and
+badly so under load: on 2 busy cores the dense path at n = 500 took 1.09 s with the
+default threads against 0.041 s with one. On an idle 2-core machine the caller's threads
+win from n = 1000 on (measured, n = 1000 / 2000 / 3000: 0.19 / 0.97 / 5.2 s with two
+threads against 0.29 / 1.8 / 10.5 s with one), so they are kept there. The controller is
+made once, so entering the limit costs ~10 us; the limit is process-wide while a solve
+runs.
 """
 
 from __future__ import annotations
@@ -172,7 +178,8 @@ _FINE_PERTURBATION = 1e-10  # ... of the repair, and of a retry after a perturbe
 _PERTURBATION_SEED = 20_240_613  # of the fixed pseudo-random direction u of the shift
 _DEGENERATE_FRACTION = 0.1  # a start is degenerate when this fraction of n basic values
 _DEGENERATE_MIN = 32  # ... and at least this many, are zero
-_ONE_BLAS_THREAD_MIN_N = 64  # from this n on, BLAS runs on one thread during a solve
+_ONE_BLAS_THREAD_MIN_N = 64  # from this n on, BLAS runs on one thread during a solve ...
+_THREADED_BLAS_MIN_N = 1000  # ... up to this n, unless the machine is busy
 
 
 class LCPStatus(enum.Enum):
@@ -1545,15 +1552,28 @@ def _one_blas_thread(n: int) -> contextlib.AbstractContextManager:
     and restores the caller's setting after it. The controller that finds the libraries
     is made once (about 0.3 ms), so entering the limit costs about 10 us; below
     ``_ONE_BLAS_THREAD_MIN_N`` nothing is done (BLAS does not thread such small calls).
-    The limit is process-wide while it lasts: BLAS calls of other Python threads during
-    a solve also run on one thread.
+    From ``_THREADED_BLAS_MIN_N`` on, the caller's threads are kept unless the machine is
+    busy (1-minute load average above the number of cores less a half, i.e. more than
+    this process keeps them busy): on idle cores they
+    are faster there (the module docstring has the numbers). The limit is process-wide
+    while it lasts: BLAS calls of other Python threads during a solve also run on one
+    thread.
     """
     global _blas_controller
-    if n < _ONE_BLAS_THREAD_MIN_N:
+    if n < _ONE_BLAS_THREAD_MIN_N or (n >= _THREADED_BLAS_MIN_N and not _machine_busy()):
         return contextlib.nullcontext()
     if _blas_controller is None:
         _blas_controller = ThreadpoolController()
     return _blas_controller.limit(limits=1, user_api="blas")
+
+
+def _machine_busy() -> bool:
+    """True if the 1-minute load average exceeds the number of cores less a half."""
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):  # not available on this platform
+        return True
+    return load > (os.cpu_count() or 1) - 0.5
 
 
 def _as_finite(name: str, value: object, ndim: int) -> np.ndarray:

@@ -4,7 +4,6 @@ import json
 import os
 import subprocess
 import sys
-from functools import cache
 from pathlib import Path
 
 import pytest
@@ -27,8 +26,7 @@ CASES = {
 }
 
 
-@cache
-def run_demo(name: str) -> tuple[dict, tuple[str, ...]]:
+def _run(name: str) -> tuple[dict, tuple[str, ...]]:
     """Run a demo in a fresh folder; return its JSON line and the pictures it wrote."""
     import tempfile
 
@@ -40,11 +38,52 @@ def run_demo(name: str) -> tuple[dict, tuple[str, ...]]:
         capture_output=True,
         text=True,
         env=env,
-        timeout=600,
+        timeout=900,
     )
     assert result.returncode == 0, result.stderr[-3000:]
     last = json.loads(result.stdout.strip().splitlines()[-1])
     return last, tuple(str(p) for p in folder.glob("output/*.png"))
+
+
+# the demo each test without a ``name`` parameter reads
+DEMO_OF_TEST = {
+    "test_hertz_half_width_and_convergence": "demo_hertz.py",
+    "test_pull_demo_frictional_and_brittle_cases": "demo_block_pull.py",
+    "test_sliding_demo_error_against_dt_and_steady_normal_force": "demo_sliding_block.py",
+    "test_sliding_demo_damped_soft_block_slides_steadily": "demo_sliding_block.py",
+}
+
+_RUNS: dict = {}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _demo_runs(request):
+    """Start the demos the selected tests need, two at a time, when this module starts.
+
+    Each demo runs in its own process; with two workers both cores are busy while the
+    tests wait for their demo (the longest demo first, so the workers end together).
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    needed = set()
+    for item in request.session.items:
+        if item.module is not request.module:
+            continue
+        callspec = getattr(item, "callspec", None)
+        if callspec is not None and "name" in callspec.params:
+            needed.add(callspec.params["name"])
+        elif item.originalname in DEMO_OF_TEST:
+            needed.add(DEMO_OF_TEST[item.originalname])
+    order = sorted(needed, key=lambda name: (name != "demo_sliding_block.py", name))
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        _RUNS.update({name: pool.submit(_run, name) for name in order})
+        yield
+    _RUNS.clear()
+
+
+def run_demo(name: str) -> tuple[dict, tuple[str, ...]]:
+    """The JSON line and pictures of a demo (run once per test session)."""
+    return _RUNS[name].result()
 
 
 @pytest.mark.parametrize("name, tolerance", sorted(CASES.items()))
