@@ -243,7 +243,7 @@ def result_picture(
     cells, cell_types, points = plot.vtk_mesh(mesh)
     num_cells = len(cell_types)
     triangles = np.asarray(geometry_dofmap(mesh))[:num_cells, :3]
-    values = _vertex_values(u)
+    values = vertex_values(u)
     reference = points.copy()
     if result.coordinates is not None:  # the mesh moved with the displacement
         reference = result.coordinates.copy()
@@ -608,7 +608,7 @@ def animation_frames(
         if coordinates is None:  # reference geometry kept: draw it displaced
             mesh = result.displacement.function_space.mesh
             coordinates = mesh.geometry.x.copy()
-            coordinates[:, :2] += _vertex_values(result.displacement)
+            coordinates[:, :2] += vertex_values(result.displacement)
         field = result.velocity if velocity else result.displacement
         when = (
             f"t = {result.time:.3f} s"
@@ -619,7 +619,7 @@ def animation_frames(
         built.append(
             Frame(
                 points=drawn(coordinates),
-                values=np.linalg.norm(_vertex_values(field), axis=1),
+                values=np.linalg.norm(vertex_values(field), axis=1),
                 # pair positions are in the current configuration, like the coordinates
                 contact_points=drawn(contacts.position) if len(contacts) else np.zeros((0, 3)),
                 contact_states=np.asarray(contacts.state),
@@ -775,8 +775,15 @@ def _vtk_triangles(cells: np.ndarray) -> np.ndarray | None:
     return cells.reshape(-1, per_cell)[:, 1:4]
 
 
-def _vertex_values(u) -> np.ndarray:
-    """Displacement at the mesh geometry nodes, (num_nodes, 2)."""
+def vertex_values(u) -> np.ndarray:
+    """The values of a vector field at the mesh geometry nodes, (num_nodes, 2).
+
+    Args:
+        u: A vector-valued Lagrange ``dolfinx.fem.Function`` (degree 1 or 2) on the mesh.
+
+    Returns:
+        Its values at the vertices, in the order of ``mesh.geometry.x``.
+    """
     from dda_fenicsx._compat import geometry_dofmap
 
     mesh = u.function_space.mesh
@@ -796,7 +803,7 @@ def _pair_displacement(result, contacts) -> np.ndarray:
     coordinates = mesh.geometry.x if result.coordinates is None else result.coordinates
     tree = cKDTree(coordinates[:, :2])
     _, nearest = tree.query(contacts.position)
-    return _vertex_values(result.displacement)[nearest]
+    return vertex_values(result.displacement)[nearest]
 
 
 def offscreen_window() -> str | None:

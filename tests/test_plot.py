@@ -28,6 +28,13 @@ def resting_block(rock, base_kind: str = "fe"):
     return model, dda.StaticAnalysis(model, verbose=False).run([1.0])[-1]
 
 
+def rgb(colour: str) -> np.ndarray:
+    """RGB in [0, 1] of a ``#rrggbb`` colour (as matplotlib reads it)."""
+    from matplotlib.colors import to_rgb
+
+    return np.array(to_rgb(colour))
+
+
 def with_bodies(result, model):
     """The result with the model's bodies, as the analysis passes them."""
     assert result.cell_body is not None  # the analysis passes them
@@ -66,7 +73,7 @@ def on_elastic_base(rock):
 def test_round_off_is_drawn_at_true_scale(rigid_pair):
     """A rigid block at rest on a rigid base moves by round-off: no x1e15 toppled block."""
     model, result = rigid_pair
-    u = plot._vertex_values(result.displacement)
+    u = plot.vertex_values(result.displacement)
     assert np.abs(u).max() < 1e-12  # round-off: today's default magnified it by 5e15
     picture = plot.result_picture(result)
     assert picture.scale == 1.0
@@ -77,7 +84,7 @@ def test_round_off_is_drawn_at_true_scale(rigid_pair):
 def test_small_displacement_is_magnified_to_a_fraction_of_the_size(on_elastic_base):
     _, result = on_elastic_base
     picture = plot.result_picture(result)
-    largest = np.linalg.norm(plot._vertex_values(result.displacement), axis=1).max()
+    largest = np.linalg.norm(plot.vertex_values(result.displacement), axis=1).max()
     assert picture.scale == pytest.approx(0.05 * picture.size / largest, rel=1e-12)
     assert f"x{picture.scale:.3g}" in picture.text
 
@@ -101,7 +108,7 @@ def test_a_localized_displacement_does_not_fold_the_picture(on_elastic_base):
     _, result = on_elastic_base
     picture = plot.result_picture(result)
     reference = picture.points.copy()
-    reference[:, :2] -= picture.scale * plot._vertex_values(result.displacement)
+    reference[:, :2] -= picture.scale * plot.vertex_values(result.displacement)
     # every node but one moves little; the one (inside the base) moves much more
     u = np.tile([0.0, -1e-6], (len(reference), 1))
     corner = int(np.argmin(np.linalg.norm(reference[:, :2] - [0.3, -0.2], axis=1)))
@@ -125,7 +132,7 @@ def test_every_pair_state_is_in_the_legend_and_visible(on_elastic_base, tmp_path
     for name in ("open", "stick", "slip"):
         entry = [colour for text, colour in picture.legend if text == f"{name} ({counts[name]})"]
         assert len(entry) == 1
-        assert np.all(plot._rgb(entry[0]) < 0.9)  # not white on white
+        assert np.all(rgb(entry[0]) < 0.9)  # not white on white
     state_colours = [plot.STATE_COLOURS[code] for code in (0, 1, 2)]
     assert len(set(state_colours)) == 3
 
@@ -135,7 +142,7 @@ def test_every_pair_state_is_in_the_legend_and_visible(on_elastic_base, tmp_path
     path = plot.plot_result(with_bodies(result, model), tmp_path / "states.png")
     pixels = np.asarray(Image.open(path).convert("RGB"), dtype=float)
     for colour in state_colours:
-        near = np.linalg.norm(pixels - 255 * plot._rgb(colour), axis=2) < 12
+        near = np.linalg.norm(pixels - 255 * rgb(colour), axis=2) < 12
         assert near.sum() > 15, colour
 
 
@@ -197,7 +204,7 @@ def test_plastic_zone_is_categorical(on_elastic_base):
         assert (f"{name} ({count} cells)", plot.ZONE_COLOURS[code]) in picture.legend
         np.testing.assert_allclose(
             picture.cell_colours[base[zone == code]],
-            np.tile(plot._rgb(plot.ZONE_COLOURS[code]), (count, 1)),
+            np.tile(rgb(plot.ZONE_COLOURS[code]), (count, 1)),
         )
 
 
@@ -209,9 +216,7 @@ def test_animation_frames_rotate_the_pairs_and_share_one_colour_range(block_on_b
     run = dda.StaticAnalysis(model, verbose=False, update_geometry=True)
     results = run.run([0.5, 1.0])
     animation = plot.animation_frames(results, rotation=-20.0)
-    largest = max(
-        np.linalg.norm(plot._vertex_values(r.displacement), axis=1).max() for r in results
-    )
+    largest = max(np.linalg.norm(plot.vertex_values(r.displacement), axis=1).max() for r in results)
     assert animation.clim == (0.0, largest)
     for frame, result in zip(animation.frames, results, strict=True):
         # a pair sits on a mesh node of its body: in the drawing too, not un-rotated

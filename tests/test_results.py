@@ -9,7 +9,7 @@ import pyvista
 from conftest import HEIGHT, friction_strength
 
 import dda_fenicsx as dda
-from dda_fenicsx.plot import _vertex_values, plot_result
+from dda_fenicsx.plot import plot_result, vertex_values
 
 
 class Interrupted(Exception):
@@ -50,7 +50,7 @@ def test_interrupted_run_keeps_every_finished_increment(block_on_base, tmp_path)
     with h5py.File(tmp_path / "pull.h5", "r") as h5:
         for index, result in enumerate(kept):
             stored = h5[datasets["displacement"][index][1]][:, :2]
-            np.testing.assert_allclose(stored, _vertex_values(result.displacement), atol=1e-15)
+            np.testing.assert_allclose(stored, vertex_values(result.displacement), atol=1e-15)
             # a 3 x 3 cell tensor with zz = 0; compare each in-plane component as a set
             stored = h5[datasets["stress"][index][1]][:].reshape(-1, 3, 3)
             computed = result.stress.x.array.reshape(-1, 2, 2)
