@@ -716,8 +716,9 @@ class DynamicAnalysis(IncrementalAnalysis):
     def _stop_approach(self, projection, pairs, elements, M, increment, velocity, dt, where):
         """Remove the approach velocity at the pairs closed at the end of the step.
 
-        A pair closed at t + dt (rigid joint, gap within the state tolerance) whose normal
-        relative velocity still points into the contact gets a perfectly plastic impact:
+        A pair that closed within the step (open at t, its gap within the state tolerance
+        at t + dt, rigid joint) whose normal relative velocity still points into the contact
+        gets a perfectly plastic impact:
         the velocity is projected, in the mass norm and without friction, onto the
         velocities that do not approach at the closed pairs (with the predictor's
         factorization of the mass). The projection is solved on the approaching pairs
@@ -743,8 +744,13 @@ class DynamicAnalysis(IncrementalAnalysis):
         fixed_part[self.fixed] = dt * velocity[self.fixed]
         corrected = velocity
         active = np.zeros(len(pairs), dtype=bool)
+        # the impacts: pairs that closed within the step (the approach left at pairs closed
+        # since the start is removed by the next step's predictor); the pairs closed before
+        # join if the projection makes them approach
+        candidates = closed & (pairs.gap > self.state_tolerance)
         for _ in range(_IMPACT_ROUNDS):
-            approaching = closed & ((elements.G @ corrected)[0::2] * dt < -self.state_tolerance)
+            moving_in = (elements.G @ corrected)[0::2] * dt < -self.state_tolerance
+            approaching = moving_in & (candidates if not active.any() else closed)
             if not (approaching & ~active).any():
                 return corrected, self._velocity_jump(M, velocity, corrected)
             active |= approaching
