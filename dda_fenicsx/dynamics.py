@@ -29,7 +29,7 @@ Schemes (``newmark=``):
   complementarity solve), the contact force at t is left out of the step, and
   v_{t+dt} = v_c + (2 / dt)(u_{t+dt} - u_pred). The start velocity is corrected by the
   projection, v_c = (u_pred - u_t) / dt (without it a landed block keeps its impact
-  speed in the velocity), and a pair closed at the end of the step whose normal
+  speed in the velocity), and a pair that closed within the step and whose normal
   velocity still approaches gets a perfectly plastic impact (a velocity projection in
   the mass norm onto non-approaching velocities). It conserves energy without contact,
   removes the chatter, and a block landing on a rigid base stops. Its contact force of
@@ -562,7 +562,7 @@ class DynamicAnalysis(IncrementalAnalysis):
             velocity = start_velocity + (2.0 / dt) * (increment - predicted)
             acceleration = (velocity - start_velocity) / dt  # the step's mean acceleration
             reported_R = 0.5 * R  # the step's mean contact force (R_t is left out)
-            try:  # plastic impact at the pairs closed at the end of the step
+            try:  # plastic impact at the pairs that closed within the step
                 landed_velocity, landing = self._stop_approach(
                     projection, pairs, elements, M, increment, velocity, dt, where
                 )
@@ -714,7 +714,7 @@ class DynamicAnalysis(IncrementalAnalysis):
         return projected
 
     def _stop_approach(self, projection, pairs, elements, M, increment, velocity, dt, where):
-        """Remove the approach velocity at the pairs closed at the end of the step.
+        """Remove the approach velocity at the pairs that closed within the step.
 
         A pair that closed within the step (open at t, its gap within the state tolerance
         at t + dt, rigid joint) whose normal relative velocity still points into the contact
