@@ -61,6 +61,7 @@ from dda_fenicsx.condensation import (
     FloatingBody,
     RedundantContactError,
     RigidModeSolver,
+    apply_J,
     condense,
     condense_force_based,
 )
@@ -283,6 +284,17 @@ class IncrementalAnalysis:
         self.contact_force = np.zeros(self.num_dofs)
         """Generalized forces C_R R of the contacts at the last accepted increment."""
         self._writer = ResultsWriter(output, model.mesh) if output is not None else None
+        # the bodies of the cells, their kinds and names, shared by every result (pictures)
+        tdim = model.mesh.topology.dim
+        cell_body = np.zeros(model.mesh.topology.index_map(tdim).size_local, np.int32)
+        for body in model.bodies.values():
+            cell_body[body.cells] = body.tag
+        cell_body.flags.writeable = False
+        self._body_fields = {
+            "cell_body": cell_body,
+            "body_kinds": {b.tag: b.kind for b in model.bodies.values()},
+            "body_names": {b.tag: b.name for b in model.bodies.values()},
+        }
         self._check_initial_contacts()
 
     def generalized_dofs(self, body: str | int) -> np.ndarray:
@@ -466,20 +478,13 @@ class IncrementalAnalysis:
             motions the supports hold) and ``free`` (a description of the free motion when
             one is free, else None).
         """
-        from scipy.sparse.csgraph import connected_components
-
         model = self.model
         bodies = list(model.bodies.values())
         floating = {body.name for body in self._floating_bodies()}
         anchored = np.array([body.name not in floating for body in bodies])
         if anchored.all():
             return []
-        tags = np.array([body.tag for body in bodies])
-        index_of_tag = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
-        index_of_tag[tags] = np.arange(len(bodies))
-        edges = (index_of_tag[pairs.point_body], index_of_tag[pairs.segment_body])
-        graph = scipy.sparse.coo_matrix((np.ones(len(pairs)), edges), shape=(len(bodies),) * 2)
-        count, group_of_body = connected_components(graph, directed=False)
+        index_of_tag, count, group_of_body = self._contact_groups(pairs)
         if np.isin(np.arange(count), group_of_body[anchored]).all():
             return []
 
@@ -559,6 +564,23 @@ class IncrementalAnalysis:
             )
         return groups
 
+    def _contact_groups(self, pairs: ContactPairs) -> tuple[np.ndarray, int, np.ndarray]:
+        """The bodies connected through contact pairs (the components of the contact graph).
+
+        Returns:
+            (body index of each cell tag value, in the order of ``model.bodies``; the
+            number of groups; the group of each body, in that order).
+        """
+        from scipy.sparse.csgraph import connected_components
+
+        tags = np.array([body.tag for body in self.model.bodies.values()])
+        index_of_tag = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
+        index_of_tag[tags] = np.arange(len(tags))
+        edges = (index_of_tag[pairs.point_body], index_of_tag[pairs.segment_body])
+        graph = scipy.sparse.coo_matrix((np.ones(len(pairs)), edges), shape=(len(tags),) * 2)
+        count, group_of_body = connected_components(graph, directed=False)
+        return index_of_tag, int(count), group_of_body
+
     def _nodal_load_parts(self) -> tuple[np.ndarray, np.ndarray]:
         """The nodal external forces: (the dead part, the part at load factor 1 that scales)."""
         model = self.model
@@ -620,16 +642,8 @@ class IncrementalAnalysis:
     # -- the increment --------------------------------------------------------
     def _loads(self, load_factor: float) -> np.ndarray:
         """External generalized forces T^T F at ``load_factor`` (gravity and tractions)."""
-        model = self.model
-        total = np.zeros(self.num_nodal_dofs)
-        for kind, traction, (unit_x, unit_y) in self._unit_loads:
-            if kind == "gravity":
-                factor = load_factor if model.gravity_scaled else 1.0
-                value = np.array(model.gravity_vector) * factor
-            else:
-                value = np.array(traction.value) * (load_factor if traction.scaled else 1.0)
-            total += value[0] * unit_x + value[1] * unit_y
-        return self.generalized.reduce_vector(total)
+        dead, scaled = self._nodal_load_parts()
+        return self.generalized.reduce_vector(dead + load_factor * scaled)
 
     def _prescribed_increment(self, load_factor: float) -> np.ndarray:
         current = self._total[self.fixed]
@@ -730,9 +744,7 @@ class IncrementalAnalysis:
         displacement_load = system.solve(force_free)
         free_gap = elements.gap + system.G @ increment + system.G_free @ displacement_load
         if acting is not None:  # e = b + W J R_0, W = G A^-1 G^T + D_k: the joints' part
-            J_acting = acting.copy()
-            J_acting[1::2] *= -1.0
-            free_gap = free_gap + elements.compliance * J_acting
+            free_gap = free_gap + elements.compliance * apply_J(acting)
         q = system.lcp_vector(free_gap, system.free_margin(increment, displacement_load), acting)
         if not len(q):
             return displacement_load, np.zeros(0), np.zeros(0), np.zeros(0), None
@@ -895,24 +907,9 @@ class IncrementalAnalysis:
             contacts=contacts,
             reaction=self.generalized.distribute(reaction),
             coordinates=self.model.mesh.geometry.x.copy() if self.update_geometry else None,
-            **self._body_fields(),
+            **self._body_fields,
             **fields,
         )
-
-    def _body_fields(self) -> dict:
-        """The bodies of the cells, their kinds and names, for pictures (built once, shared)."""
-        if getattr(self, "_bodies_of_cells", None) is None:
-            tdim = self.model.mesh.topology.dim
-            cell_body = np.zeros(self.model.mesh.topology.index_map(tdim).size_local, np.int32)
-            for body in self.model.bodies.values():
-                cell_body[body.cells] = body.tag
-            cell_body.flags.writeable = False
-            self._bodies_of_cells = {
-                "cell_body": cell_body,
-                "body_kinds": {b.tag: b.kind for b in self.model.bodies.values()},
-                "body_names": {b.tag: b.name for b in self.model.bodies.values()},
-            }
-        return self._bodies_of_cells
 
     def _update_state(
         self,
@@ -1102,7 +1099,6 @@ class StaticAnalysis(IncrementalAnalysis):
         self._body_area = {
             name: float(cell_area[body.cells].sum()) for name, body in model.bodies.items()
         }
-        self._body_modulus = {body.tag: float(body.material.E) for body in model.bodies.values()}
 
         def pseudo_mass_form(names: list[str]) -> tuple[fem.Form, fem.Function, list] | None:
             if not names:
@@ -1124,7 +1120,7 @@ class StaticAnalysis(IncrementalAnalysis):
         ]
         self._rigid_basis: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self._first_stiffness: float | None = None
-        self._previous_response: tuple[float, float] | None = None
+        self._previous_response: float | None = None
         self._mechanism_warned = False
         self._acting: np.ndarray | None = None
         # on the reference geometry (a collapse distorts the mesh)
@@ -1476,28 +1472,14 @@ class StaticAnalysis(IncrementalAnalysis):
             coefficient: The DG0 coefficient of the pseudo-mass form (set in place).
             names: The bodies that get pseudo-inertia.
         """
-        from scipy.sparse.csgraph import connected_components
-
-        tags = sorted(self._body_modulus)
-        index = {tag: k for k, tag in enumerate(tags)}
-        modulus = np.array([self._body_modulus[tag] for tag in tags])
-        if len(pairs):
-            edges = (
-                np.array([index[int(t)] for t in pairs.point_body]),
-                np.array([index[int(t)] for t in pairs.segment_body]),
-            )
-            graph = scipy.sparse.coo_matrix(
-                (np.ones(len(pairs)), edges), shape=(len(tags), len(tags))
-            )
-            count, component = connected_components(graph, directed=False)
-            smallest = np.full(count, np.inf)
-            np.minimum.at(smallest, component, modulus)
-            reference = smallest[component]
-        else:
-            reference = modulus
+        index_of_tag, count, group_of_body = self._contact_groups(pairs)
+        modulus = np.array([body.material.E for body in self.model.bodies.values()])
+        smallest = np.full(count, np.inf)
+        np.minimum.at(smallest, group_of_body, modulus)
+        reference = smallest[group_of_body]
         for name in names:
             body = self.model.bodies[name]
-            E_ref = reference[index[body.tag]]
+            E_ref = reference[index_of_tag[body.tag]]
             coefficient.x.array[body.cells] = PSEUDO_INERTIA * E_ref / self._body_area[name]
 
     def _check_mechanism(
@@ -1515,9 +1497,7 @@ class StaticAnalysis(IncrementalAnalysis):
         prescribed displacements are not judged (their loads need not change).
         """
         free = self.free
-        if np.any(self._prescribed_increment(load_factor) != 0.0) or self._mechanism_warned:
-            return
-        if np.any(increment[self.fixed] != 0.0):
+        if self._mechanism_warned or np.any(increment[self.fixed] != 0.0):
             return
         load_change = float(np.linalg.norm((external - self._loads(previous_load_factor))[free]))
         motion = float(np.linalg.norm(increment[free]))
@@ -1570,17 +1550,22 @@ class StaticAnalysis(IncrementalAnalysis):
         cells = np.concatenate(cells)
         triangles = geometry_dofmap(self.model.mesh)[cells][:, :3]
         x = self.model.mesh.geometry.x[:, :2]
-        count = np.bincount(triangles.ravel(), minlength=len(x))
-        centres = 0
-        for vertex in np.flatnonzero(count == 4):
-            around = triangles[(triangles == vertex).any(axis=1)]
-            neighbours = np.unique(around[around != vertex])
-            if neighbours.size != 4:
-                continue
-            arms = x[neighbours] - x[vertex]
-            angles = np.sort(np.arctan2(arms[:, 1], arms[:, 0]))
-            opposite = np.abs(np.abs(angles[2:] - angles[:2]) - np.pi) < 1e-6
-            centres += bool(opposite.all())
+        # the triangles around each vertex, grouped by vertex (a stable sort)
+        vertex = triangles.ravel()
+        order = np.argsort(vertex, kind="stable")
+        count = np.bincount(vertex, minlength=len(x))
+        start = np.concatenate([[0], np.cumsum(count)[:-1]])
+        candidates = np.flatnonzero(count == 4)
+        around = triangles[order[start[candidates, None] + np.arange(4)] // 3]  # (k, 4, 3)
+        # the other two vertices of each of the four triangles; kept: four distinct ones
+        others = np.sort(around[around != candidates[:, None, None]].reshape(-1, 8), axis=1)
+        first = np.column_stack([np.ones(len(others), bool), np.diff(others, axis=1) != 0])
+        four = first.sum(axis=1) == 4
+        neighbours = others[four][first[four]].reshape(-1, 4)  # (k', 4) distinct neighbours
+        arms = x[neighbours] - x[candidates[four], None, :]
+        angles = np.sort(np.arctan2(arms[..., 1], arms[..., 0]), axis=1)
+        opposite = np.abs(np.abs(angles[:, 2:] - angles[:, :2]) - np.pi) < 1e-6
+        centres = int(opposite.all(axis=1).sum())
         return 4 * centres >= 0.9 * len(cells)
 
     def _fe_rigid_modes(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:

@@ -47,8 +47,8 @@ CONDENSATIONS = ("auto", "paper", "force")
 """The condensations an analysis can use (see :class:`~dda_fenicsx.StaticAnalysis`)."""
 
 
-def _flip(R: np.ndarray) -> np.ndarray:
-    """Return J R: the tangential components of the pair forces change sign."""
+def apply_J(R: np.ndarray) -> np.ndarray:
+    """Return J R, J = diag(1, -1) per pair (C_R = G^T J): the tangential parts change sign."""
     J_R = np.array(R, dtype=float)
     J_R[1::2] *= -1.0
     return J_R
@@ -324,8 +324,7 @@ class CondensedSystem:
         contact = self.elements.K_fc + self.elements.M_c @ K_R_b
         if self.plastic is None:
             return contact
-        W_inverse_b = self.K_R @ free_gap  # W^-1 e = J K_R e (m includes Y A^-1 C_R R_0)
-        W_inverse_b[1::2] *= -1.0
+        W_inverse_b = apply_J(self.K_R @ free_gap)  # W^-1 e = J K_R e (m has Y A^-1 C_R R_0)
         plastic = free_margin + self.yield_influence @ W_inverse_b
         return np.concatenate([contact, plastic])
 
@@ -370,9 +369,7 @@ class CondensedSystem:
         multipliers: np.ndarray | None = None,
     ) -> np.ndarray:
         """Return Delta U_free = A^{-1} (F + C_R R + C_p Delta lambda), given A^{-1} F (16a)."""
-        J_R = R.copy()
-        J_R[1::2] *= -1.0
-        result = displacement_free_load + self.influence @ J_R
+        result = displacement_free_load + self.influence @ apply_J(R)
         if multipliers is not None and multipliers.size:
             result = result + self.plastic_influence @ multipliers
         return result
@@ -515,7 +512,7 @@ class ForceCondensedSystem(CondensedSystem):
         :meth:`CondensedSystem.lcp_vector`) and b = e - W J R_0.
         """
         if acting is not None:
-            free_gap = free_gap - self.delassus @ _flip(acting)
+            free_gap = free_gap - self.delassus @ apply_J(acting)
         tension = self.elements.K_fc[2::3]
         shift = np.zeros(free_gap.size)
         shift[0::2] = -tension  # the gap with only p = -T l acting
@@ -541,7 +538,7 @@ class ForceCondensedSystem(CondensedSystem):
         R = np.empty(2 * count)
         R[0::2] = z[:, 0] - self.elements.K_fc[2::3]
         R[1::2] = z[:, 1] - z[:, 2]
-        gap = free_gap + self.delassus @ _flip(R if acting is None else R - acting)
+        gap = free_gap + self.delassus @ apply_J(R if acting is None else R - acting)
         delta = np.empty((count, 3))
         delta[:, 0] = np.maximum(gap[1::2], 0.0)
         delta[:, 1] = np.maximum(-gap[1::2], 0.0)
