@@ -110,8 +110,8 @@ All matrix products go through scipy's BLAS, never numpy's: the two wheels bundl
 separate OpenBLAS builds whose thread pools would otherwise compete for the cores.
 
 **BLAS threads.** For ``_ONE_BLAS_THREAD_MIN_N <= n < _THREADED_BLAS_MIN_N`` (64 to
-1000), and for every n >= 64 while the machine is busy (a 1-minute load average above the
-number of cores less a half: more than this process runs), every loaded BLAS is limited
+1000), and for every n >= 64 while the machine is busy (other processes runnable: as
+many runnable tasks as cores), every loaded BLAS is limited
 to one thread for the whole solve
 (``threadpoolctl``; the caller's setting is restored after it). A pivot is a chain of
 dependent BLAS-2 calls whose threads cost more to wake than they save at moderate n, and
@@ -1553,9 +1553,8 @@ def _one_blas_thread(n: int) -> contextlib.AbstractContextManager:
     is made once (about 0.3 ms), so entering the limit costs about 10 us; below
     ``_ONE_BLAS_THREAD_MIN_N`` nothing is done (BLAS does not thread such small calls).
     From ``_THREADED_BLAS_MIN_N`` on, the caller's threads are kept unless the machine is
-    busy (1-minute load average above the number of cores less a half, i.e. more than
-    this process keeps them busy): on idle cores they
-    are faster there (the module docstring has the numbers). The limit is process-wide
+    busy (:func:`_machine_busy`): on idle cores they are faster there (the module
+    docstring has the numbers). The limit is process-wide
     while it lasts: BLAS calls of other Python threads during a solve also run on one
     thread.
     """
@@ -1568,12 +1567,24 @@ def _one_blas_thread(n: int) -> contextlib.AbstractContextManager:
 
 
 def _machine_busy() -> bool:
-    """True if the 1-minute load average exceeds the number of cores less a half."""
+    """True if other processes keep the cores busy now.
+
+    On Linux from the number of runnable tasks now (``/proc/loadavg``, this process
+    included): busy when it reaches the number of cores. The load averages would lag
+    (a minute after heavy work they still read busy); elsewhere the 1-minute average
+    above the number of cores less a half is used.
+    """
+    cores = os.cpu_count() or 1
     try:
-        load = os.getloadavg()[0]
+        with open("/proc/loadavg") as status:
+            running = int(status.read().split()[3].split("/")[0])
+        return running >= cores
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.getloadavg()[0] > cores - 0.5
     except (AttributeError, OSError):  # not available on this platform
         return True
-    return load > (os.cpu_count() or 1) - 0.5
 
 
 def _as_finite(name: str, value: object, ndim: int) -> np.ndarray:
