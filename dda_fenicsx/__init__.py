@@ -19,6 +19,7 @@ from dda_fenicsx import (  # noqa: E402
     contact,
     dynamics,
     elements,
+    errors,
     generalized,
     geometry,
     lcp,
@@ -28,9 +29,10 @@ from dda_fenicsx import (  # noqa: E402
     plot,
     results,
 )
-from dda_fenicsx.analysis import AnalysisError, LimitReached, StaticAnalysis  # noqa: E402
+from dda_fenicsx.analysis import AnalysisState, LimitReached, StaticAnalysis  # noqa: E402
 from dda_fenicsx.contact import PairState, contact_force_elements, search_pairs  # noqa: E402
 from dda_fenicsx.dynamics import DynamicAnalysis, RayleighDamping  # noqa: E402
+from dda_fenicsx.errors import AnalysisError, DDAError  # noqa: E402
 from dda_fenicsx.lcp import LCPResult, LCPStatus, lemke, read_siconos  # noqa: E402
 from dda_fenicsx.materials import Elastic, Joint, MohrCoulomb  # noqa: E402
 from dda_fenicsx.model import Model  # noqa: E402
@@ -40,7 +42,9 @@ __version__ = "0.1.0.dev0"
 
 __all__ = [
     "AnalysisError",
+    "AnalysisState",
     "ContactResults",
+    "DDAError",
     "DynamicAnalysis",
     "Elastic",
     "IncrementResult",
@@ -59,6 +63,7 @@ __all__ = [
     "contact_force_elements",
     "dynamics",
     "elements",
+    "errors",
     "generalized",
     "geometry",
     "lcp",

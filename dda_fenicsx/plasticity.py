@@ -115,6 +115,31 @@ class PlasticResults:
     lcp_solves: int = 1
 
 
+@dataclass(eq=False)
+class PlasticState:
+    """The state of the Mohr-Coulomb cells after an accepted increment (per plastic cell).
+
+    Attributes:
+        cell_stress: (n, 3) cell stresses (sigma_x, sigma_y, tau_xy).
+        plastic_strain: (n, 3) accumulated plastic strains.
+        equivalent_plastic_strain: (n,) accumulated equivalent plastic strain.
+        yielded: (n,) True for cells that have flowed.
+        flowing: Ids of the planes that flowed in the last increment.
+        stress_change: (n, 3) the last increment's stress change (candidate planes).
+    """
+
+    cell_stress: np.ndarray
+    plastic_strain: np.ndarray
+    equivalent_plastic_strain: np.ndarray
+    yielded: np.ndarray
+    flowing: np.ndarray
+    stress_change: np.ndarray
+
+    def copy(self) -> PlasticState:
+        """Return a copy sharing no array with this state."""
+        return PlasticState(**{name: value.copy() for name, value in vars(self).items()})
+
+
 class PlasticCells:
     """Yield planes, operators and plastic state of a model's Mohr-Coulomb cells.
 
@@ -193,14 +218,27 @@ class PlasticCells:
         """Number of yield planes of all plastic cells."""
         return int(self.r.size)
 
-    def copy_state(self, other: PlasticCells) -> None:
-        """Take over the plastic state of another analysis of the same model."""
-        self.cell_stress[:] = other.cell_stress
-        self.plastic_strain[:] = other.plastic_strain
-        self.equivalent_plastic_strain[:] = other.equivalent_plastic_strain
-        self.yielded[:] = other.yielded
-        self._flowing = other._flowing.copy()
-        self._stress_change = other._stress_change.copy()
+    @property
+    def state(self) -> PlasticState:
+        """A copy of the plastic state (what an accepted increment changes)."""
+        return PlasticState(
+            cell_stress=self.cell_stress.copy(),
+            plastic_strain=self.plastic_strain.copy(),
+            equivalent_plastic_strain=self.equivalent_plastic_strain.copy(),
+            yielded=self.yielded.copy(),
+            flowing=self._flowing.copy(),
+            stress_change=self._stress_change.copy(),
+        )
+
+    @state.setter
+    def state(self, state: PlasticState) -> None:
+        """Take over a plastic state (of an analysis of the same model)."""
+        self.cell_stress = state.cell_stress.copy()
+        self.plastic_strain = state.plastic_strain.copy()
+        self.equivalent_plastic_strain = state.equivalent_plastic_strain.copy()
+        self.yielded = state.yielded.copy()
+        self._flowing = state.flowing.copy()
+        self._stress_change = state.stress_change.copy()
 
     # -- yield functions ---------------------------------------------------
     def yield_values(self, cell_stress: np.ndarray) -> np.ndarray:

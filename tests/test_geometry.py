@@ -203,10 +203,10 @@ def shared_corner_points(corners: dict[str, np.ndarray]) -> np.ndarray:
 # --------------------------------------------------------------------------- block on base
 
 
-@pytest.mark.parametrize("degree", [1, 2])
+@pytest.mark.parametrize("mesh_order", [1, 2])
 @pytest.mark.parametrize("conforming", [True, False])
-def test_block_on_base(conforming, degree):
-    layout = geometry.block_on_base(mesh_size=0.2, conforming=conforming, degree=degree)
+def test_block_on_base(conforming, mesh_order):
+    layout = geometry.block_on_base(mesh_size=0.2, conforming=conforming, mesh_order=mesh_order)
     assert layout.bodies == ["base", "block"]
     assert layout.boundaries == [
         "base_bottom",
@@ -223,7 +223,7 @@ def test_block_on_base(conforming, degree):
     expected_block = 0.2 if conforming else NONMATCHING_RATIO * 0.2
     assert layout.info["block_mesh_size"] == pytest.approx(expected_block)
     data = to_mesh(layout)
-    assert data.mesh.geometry.cmaps[0].degree == degree
+    assert data.mesh.geometry.cmaps[0].degree == mesh_order
     check_layout(layout, data, {"base": 3.0, "block": 0.5})
     check_interfaces(layout, data, conforming)  # non-matching: no coincidence at all
 
@@ -403,11 +403,11 @@ def test_polygons_reject_bad_polygons(vertices, fragment):
 # --------------------------------------------------------------------------- cylinder
 
 
-@pytest.mark.parametrize("half, degree", [(True, 1), (False, 1), (True, 2)])
-def test_cylinder_on_block(half, degree):
+@pytest.mark.parametrize("half, mesh_order", [(True, 1), (False, 1), (True, 2)])
+def test_cylinder_on_block(half, mesh_order):
     hc = 0.05
     layout = geometry.cylinder_on_block(
-        mesh_size=0.3, contact_mesh_size=hc, contact_zone=0.25, half=half, degree=degree
+        mesh_size=0.3, contact_mesh_size=hc, contact_zone=0.25, half=half, mesh_order=mesh_order
     )
     assert layout.bodies == ["block", "cylinder"]
     expected = ["block_bottom", "block_right", "block_top", "block_left"]
@@ -420,8 +420,8 @@ def test_cylinder_on_block(half, degree):
     dx = ufl.Measure("dx", domain=data.mesh, subdomain_data=data.cell_tags)
     one = dolfinx.fem.Constant(data.mesh, 1.0)
     computed = dolfinx.fem.assemble_scalar(dolfinx.fem.form(one * dx(2)))
-    assert computed == pytest.approx(area, rel=2e-2 if degree == 1 else 1e-4)
-    if degree == 1:
+    assert computed == pytest.approx(area, rel=2e-2 if mesh_order == 1 else 1e-4)
+    if mesh_order == 1:
         assert computed < area
 
     # A node exactly at the origin in each body, and they are distinct.
@@ -543,13 +543,46 @@ def test_write_and_read_back(tmp_path):
     assert geometry.block_on_base(mesh_size=0.5).bodies == ["base", "block"]
 
 
+def mesh_arrays(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+    data = to_mesh(layout)
+    return data.mesh.geometry.x.copy(), data.mesh.geometry.dofmaps[0].copy()
+
+
+@pytest.mark.parametrize(
+    "build",
+    [
+        lambda **order: geometry.block_on_base(mesh_size=0.25, conforming=False, **order),
+        lambda **order: geometry.voussoir_arch(3, mesh_size=0.3, **order),
+        lambda **order: geometry.cylinder_on_block(
+            mesh_size=1.0, contact_mesh_size=0.2, contact_zone=0.5, **order
+        ),
+    ],
+)
+def test_the_former_mesh_order_keyword_warns_and_gives_the_same_mesh(build):
+    layout = build(mesh_order=2)
+    assert layout.info["mesh_order"] == 2
+    x, cells = mesh_arrays(layout)
+    assert cells.shape[1] == 6
+    with pytest.warns(DeprecationWarning, match=r"degree=.*deprecated.*mesh_order="):
+        former = build(degree=2)
+    assert former.info["mesh_order"] == 2
+    former_x, former_cells = mesh_arrays(former)
+    np.testing.assert_array_equal(former_x, x)
+    np.testing.assert_array_equal(former_cells, cells)
+
+
+def test_the_former_and_the_new_mesh_order_keyword_together_are_refused():
+    with pytest.raises(TypeError, match="pass only mesh_order="):
+        geometry.block_on_base(mesh_order=1, degree=1)
+
+
 @pytest.mark.parametrize(
     "call, fragment",
     [
         (lambda: geometry.block_on_base(mesh_size=0.0), "mesh_size"),
         (lambda: geometry.block_on_base(block_width=-1.0), "block_width"),
         (lambda: geometry.block_on_base(block_mesh_size=float("nan")), "block_mesh_size"),
-        (lambda: geometry.block_on_base(degree=3), "degree"),
+        (lambda: geometry.block_on_base(mesh_order=3), "mesh_order"),
         (lambda: geometry.stack(0, 1.0, 0.5, 0.1), "n_blocks"),
         (lambda: geometry.stack(2.5, 1.0, 0.5, 0.1), "n_blocks"),
         (lambda: geometry.stack(2, 1.0, 0.0, 0.1), "height"),

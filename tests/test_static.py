@@ -111,7 +111,7 @@ def _face_dofs(model, boundary):
 
 def test_warm_start_reuses_the_previous_basis(block_on_base):
     strength, run, results, block = _pull(block_on_base, JOINTS["c=0"], True)
-    assert run._basis, "no basis carried to the next increment"
+    assert run.state.basis, "no basis carried to the next increment"
     # increments with an unchanged contact state need no pivots from the warm basis
     assert min(r.pivots for r in results[1:]) == 0
 

@@ -1,0 +1,195 @@
+"""Step 5 of an increment: the accepted increment updates the state, and its result.
+
+Stress, plastic state, geometry, displacement, contact forces and pair states are updated
+on the trial state (:meth:`~dda_fenicsx.analysis.pipeline.IncrementalAnalysis._transaction`
+commits it), and the increment's :class:`~dda_fenicsx.IncrementResult` is built.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from dolfinx import fem
+
+from dda_fenicsx.contact import (
+    ContactPairs,
+    PairState,
+)
+from dda_fenicsx.results import ContactResults, IncrementResult
+
+
+class Commit:
+    """The update of the state by an accepted increment (a part of IncrementalAnalysis)."""
+
+    def _publish(self, result: IncrementResult, line: str | None) -> None:
+        """Publish an accepted increment's result once its state is committed."""
+        self._pending.append((result, line))
+
+    def _write(self, result: IncrementResult, line: str | None) -> None:
+        """Write the result, keep it, and print its progress line."""
+        if self._writer is not None:
+            self._writer.write(result)
+        self.results.append(result)
+        if self.verbose and line:
+            print(line, flush=True)
+
+    def _debond(self, pairs, elements, delta, bonded_now) -> bool:
+        """Pairs that slipped or opened lose their cohesion and tensile strength.
+
+        Updates ``bonded_now`` and the strengths K^fc in place.
+
+        Returns:
+            True if some pair debonded now.
+        """
+        if not len(pairs):
+            return False
+        failed = (delta.reshape(-1, 3) > self.state_tolerance).any(axis=1)
+        newly = failed & bonded_now
+        if newly.any():
+            bonded_now &= ~failed
+            elements.K_fc.reshape(-1, 3)[newly] = np.column_stack(
+                [pairs.residual_cohesion, pairs.residual_cohesion, pairs.residual_tension]
+            )[newly]
+        return bool(newly.any())
+
+    def _result(self, contacts, reaction, **fields) -> IncrementResult:
+        """The accepted increment's result, with copies of the current fields."""
+        displacement = self.displacement.copy()
+        displacement.name = "displacement"
+        stress = self.stress.copy()
+        stress.name = "stress"
+        return IncrementResult(
+            increment=self.increment,
+            load_factor=self.load_factor,
+            displacement=displacement,
+            stress=stress,
+            contacts=contacts,
+            reaction=self.generalized.distribute(reaction),
+            coordinates=self.state.coordinates.copy() if self.update_geometry else None,
+            **self._body_fields,
+            **fields,
+        )
+
+    def _update_state(
+        self,
+        load_factor,
+        pairs,
+        elements,
+        increment,
+        R,
+        delta,
+        K,
+        internal,
+        external,
+        bonded_now,
+        planes=None,
+        multipliers=None,
+        *,
+        equilibrium: bool = False,
+        deformation: np.ndarray | None = None,
+    ):
+        """Accept the increment: update stress, plastic state, geometry and pairs (step 5).
+
+        The arrays are on the generalized dofs: ``increment`` is the increment's
+        displacement, ``K``, ``internal`` and ``external`` its stiffness and forces, ``R``
+        and ``delta`` the pair forces and flows, ``planes`` and ``multipliers`` the
+        plastic unknowns of the final LCP. With ``equilibrium=True`` (statics) the
+        imbalance of the accepted state, f_int(sigma_new) - F - C_R R with f_int assembled
+        from the updated stresses on the configuration at t, is kept in
+        ``self._imbalance`` (generalized dofs; nonzero at the prescribed dofs: the
+        reactions). ``deformation``, if given, is ``increment`` less rigid motions that K
+        annihilates (:meth:`StaticAnalysis._deformation`): the reactions and the strains
+        are taken from it, free of their round-off.
+
+        Returns:
+            The contact results, the generalized reactions at the prescribed dofs, and
+            the plastic results (None without plasticity).
+        """
+        state = self.state
+        state.increment += 1
+        state.load_factor = load_factor
+        generalized = self.generalized
+        reaction = np.zeros(self.num_dofs)
+        strained = increment if deformation is None else deformation
+        residual = internal + K @ strained - external - elements.C_R @ R
+        plastic_results = None
+        if self.plastic is not None:
+            residual -= generalized.reduce_vector(self.plastic.internal_force(planes, multipliers))
+        reaction[self.fixed] = residual[self.fixed]
+        # stress: sigma_{t+dt} = sigma_t + D (eps(Delta U) - Delta eps^p) on the configuration
+        # at t (the linear map T: a rigid body's increment has no strain)
+        nodal = generalized.expand(increment)
+        self._increment_function.x.array[:] = (
+            nodal if deformation is None else generalized.expand(deformation)
+        )
+        for cells, expression in self._stress_expressions:
+            self._stress_increment.interpolate(expression, cells0=cells)
+        self.stress.x.array[:] += self._stress_increment.x.array
+        if self.plastic is not None:
+            self.plastic.correct_stress(self.stress, planes, multipliers)
+            plastic_results = self.plastic.accept(
+                nodal, planes, multipliers, lcp_solves=self._lcp_solves
+            )
+            state.plastic = self.plastic.state
+        state.stress[:] = self.stress.x.array
+        if equilibrium:  # before the geometry moves: the stresses are on the configuration t
+            accepted = generalized.reduce_vector(fem.assemble_vector(self._internal).array)
+            self._imbalance = accepted - external
+            if len(R):
+                self._imbalance -= elements.C_R @ R
+        # geometry update (vertex dofs, exact rotation of rigid bodies) and total displacement
+        motion = generalized.motion(increment) if self.update_geometry else nodal
+        if self.update_geometry:
+            x = self.model.mesh.geometry.x
+            nodes = np.flatnonzero(self.topology.dof_of_node >= 0)
+            blocks = self.topology.dof_of_node[nodes]
+            x[nodes, 0] += motion[2 * blocks]
+            x[nodes, 1] += motion[2 * blocks + 1]
+            state.coordinates[:] = x
+        state.displacement += motion
+        self.displacement.x.array[:] = state.displacement
+        state.generalized_displacement += increment
+        state.contact_force = elements.C_R @ R if len(R) else np.zeros(self.num_dofs)
+        contacts = self._contact_results(pairs, elements, increment, R, delta, motion)
+        for k, key in enumerate(map(tuple, pairs.key.tolist())):
+            state.bonded[key] = bool(bonded_now[k])
+        return contacts, reaction, plastic_results
+
+    def _contact_results(self, pairs, elements, increment, R, delta, motion) -> ContactResults:
+        relative = (elements.G @ increment).reshape(-1, 2) if len(pairs) else np.zeros((0, 2))
+        p, tau = R.reshape(-1, 2).T if len(pairs) else (np.zeros(0), np.zeros(0))
+        flows = delta.reshape(-1, 3) if len(pairs) else np.zeros((0, 3))
+        state = np.full(len(pairs), PairState.STICK, dtype=np.int8)
+        state[(flows[:, 0] > self.state_tolerance) | (flows[:, 1] > self.state_tolerance)] = (
+            PairState.SLIP
+        )
+        state[flows[:, 2] > self.state_tolerance] = PairState.OPEN
+        accumulated = np.zeros(len(pairs))
+        slip_so_far = self.state.accumulated_slip
+        for k, key in enumerate(map(tuple, pairs.key.tolist())):
+            total = slip_so_far.get(key, 0.0) + relative[k, 1]
+            slip_so_far[key] = total
+            accumulated[k] = total
+        with np.errstate(divide="ignore", invalid="ignore"):
+            length = np.where(pairs.tributary > 0, pairs.tributary, np.nan)
+            normal_stress, shear_stress = p / length, tau / length
+        return ContactResults(
+            position=pairs.position + self._point_motion(pairs, motion),
+            normal=pairs.normal,
+            normal_force=p,
+            shear_force=tau,
+            normal_stress=normal_stress,
+            shear_stress=shear_stress,
+            state=state,
+            slip=relative[:, 1],
+            accumulated_slip=accumulated,
+            opening=pairs.gap + relative[:, 0],
+            tributary=pairs.tributary,
+            point_body=pairs.point_body,
+            segment_body=pairs.segment_body,
+        )
+
+    @staticmethod
+    def _point_motion(pairs: ContactPairs, motion: np.ndarray) -> np.ndarray:
+        """The nodal motion of the pairs' points."""
+        blocks = pairs.point_dof
+        return np.column_stack([motion[2 * blocks], motion[2 * blocks + 1]])

@@ -1,0 +1,907 @@
+"""Newmark dynamics, step by step through large motion (METHOD.md section 5).
+
+Each time step is one increment of the method: a fresh contact search in the
+current configuration, the bodies' UFL operators, one LCP, and the update of
+geometry, stress, velocity and acceleration. With the paper's Newmark
+parameters (alpha, beta) = Newmark's (beta_N, gamma_N), abar = 1 / alpha:
+
+    Delta a = abar Delta U / dt^2 - abar v_t / dt - (abar / 2) a_t
+    Delta v = (beta / alpha) Delta U / dt - (beta / alpha) v_t + (1 - beta / (2 alpha)) a_t dt
+
+and the equilibrium (16a) at t + dt has A = K + abar M / dt^2 and
+
+    F = F_ext(t + dt) - f_int(sigma_t) - M a_t + M (abar v_t / dt + (abar / 2) a_t).
+
+With Rayleigh damping C (``damping=``, :class:`RayleighDamping`), A gains
+(beta abar / dt) C and F the damping force of the Newmark velocity.
+
+Schemes (``newmark=``):
+
+* ``"shi"``: (1/2, 1), Shi's DDA choice; dissipative (numerical damping of the
+  elastic vibrations), exact for constant accelerations. A block landing on a base
+  bounces.
+* ``"average-acceleration"``: (1/4, 1/2), the trapezoidal rule; conserves energy, but
+  position-level unilateral contact makes its contact forces chatter, and a block
+  landing on a base bounces (it can even gain energy at the impact).
+* ``"contact-stabilized"``: (1/4, 1/2) with the contact-stabilized predictor of
+  Deuflhard, Krause & Ertel (2008): the predicted position u_t + dt v_t is first
+  projected onto the admissible set in the mass norm (an extra, frictionless
+  complementarity solve), the contact force at t is left out of the step, and
+  v_{t+dt} = v_c + (2 / dt)(u_{t+dt} - u_pred). The start velocity is corrected by the
+  projection, v_c = (u_pred - u_t) / dt (without it a landed block keeps its impact
+  speed in the velocity), and a pair that closed within the step and whose normal
+  velocity still approaches gets a perfectly plastic impact (a velocity projection in
+  the mass norm onto non-approaching velocities). It conserves energy without contact,
+  removes the chatter, and a block landing on a rigid base stops. Its contact force of
+  the step is reported as the step's mean force (half the LCP's force, whose impulse
+  over the step it is); its damping force is C Delta U / dt.
+
+Energy bookkeeping per step (``ENERGY_KEYS``), by the trapezoidal rule (exact for
+linear bodies): kinetic energy 1/2 v.Mv, strain energy, work of the external loads,
+of the contact forces (the frictional part is the energy dissipated by friction) and
+of the supports (the reactions, with their inertia and damping, on the prescribed
+motion), plastic dissipation of Mohr-Coulomb bodies, viscous dissipation, impact
+dissipation (the kinetic energy the contact-stabilized projections remove, and the
+work of a rigid pair's normal force over its closing within a step), and the balance
+error
+
+    E_kin + E_strain + D_plastic + D_viscous + D_impact - E_kin,0
+        - W_ext - W_contact - W_supports,
+
+absolute (``balance_error_absolute``, J per unit thickness) and relative to a reference
+that cannot vanish (``balance_error``): the largest of the work done so far (the sum of
+each step's magnitudes), the energies, and m |g| L (total mass, gravity, model size).
+With the contact-stabilized scheme the balance closes to round-off for linear elastic
+bodies (its bookkeeping follows the scheme's own energy identity); the other schemes
+carry their numerical damping (Shi) and the mismatch of the start-of-step acceleration
+with the internal forces re-assembled on the moved geometry.
+
+Time step control: a step is retried as two half steps, with a message, when
+its LCP fails (secondary ray, pivot cap), when pairs penetrate beyond a
+tolerance after the step, or when a body moves further than the contact
+search distance in one step; after ``max_halvings`` halvings the analysis
+stops with the cause.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import scipy.sparse
+
+from dda_fenicsx._checks import finite_number, positive_number
+from dda_fenicsx.contact import ContactPairs
+from dda_fenicsx.errors import AnalysisError
+from dda_fenicsx.model import Model
+from dda_fenicsx.results import IncrementResult
+
+from .outcomes import StepFailure
+from .pipeline import IncrementalAnalysis
+from .state import AnalysisState
+
+NEWMARK_SCHEMES: dict[str, tuple[float, float]] = {
+    "shi": (0.5, 1.0),
+    "average-acceleration": (0.25, 0.5),
+    "contact-stabilized": (0.25, 0.5),
+}
+"""The paper's (alpha, beta) of the named Newmark schemes."""
+
+
+_IMPACT_ROUNDS = 8
+"""Largest number of active-set rounds of the end-of-step impact projection."""
+
+ENERGY_KEYS = (
+    "kinetic",
+    "strain",
+    "external_work",
+    "contact_work",
+    "support_work",
+    "friction_dissipation",
+    "plastic_dissipation",
+    "impact_dissipation",
+    "viscous_dissipation",
+    "balance_error",
+    "balance_error_absolute",
+)
+"""The entries of a dynamic analysis' energy dictionary (J per unit thickness)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class RayleighDamping:
+    """Rayleigh damping C = a_M M + a_K K, given by a critical damping ratio.
+
+    The damping ratio of a mode of angular frequency omega is
+    zeta(omega) = a_M / (2 omega) + a_K omega / 2. ``kind`` chooses which part is used:
+
+    * ``"stiffness"`` (default): a_K = 2 zeta / omega_1, a_M = 0; the ratio grows with the
+      frequency, so the fast (e.g. contact rocking) modes are damped most;
+    * ``"mass"``: a_M = 2 zeta omega_1, a_K = 0 (it also damps rigid-body motion);
+    * ``"rayleigh"``: the ratio ``zeta`` at both ``frequency`` and ``upper_frequency``,
+      a_M = 2 zeta omega_1 omega_2 / (omega_1 + omega_2), a_K = 2 zeta / (omega_1 + omega_2).
+
+    Rigid bodies have no stiffness: only mass-proportional damping acts on them.
+
+    Args:
+        ratio: The critical damping ratio zeta at ``frequency`` (0.03 for 3 %), >= 0.
+        frequency: The frequency f_1 (Hz, omega_1 = 2 pi f_1), > 0.
+        kind: ``"stiffness"``, ``"mass"`` or ``"rayleigh"``.
+        upper_frequency: f_2 > f_1 (Hz) for ``kind="rayleigh"``.
+        bodies: Names of the damped bodies; None damps every body.
+
+    Example::
+
+        damping = dda.RayleighDamping(ratio=0.03, frequency=400.0)  # 3 % at 400 Hz
+        run = dda.DynamicAnalysis(model, 1e-4, newmark="contact-stabilized", damping=damping)
+    """
+
+    ratio: float
+    frequency: float
+    kind: Literal["stiffness", "mass", "rayleigh"] = "stiffness"
+    upper_frequency: float | None = None
+    bodies: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        ratio = finite_number("damping ratio", self.ratio)
+        if ratio < 0:
+            raise ValueError(f"the damping ratio must be >= 0, got {self.ratio!r}")
+        frequency = positive_number("damping frequency (Hz)", self.frequency)
+        if self.kind not in ("stiffness", "mass", "rayleigh"):
+            raise ValueError(
+                f"damping kind must be 'stiffness', 'mass' or 'rayleigh', got {self.kind!r}"
+            )
+        if self.kind == "rayleigh":
+            if self.upper_frequency is None:
+                raise ValueError("kind='rayleigh' needs upper_frequency (Hz), > frequency")
+            upper = positive_number("upper_frequency (Hz)", self.upper_frequency)
+            if upper <= frequency:
+                raise ValueError(
+                    f"upper_frequency ({upper:g} Hz) must be above frequency ({frequency:g} Hz)"
+                )
+            object.__setattr__(self, "upper_frequency", upper)
+        bodies = self.bodies
+        if isinstance(bodies, str):
+            bodies = (bodies,)
+        object.__setattr__(self, "ratio", ratio)
+        object.__setattr__(self, "frequency", frequency)
+        object.__setattr__(self, "bodies", None if bodies is None else tuple(bodies))
+
+    @property
+    def coefficients(self) -> tuple[float, float]:
+        """(a_M, a_K) of C = a_M M + a_K K."""
+        omega = 2.0 * math.pi * self.frequency
+        if self.kind == "stiffness":
+            return 0.0, 2.0 * self.ratio / omega
+        if self.kind == "mass":
+            return 2.0 * self.ratio * omega, 0.0
+        upper = 2.0 * math.pi * self.upper_frequency
+        return (
+            2.0 * self.ratio * omega * upper / (omega + upper),
+            2.0 * self.ratio / (omega + upper),
+        )
+
+
+def frictionless(pairs: ContactPairs) -> ContactPairs:
+    """The same pairs as pure non-penetration constraints (no friction, cohesion, stiffness).
+
+    Used by the contact-stabilized predictor, a projection onto the admissible set.
+    """
+    zero = np.zeros(len(pairs))
+    return dataclasses.replace(
+        pairs,
+        friction=zero,
+        dilation=zero,
+        cohesion=zero,
+        tension=zero,
+        residual_cohesion=zero,
+        residual_tension=zero,
+        normal_compliance=zero,
+        shear_compliance=zero,
+    )
+
+
+def settle_on_incline(model: Model, slope: float, *, gravity: float = 9.81):
+    """Model an incline in the slope's frame and settle the bodies on it, at rest.
+
+    The bases stay as meshed (their top along x) and gravity is tilted by the slope angle,
+    g = (g sin(slope), -g cos(slope)). The bodies first settle statically under the normal
+    component alone, so a dynamic analysis started from the returned analysis
+    (``initial=``) begins at rest in equilibrium normal to the slope.
+
+    Args:
+        model: The model, with materials, joints and supports defined.
+        slope: Slope angle in degrees; the downslope direction is +x.
+        gravity: Magnitude of the gravitational acceleration (m/s^2).
+
+    Returns:
+        The settled :class:`~dda_fenicsx.StaticAnalysis`; ``model`` now has the tilted gravity.
+    """
+    from dda_fenicsx.analysis import StaticAnalysis
+
+    angle = math.radians(slope)
+    model.gravity((0.0, -gravity * math.cos(angle)))
+    settled = StaticAnalysis(model, verbose=False)
+    settled.run([1.0])
+    model.gravity((gravity * math.sin(angle), -gravity * math.cos(angle)))
+    return settled
+
+
+class DynamicAnalysis(IncrementalAnalysis):
+    """Newmark dynamics of a multi-body system, with a contact search every step.
+
+    Args:
+        model: The model (materials with density > 0, joints, loads and supports).
+        dt: The time step (s).
+        newmark: ``"shi"`` (default), ``"average-acceleration"``, ``"contact-stabilized"``, or
+            the paper's (alpha, beta) = Newmark's (beta_N, gamma_N).
+        load_factor: The load factor as a function of time, or a constant (default 1: the
+            loads act fully from t = 0).
+        search_distance: Pairs with a gap up to this distance enter a step; default the
+            median boundary facet length.
+        max_halvings: Largest number of successive halvings of a failing step.
+        penetration_tolerance: Largest accepted penetration of a rigid pair after a step;
+            default 1e-3 of the smallest boundary facet.
+        initial: A state (:class:`~dda_fenicsx.AnalysisState`, e.g. ``static.state``) of an
+            analysis of the same model, or that analysis, to start from at rest: its
+            configuration, displacement, stress, plastic state, contact forces and pair
+            states (e.g. a :class:`~dda_fenicsx.StaticAnalysis` that settled the bodies under
+            their weight). Default: the model's reference configuration, unstressed.
+        output: Optional output stem (XDMF with displacement, velocity, stress; PVD of pairs).
+        progress_every: Print a progress line every this many steps (if ``verbose``).
+        verbose: Print progress and step-halving messages.
+        condensation: ``"auto"`` (default), ``"paper"`` or ``"force"`` (see
+            :class:`~dda_fenicsx.analysis.IncrementalAnalysis`).
+        damping: Rayleigh damping (:class:`RayleighDamping`), model-wide or per body (a
+            list with one entry per group of bodies); None (default) is undamped. Its
+            dissipation is booked as ``energy["viscous_dissipation"]``.
+
+    Example::
+
+        run = dda.DynamicAnalysis(model, dt=1e-3, newmark="contact-stabilized")
+        for result in run.steps(1000):
+            pass
+        print(result.time, result.energy["balance_error"])
+    """
+
+    def __init__(
+        self,
+        model: Model,
+        dt: float,
+        *,
+        newmark: str | tuple[float, float] = "shi",
+        load_factor: float | Callable[[float], float] = 1.0,
+        search_distance: float | None = None,
+        max_halvings: int = 6,
+        penetration_tolerance: float | None = None,
+        initial: AnalysisState | IncrementalAnalysis | None = None,
+        output: str | Path | None = None,
+        progress_every: int = 100,
+        verbose: bool = True,
+        condensation: str = "auto",
+        damping: RayleighDamping | Sequence[RayleighDamping] | None = None,
+    ) -> None:
+        from dda_fenicsx import _checks
+
+        dt = _checks.positive_real("the time step dt", dt, hint="seconds")
+        max_halvings = _checks.count("max_halvings", max_halvings, 0)
+        progress_every = _checks.count("progress_every", progress_every, 0, hint="0: never")
+        penetration_tolerance = _checks.positive_real(
+            "penetration_tolerance", penetration_tolerance, allow_none=True, hint="a length"
+        )
+        if isinstance(newmark, str):
+            if newmark not in NEWMARK_SCHEMES:
+                raise ValueError(
+                    f"unknown Newmark scheme {newmark!r}; choose one of "
+                    f"{sorted(NEWMARK_SCHEMES)} or give (alpha, beta)"
+                )
+            self.scheme = newmark
+            alpha, beta = NEWMARK_SCHEMES[newmark]
+        else:
+            alpha, beta = (float(v) for v in newmark)
+            self.scheme = f"newmark({alpha:g}, {beta:g})"
+        if not (alpha > 0 and beta >= 0.5 and alpha >= beta / 4 - 1e-15):
+            raise ValueError(
+                f"Newmark (alpha, beta) = ({alpha}, {beta}) is not unconditionally stable: "
+                "use beta >= 1/2 and alpha >= beta / 4, e.g. (1/2, 1) or (1/4, 1/2)"
+            )
+        massless = [
+            name
+            for name, body in model.bodies.items()
+            if body.material is not None and body.material.density <= 0
+        ]
+        if massless:
+            raise ValueError(
+                f"bodies {massless} have no density: a dynamic analysis needs the mass of every "
+                "body (give Elastic(..., density=...))"
+            )
+        super().__init__(
+            model,
+            search_distance=search_distance,
+            output=output,
+            verbose=verbose,
+            condensation=condensation,
+            initial=initial,
+        )
+        self.alpha, self.beta = alpha, beta
+        self.stabilized = newmark == "contact-stabilized"
+        self.dt = float(dt)
+        self.max_halvings = int(max_halvings)
+        self.progress_every = int(progress_every)
+        self._factor = load_factor if callable(load_factor) else (lambda t, c=load_factor: c)
+        x = self.state.coordinates[:, :2]
+        facet_lengths = np.linalg.norm(
+            x[self.topology.facet_nodes[:, 0]] - x[self.topology.facet_nodes[:, 1]], axis=1
+        )
+        self.penetration_tolerance = (
+            1e-3 * float(facet_lengths.min())
+            if penetration_tolerance is None
+            else float(penetration_tolerance)
+        )
+        state = self.state
+        state.time = 0.0
+        state.load_factor = float(self._factor(0.0))
+        state.external_force = self._loads(state.load_factor)
+        state.shear_force = {}
+        state.energy = dict.fromkeys(ENERGY_KEYS, 0.0)
+        self._steps_done = 0
+        self._started = time.perf_counter()
+        self._damping = self._damped_dofs(damping)
+        # the balance error's reference: the work done so far (state.work_scale), m |g| L
+        extent = float(np.ptp(x, axis=0).max())
+        along_x = np.zeros(self.num_nodal_dofs)
+        along_x[0::2] = 1.0  # a unit translation in x: its kinetic energy is m / 2
+        total_mass = float(along_x @ (self.mass @ along_x))
+        gravity = float(np.linalg.norm(model.gravity_vector))
+        self._gravity_scale = total_mass * gravity * extent
+
+    def _damped_dofs(self, damping) -> list[tuple[RayleighDamping, np.ndarray]]:
+        """Each damping with the mask of the generalized dofs of the bodies it damps."""
+        if damping is None:
+            return []
+        if isinstance(damping, RayleighDamping):
+            entries = [damping]
+        elif isinstance(damping, Sequence) and not isinstance(damping, str):
+            entries = list(damping)
+        else:
+            raise TypeError(
+                "damping must be a dda.RayleighDamping (e.g. RayleighDamping(ratio=0.05, "
+                f"frequency=100.0)) or a list of them, got {damping!r}"
+            )
+        damped = []
+        for entry in entries:
+            if not isinstance(entry, RayleighDamping):
+                raise TypeError(
+                    f"damping must be a dda.RayleighDamping or a list of them, got {entry!r}"
+                )
+            names = list(self.model.bodies) if entry.bodies is None else list(entry.bodies)
+            tags = [self.model.body_tag(name) for name in names]
+            damped.append((entry, np.isin(self.generalized.body_of_dof, tags)))
+        return damped
+
+    @property
+    def time(self) -> float:
+        """The time (s) of the last accepted step."""
+        return self.state.time
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """The generalized velocity after the last accepted step."""
+        return self.state.velocity
+
+    @property
+    def acceleration(self) -> np.ndarray:
+        """The generalized acceleration after the last accepted step."""
+        return self.state.acceleration
+
+    @property
+    def energy(self) -> dict[str, float]:
+        """The energy totals after the last accepted step (:data:`ENERGY_KEYS`)."""
+        return self.state.energy
+
+    # -- driving ------------------------------------------------------------
+    def steps(
+        self, n_steps: int | None = None, *, duration: float | None = None
+    ) -> Iterator[IncrementResult]:
+        """Advance by ``n_steps`` steps of ``dt`` (or for ``duration`` seconds).
+
+        Failing steps are retried as two half steps (see the module docstring); each
+        accepted (sub)step is yielded. A ``duration`` is rounded to a whole number of
+        steps (at least one).
+
+        Raises:
+            ValueError: At the call, for an invalid ``n_steps`` or ``duration``.
+            AnalysisError: If a step still fails after ``max_halvings`` halvings.
+        """
+        from dda_fenicsx import _checks
+
+        if (n_steps is None) == (duration is None):
+            raise ValueError("give either n_steps or duration")
+        if n_steps is not None:
+            n_steps = _checks.count("n_steps", n_steps, 1, hint="the number of steps of dt")
+        else:
+            duration = _checks.positive_real("duration", duration, hint="seconds")
+            n_steps = max(1, round(duration / self.dt))
+        return self._steps(int(n_steps))
+
+    def _steps(self, n_steps: int) -> Iterator[IncrementResult]:
+        for _ in range(n_steps):
+            yield from self._advance(self.dt, 0)
+
+    def run(self, n_steps: int | None = None, *, duration: float | None = None):
+        """Run the steps and return the accepted results (see :meth:`steps`)."""
+        return list(self.steps(n_steps, duration=duration))
+
+    def _advance(self, dt: float, depth: int) -> Iterator[IncrementResult]:
+        outcome = self._transaction(lambda: self._try_step(dt))
+        if isinstance(outcome, IncrementResult):
+            yield outcome
+            return
+        if depth >= self.max_halvings:
+            raise AnalysisError(
+                f"step at t = {self.time:.6g} s: {outcome}; still failing after {depth} "
+                f"halvings of the time step (dt = {dt:.3g} s). The results written so far "
+                "stay readable"
+            )
+        if self.verbose:
+            print(
+                f"t = {self.time:.6g} s: {outcome}; halving the time step to {dt / 2:.3g} s "
+                f"(retry {depth + 1} of {self.max_halvings})",
+                flush=True,
+            )
+        yield from self._advance(dt / 2, depth + 1)
+        yield from self._advance(dt / 2, depth + 1)
+
+    # -- one step -------------------------------------------------------------
+    def _try_step(self, dt: float) -> IncrementResult | StepFailure:
+        """Solve one Newmark step; return its result, or why it must be retried."""
+        timings = dict.fromkeys(("assembly", "factorization", "schur", "lcp", "update"), 0.0)
+        start = time.perf_counter()
+        t_new = self.time + dt
+        load_factor = float(self._factor(t_new))
+        if not math.isfinite(load_factor):
+            raise ValueError(f"the load factor at t = {t_new:.6g} s is not finite")
+        pairs, elements, K, external, internal = self._assemble(load_factor)
+        M = self.generalized.reduce(self.mass)  # T^T M T on this geometry
+        C = self._damping_matrix(M, K)
+        start_contact, start_inertia = self.contact_force.copy(), M @ self.acceleration
+        abar = 1.0 / self.alpha
+        free = self.free
+        increment = np.zeros(self.num_dofs)
+        increment[self.fixed] = self._prescribed_increment(load_factor)
+        timings["assembly"] = time.perf_counter() - start
+        where = f"step at t = {self.time:.6g} s (dt = {dt:.3g} s)"
+        start_velocity = self.velocity
+        impact = self._no_impact()
+        try:
+            if self.stabilized:
+                # predictor: u_t + dt v_t projected onto the admissible set (mass norm); the
+                # start velocity is corrected with it, v_c = (u_pred - u_t) / dt
+                predictor_elements = self._contact_elements(frictionless(pairs))
+                projection = self._condense(
+                    M / dt**2, predictor_elements, np.zeros(0, int), pairs=pairs
+                )
+                self._add_timings(timings, projection)
+                start = time.perf_counter()
+                predicted = self._project(
+                    projection, predictor_elements, M, dt * self.velocity, increment, dt, where
+                )
+                timings["lcp"] += time.perf_counter() - start
+                start_velocity = predicted / dt
+                impact = self._velocity_jump(M, self.velocity, start_velocity)
+                A = K + (abar / dt**2) * M + (2.0 / dt) * C  # mean damping force C Delta U / dt
+                contact_free_inertia = self.state.external_force - internal  # M a_t without R_t
+                force = (
+                    external
+                    - internal
+                    + (abar / dt**2) * (M @ predicted)
+                    + (abar / 2 - 1) * contact_free_inertia
+                )
+            else:
+                A = K + (abar / dt**2) * M + (self.beta * abar / dt) * C
+                force = (
+                    external
+                    - internal
+                    + (abar / dt) * (M @ self.velocity)
+                    + (abar / 2 - 1) * (M @ self.acceleration)
+                    - C
+                    @ (
+                        (1 - self.beta * abar) * self.velocity
+                        + dt * (1 - self.beta * abar / 2) * self.acceleration
+                    )
+                )
+            planes = self.plastic.candidates() if self.plastic is not None else np.zeros(0, int)
+            system = self._condense(A, elements, planes, pairs=pairs)
+            self._add_timings(timings, system)
+            start = time.perf_counter()
+            first = system
+            system, correction, R, delta, multipliers, solution, pivots = self._solve_coupled(
+                A,
+                pairs,
+                elements,
+                system,
+                (force - A @ increment)[free],
+                increment,
+                self._warm_basis(pairs, system),
+                where,
+            )
+            if system is not first:
+                self._add_timings(timings, system)
+            timings["lcp"] += time.perf_counter() - start
+        except AnalysisError as error:
+            return StepFailure(str(error).split(": ", 1)[-1])
+        increment[free] += correction
+
+        # checks before the step is accepted
+        motion = self.generalized.expand(increment).reshape(-1, 2)
+        largest = float(np.linalg.norm(motion, axis=1).max())
+        if largest > self.search_distance:
+            return StepFailure(
+                f"a body moved {largest:.3g} in one step, further than the contact search "
+                f"distance {self.search_distance:.3g}"
+            )
+        if len(pairs):
+            gap = pairs.gap + (elements.G @ increment)[0::2]
+            rigid = pairs.normal_compliance == 0
+            if rigid.any() and gap[rigid].min() < -self.penetration_tolerance:
+                return StepFailure(
+                    f"pairs penetrate by {-gap[rigid].min():.3g} after the step (tolerance "
+                    f"{self.penetration_tolerance:.3g})"
+                )
+
+        # accept: velocity and acceleration (Newmark), energies, state
+        start = time.perf_counter()
+        if self.stabilized:
+            velocity = start_velocity + (2.0 / dt) * (increment - predicted)
+            acceleration = (velocity - start_velocity) / dt  # the step's mean acceleration
+            reported_R = 0.5 * R  # the step's mean contact force (R_t is left out)
+            try:  # plastic impact at the pairs that closed within the step
+                landed_velocity, landing = self._stop_approach(
+                    projection, pairs, elements, M, increment, velocity, dt, where
+                )
+            except AnalysisError as error:
+                return StepFailure(str(error).split(": ", 1)[-1])
+            impact = impact + landing
+        else:
+            acceleration = (
+                abar * increment / dt**2
+                - abar * self.velocity / dt
+                - (abar / 2 - 1) * self.acceleration
+            )
+            velocity = self.velocity + dt * (
+                (1 - self.beta) * self.acceleration + self.beta * acceleration
+            )
+            reported_R = R
+        contact_force = elements.C_R @ reported_R if len(R) else np.zeros(self.num_dofs)
+        mean_contact_force = (
+            contact_force if self.stabilized else 0.5 * (self.contact_force + contact_force)
+        )
+        bonded_now = np.array(
+            [self.state.bonded.get(tuple(k), True) for k in pairs.key.tolist()], dtype=bool
+        )
+        self._debond(pairs, elements, delta, bonded_now)
+        plastic_force = (
+            self.generalized.reduce_vector(self.plastic.internal_force(system.planes, multipliers))
+            if self.plastic is not None and system.planes.size
+            else np.zeros(self.num_dofs)
+        )
+        self._bookkeeping(
+            increment,
+            velocity,
+            start_velocity,
+            K,
+            C,
+            internal,
+            external,
+            mean_contact_force,
+            pairs,
+            elements,
+            R,
+            system.planes,
+            multipliers,
+            plastic_force,
+            dt,
+        )
+        if self.stabilized:
+            # the support reaction of the step's mean equilibrium (its work closes the balance)
+            mean_reaction = (
+                M @ (velocity - start_velocity) / dt
+                + C @ increment / dt
+                + internal
+                + 0.5 * (K @ increment - plastic_force)
+                - 0.5 * (self.state.external_force + external)
+                - mean_contact_force
+            )
+            self.energy["support_work"] += float(mean_reaction[self.fixed] @ increment[self.fixed])
+            velocity = landed_velocity
+        self._book_impact(impact)
+        self.energy["kinetic"] = float(0.5 * velocity @ (M @ velocity))
+        contacts, reaction, plastic = self._update_state(
+            load_factor,
+            pairs,
+            elements,
+            increment,
+            reported_R,
+            delta,
+            K,
+            internal,
+            external,
+            bonded_now,
+            system.planes,
+            multipliers,
+        )
+        inertia = M @ acceleration + (C @ increment / dt if self.stabilized else C @ velocity)
+        reaction[self.fixed] += inertia[self.fixed]
+        if not self.stabilized:
+            if self.state.reaction is not None:
+                previous = self.state.reaction
+            else:  # the reaction of the start state: f_int - F_ext - C_R R + M a + C v at t
+                previous = (
+                    internal
+                    - self.state.external_force
+                    - start_contact
+                    + start_inertia
+                    + C @ self.velocity
+                )
+            self.energy["support_work"] += float(
+                0.5 * (reaction + previous)[self.fixed] @ increment[self.fixed]
+            )
+        self.state.reaction = reaction
+        self._update_balance()
+        self.state.time = t_new
+        self.state.velocity = velocity
+        self.state.acceleration = acceleration
+        self.state.external_force = external
+        velocity_function = self.displacement.copy()
+        velocity_function.x.array[:] = self.generalized.expand(velocity)
+        velocity_function.name = "velocity"
+        self._store_basis(pairs, system, solution.basis if solution is not None else None)
+        timings["update"] += time.perf_counter() - start
+        result = self._result(
+            contacts,
+            reaction,
+            lcp_size=system.contact_unknowns + len(multipliers),
+            pivots=pivots,
+            lcp_error=solution.error if solution is not None else 0.0,
+            iterations=1,
+            out_of_balance=0.0,
+            timings=timings,
+            time=t_new,
+            velocity=velocity_function,
+            energy=dict(self.energy),
+            plastic=plastic,
+            condensation=system.condensation,
+        )
+        self._steps_done += 1
+        line = None
+        if self.progress_every and self._steps_done % self.progress_every == 0:
+            counts = contacts.states()
+            rate = self._steps_done / max(time.perf_counter() - self._started, 1e-12)
+            line = (
+                f"step {self._steps_done:6d}  t = {t_new:<10.6g} s  dt = {dt:.3g} s  pairs "
+                f"{len(pairs)} (stick {counts['stick']}, slip {counts['slip']}, open "
+                f"{counts['open']})  energy balance error {self.energy['balance_error']:.2e} "
+                f"({self.energy['balance_error_absolute']:.2e} J/m)  {rate:.1f} steps/s"
+            )
+        self._publish(result, line)
+        return result
+
+    # -- the contact-stabilized predictor and impacts -----------------------------------
+    def _project(self, system, elements, M, guess, increment, dt, where) -> np.ndarray:
+        """Project a displacement increment onto the admissible set in the mass norm.
+
+        Returns the increment closest to ``guess`` in the norm of M among those that satisfy
+        the frictionless non-penetration constraints of ``elements`` (prescribed dofs take
+        their values from ``increment``): the Deuflhard-Krause-Ertel predictor.
+        """
+        correction, *_ = self._solve_lcp(
+            system,
+            elements,
+            (M @ (guess - increment))[self.free] / dt**2,
+            increment,
+            None,
+            where + ", contact-stabilized predictor",
+        )
+        projected = increment.copy()
+        projected[self.free] += correction
+        return projected
+
+    def _stop_approach(self, projection, pairs, elements, M, increment, velocity, dt, where):
+        """Remove the approach velocity at the pairs that closed within the step.
+
+        A pair that closed within the step (open at t, its gap within the state tolerance
+        at t + dt, rigid joint) whose normal relative velocity still points into the contact
+        gets a perfectly plastic impact:
+        the velocity is projected, in the mass norm and without friction, onto the
+        velocities that do not approach at the closed pairs (with the predictor's
+        factorization of the mass). The projection is solved on the approaching pairs
+        first; closed pairs that the projected velocity makes approach join, and it is
+        solved again (an active set: pairs left out carry no impulse and do not
+        approach). This keeps each LCP small and its q away from zero (a wall of resting
+        blocks has hundreds of closed pairs, a few of them approaching). Without it, the
+        velocity of a block that landed within the step would keep its approach until the
+        next step's predictor.
+
+        Returns:
+            (the corrected velocity, the impact bookkeeping of the projection).
+
+        Raises:
+            AnalysisError: If a projection's LCP fails, or the active set does not settle.
+        """
+        if not len(pairs):
+            return velocity, self._no_impact()
+        gap = pairs.gap + (elements.G @ increment)[0::2]
+        closed = (gap <= self.state_tolerance) & (pairs.normal_compliance == 0)
+        frictionless_pairs = frictionless(pairs)
+        fixed_part = np.zeros(self.num_dofs)
+        fixed_part[self.fixed] = dt * velocity[self.fixed]
+        corrected = velocity
+        active = np.zeros(len(pairs), dtype=bool)
+        # the impacts: pairs that closed within the step (the approach left at pairs closed
+        # since the start is removed by the next step's predictor); the pairs closed before
+        # join if the projection makes them approach
+        candidates = closed & (pairs.gap > self.state_tolerance)
+        for _ in range(_IMPACT_ROUNDS):
+            moving_in = (elements.G @ corrected)[0::2] * dt < -self.state_tolerance
+            approaching = moving_in & (candidates if not active.any() else closed)
+            if not (approaching & ~active).any():
+                return corrected, self._velocity_jump(M, velocity, corrected)
+            active |= approaching
+            subset = _select_pairs(frictionless_pairs, active)
+            subset = dataclasses.replace(subset, gap=np.zeros(int(active.sum())))
+            subset_elements = self._contact_elements(subset)
+            system = self._condense(
+                M / dt**2, subset_elements, np.zeros(0, int), factor=projection.factor, pairs=subset
+            )
+            corrected = (
+                self._project(
+                    system, subset_elements, M, dt * velocity, fixed_part, dt, where + ", impact"
+                )
+                / dt
+            )
+        raise AnalysisError(
+            f"{where}: the impact projection found no stable set of approaching pairs in "
+            f"{_IMPACT_ROUNDS} rounds"
+        )
+
+    def _no_impact(self) -> np.ndarray:
+        """Impact bookkeeping of a step without impact: (dissipation, support work)."""
+        return np.zeros(2)
+
+    def _velocity_jump(self, M, before: np.ndarray, after: np.ndarray) -> np.ndarray:
+        """Energy of a velocity jump by an impulse: (impact dissipation, support work).
+
+        With delta = after - before, the kinetic energy changes by
+        (before + after) / 2 . M delta. Its part on the free dofs is the work of the contact
+        impulse (minus the impact dissipation); its part on the prescribed dofs is the work
+        of the supports' impulse.
+        """
+        mean = 0.5 * (before + after)
+        impulse = M @ (after - before)
+        fixed = self.fixed
+        on_supports = float(mean[fixed] @ impulse[fixed])
+        return np.array([-(float(mean @ impulse) - on_supports), on_supports])
+
+    def _book_impact(self, impact: np.ndarray) -> None:
+        self.energy["impact_dissipation"] += float(impact[0])
+        self.energy["support_work"] += float(impact[1])
+
+    def _damping_matrix(self, M, K):
+        """Rayleigh damping C = a_M M_b + a_K K_b on the damped bodies' dofs."""
+        if not self._damping:
+            return scipy.sparse.csr_matrix(M.shape)
+        C = scipy.sparse.csr_matrix(M.shape)
+        for damping, mask in self._damping:
+            restrict = scipy.sparse.diags(mask.astype(float))
+            mass, stiffness = damping.coefficients
+            C = C + restrict @ (mass * M + stiffness * K) @ restrict
+        return C.tocsr()
+
+    def _bookkeeping(
+        self,
+        increment,
+        velocity,
+        start_velocity,
+        K,
+        C,
+        internal,
+        external,
+        mean_contact_force,
+        pairs,
+        elements,
+        R,
+        planes,
+        multipliers,
+        plastic_force,
+        dt,
+    ) -> None:
+        """Trapezoidal energy increments of the step (exact for linear elastic bodies).
+
+        The internal work of the step is (f_int(sigma_t) + f_int(sigma_t+dt)) / 2 . Delta U
+        with f_int(sigma_t+dt) = f_int(sigma_t) + K Delta U - C_p Delta lambda. Its part
+        sum_e |e| sigma_e(t + dt) . Delta eps^p_e is the plastic dissipation; the rest is
+        the change of strain energy. The viscous dissipation is Delta U . C (v_t + v_t+dt) / 2
+        (Delta U . C Delta U / dt with the contact-stabilized scheme, whose damping force
+        is C Delta U / dt).
+        """
+        energy = self.energy
+        work = internal @ increment + 0.5 * increment @ (K @ increment)
+        if self.plastic is not None and planes.size:
+            work -= 0.5 * increment @ plastic_force
+            stress = self.plastic.stress_after(
+                self.generalized.expand(increment), planes, multipliers
+            )
+            plastic_strain = self.plastic.plastic_strain_increment(planes, multipliers)
+            dissipation = float(np.einsum("e,ej,ej->", self.plastic.area, stress, plastic_strain))
+            energy["plastic_dissipation"] += dissipation
+            work -= dissipation
+        energy["strain"] += float(work)
+        if self._damping:
+            mean_velocity = increment / dt if self.stabilized else 0.5 * (start_velocity + velocity)
+            energy["viscous_dissipation"] += float(increment @ (C @ mean_velocity))
+        external_work = float(0.5 * (self.state.external_force + external) @ increment)
+        contact_work = float(mean_contact_force @ increment)
+        if self.stabilized and len(pairs):
+            # the normal force of a rigid pair works only on a pair that closes within the
+            # step (R . J G dU, its normal part): the discrete impact, a dissipation
+            rigid = pairs.normal_compliance == 0
+            closing = 0.5 * R[0::2][rigid] @ (elements.G @ increment)[0::2][rigid]
+            energy["impact_dissipation"] -= float(closing)
+            contact_work -= float(closing)
+        energy["external_work"] += external_work
+        energy["contact_work"] += contact_work
+        self.state.work_scale += abs(external_work) + abs(contact_work)
+        if len(pairs):
+            slip = (elements.G @ increment)[1::2]
+            shear = R[1::2] * (0.5 if self.stabilized else 1.0)
+            previous = np.array(
+                [self.state.shear_force.get(tuple(k), 0.0) for k in pairs.key.tolist()]
+            )
+            mean = shear if self.stabilized else 0.5 * (previous + shear)
+            # friction on the segment body acts along t; its work on the relative slip is
+            # -tau slip (C_R = G^T J): dissipation is tau slip
+            energy["friction_dissipation"] += float(mean @ slip)
+            self.state.shear_force = {
+                tuple(k): float(s) for k, s in zip(pairs.key.tolist(), shear, strict=True)
+            }
+
+    def _update_balance(self) -> None:
+        """The energy balance error, absolute and relative to a reference that cannot vanish.
+
+        The reference is the largest of the work done so far (the sum of the magnitudes of
+        each step's work of the loads, contacts and supports), the kinetic energy, the
+        strain energy change and the dissipations, and m |g| L (the total mass, gravity,
+        and the model size).
+        """
+        energy = self.energy
+        dissipated = (
+            energy["plastic_dissipation"]
+            + energy["impact_dissipation"]
+            + energy["viscous_dissipation"]
+        )
+        stored = energy["kinetic"] + energy["strain"] + dissipated
+        supplied = energy["external_work"] + energy["contact_work"] + energy["support_work"]
+        self.state.work_scale += abs(energy["support_work"] - self.state.support_work_booked)
+        self.state.support_work_booked = energy["support_work"]
+        reference = max(
+            self.state.work_scale,
+            energy["kinetic"],
+            abs(energy["strain"]),
+            abs(dissipated),
+            self._gravity_scale,
+            1e-300,
+        )
+        energy["balance_error_absolute"] = stored - supplied
+        energy["balance_error"] = (stored - supplied) / reference
+
+
+def _select_pairs(pairs: ContactPairs, mask: np.ndarray) -> ContactPairs:
+    """The pairs where ``mask`` is True (every per-pair array restricted)."""
+    return dataclasses.replace(
+        pairs,
+        **{item.name: getattr(pairs, item.name)[mask] for item in dataclasses.fields(pairs)},
+    )

@@ -1,0 +1,162 @@
+"""The bodies' operators: UFL forms of the generalized elements, loads and supports.
+
+The stiffness, mass and internal-force forms of every body, grouped by material (one form
+per material, ``dx(tags)``), the stress-increment expressions, the dead loads (assembled
+once on the reference configuration) and the prescribed displacements on the generalized
+dofs (docs/method.md, section 2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import ufl
+from dolfinx import fem
+
+from dda_fenicsx._compat import matrix_to_scipy
+from dda_fenicsx.elements import gravity_form, mass_form, stiffness_form, strain
+
+
+class BodyForms:
+    """The UFL forms, loads and supports of an analysis (a part of IncrementalAnalysis)."""
+
+    def _build_forms(self) -> None:
+        model, V = self.model, self.V
+        u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
+        degree = model.degree
+        self.stress_space = fem.functionspace(model.mesh, ("DG", degree - 1, (2, 2)))
+        self.stress = fem.Function(self.stress_space, name="stress")
+        stiffness = 0
+        gravity_loads = 0
+        direction = fem.Constant(model.mesh, np.zeros(2))
+        groups = self._material_groups()
+        for material, tags, _ in groups:
+            dx = ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags)
+            stiffness += stiffness_form(u, v, material, dx)
+            if material.density > 0.0:
+                gravity_loads += gravity_form(v, material, direction, dx)
+        # Loads are dead loads: their nodal forces are assembled once, on the reference
+        # configuration, for unit components (so mass and applied forces are conserved
+        # while the geometry is updated).
+        ds = ufl.Measure("ds", domain=model.mesh, subdomain_data=model.facet_tags)
+        unit_loads = [("gravity", None, gravity_loads)] + [
+            ("traction", traction, ufl.inner(direction, v) * ds(traction.boundary))
+            for traction in model.tractions
+        ]
+        self._unit_loads = []
+        for kind, traction, form in unit_loads:
+            if not isinstance(form, ufl.Form) or form.empty():
+                continue  # e.g. no body has a density
+            compiled = fem.form(form)
+            vectors = []
+            for component in (0, 1):
+                direction.value[:] = np.eye(2)[component]
+                vectors.append(fem.assemble_vector(compiled).array.copy())
+            self._unit_loads.append((kind, traction, vectors))
+        self._stiffness = fem.form(stiffness)
+        mass = sum(
+            (
+                mass_form(
+                    u,
+                    v,
+                    material,
+                    ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags),
+                )
+                for material, tags, _ in groups
+                if material.density > 0.0
+            ),
+            start=0,
+        )
+        # the consistent mass, on the reference configuration (mass is conserved)
+        self.mass = (
+            matrix_to_scipy(fem.assemble_matrix(fem.form(mass))).tocsr().copy()
+            if isinstance(mass, ufl.Form)
+            else None
+        )
+        self._internal = fem.form(ufl.inner(self.stress, strain(v)) * model.measure())
+        # stress increment expressions per body
+        self._increment_function = fem.Function(V)
+        points = self.stress_space.element.interpolation_points
+        # rigid bodies carry no stress (their increments have no strain)
+        self._stress_expressions = [
+            (cells, fem.Expression(material.stress(strain(self._increment_function)), points))
+            for material, _, cells in self._material_groups(kinds=("fe", "dda"))
+        ]
+        self._stress_increment = fem.Function(self.stress_space)
+
+    def _material_groups(
+        self, kinds: tuple[str, ...] = ("fe", "rigid", "dda")
+    ) -> list[tuple[object, tuple[int, ...], np.ndarray]]:
+        """The bodies of the given kinds grouped by material: (material, cell tags, cells).
+
+        One UFL form per material (``dx(tags)``) instead of one per body keeps the
+        set-up of models with hundreds of blocks fast.
+        """
+        groups: dict[int, tuple[object, list[int], list[np.ndarray]]] = {}
+        for body in self.model.bodies.values():
+            if body.kind not in kinds:
+                continue
+            material, tags, cells = groups.setdefault(id(body.material), (body.material, [], []))
+            tags.append(body.tag)
+            cells.append(body.cells)
+        return [
+            (material, tuple(tags), np.sort(np.concatenate(cells)).astype(np.int32))
+            for material, tags, cells in groups.values()
+        ]
+
+    def _build_supports(self) -> None:
+        model = self.model
+        fixed, values, scaled = [], [], []
+        for condition in model.displacements:
+            facets = model.facet_tags.find(condition.boundary)
+            for component, value in enumerate(condition.value):
+                if value is None:
+                    continue
+                dofs = fem.locate_dofs_topological(self.V.sub(component), 1, facets)
+                fixed.append(dofs)
+                values.append(np.full(len(dofs), value))
+                scaled.append(np.full(len(dofs), condition.scaled))
+        if fixed:
+            fixed_dofs = np.concatenate(fixed).astype(np.int64)
+            order = np.argsort(fixed_dofs, kind="stable")
+            fixed_dofs, unique = np.unique(fixed_dofs[order], return_index=True)
+            value = np.concatenate(values)[order][unique]
+            scaled_flag = np.concatenate(scaled)[order][unique]
+        else:
+            fixed_dofs = np.zeros(0, dtype=np.int64)
+            value = np.zeros(0)
+            scaled_flag = np.zeros(0, dtype=bool)
+        self._nodal_fixed = fixed_dofs
+        # on the generalized dofs (a supported rigid body or DDA block is fixed entirely)
+        dofs, value, scaled_flag = self.generalized.supports(fixed_dofs, value, scaled_flag)
+        order = np.argsort(dofs)
+        self.fixed = dofs[order]
+        self.prescribed_value = value[order]
+        self.prescribed_scaled = scaled_flag[order]
+        mask = np.ones(self.num_dofs, dtype=bool)
+        mask[self.fixed] = False
+        self.free = np.flatnonzero(mask)
+
+    def _nodal_load_parts(self) -> tuple[np.ndarray, np.ndarray]:
+        """The nodal external forces: (the dead part, the part at load factor 1 that scales)."""
+        model = self.model
+        dead, scaled = np.zeros(self.num_nodal_dofs), np.zeros(self.num_nodal_dofs)
+        for kind, traction, (unit_x, unit_y) in self._unit_loads:
+            if kind == "gravity":
+                value, is_scaled = np.array(model.gravity_vector), model.gravity_scaled
+            else:
+                value, is_scaled = np.array(traction.value), traction.scaled
+            part = scaled if is_scaled else dead
+            part += value[0] * unit_x + value[1] * unit_y
+        return dead, scaled
+
+    def _loads(self, load_factor: float) -> np.ndarray:
+        """External generalized forces T^T F at ``load_factor`` (gravity and tractions)."""
+        dead, scaled = self._nodal_load_parts()
+        return self.generalized.reduce_vector(dead + load_factor * scaled)
+
+    def _prescribed_increment(self, load_factor: float) -> np.ndarray:
+        current = self.state.generalized_displacement[self.fixed]
+        target = np.where(
+            self.prescribed_scaled, load_factor * self.prescribed_value, self.prescribed_value
+        )
+        return target - current

@@ -1,0 +1,86 @@
+"""What an increment ends with, when it is not an accepted result: typed outcomes.
+
+An accepted increment gives an :class:`~dda_fenicsx.IncrementResult`; a static increment
+without equilibrium gives an :class:`IncrementFailure` (the evidence the limit search
+reports), and a step to be retried a :class:`StepFailure` (its cause). An LCP that Lemke
+cannot solve raises :class:`LCPFailure`; a static analysis that finds no equilibrium sets
+:class:`LimitReached`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dda_fenicsx.contact import (
+    ContactPairs,
+)
+from dda_fenicsx.errors import AnalysisError
+from dda_fenicsx.lcp import LCPStatus
+
+
+class LCPFailure(AnalysisError):
+    """Lemke ended without a solution of an increment's LCP.
+
+    Attributes:
+        status: The :class:`~dda_fenicsx.LCPStatus` (secondary ray, pivot cap, ...).
+        ray: For a secondary ray, the z-part of the unbounded edge (else None).
+        system: The condensed system whose LCP failed (set by the analysis).
+    """
+
+    def __init__(self, message: str, status: LCPStatus, ray: np.ndarray | None = None) -> None:
+        super().__init__(message)
+        self.status = status
+        self.ray = ray
+        self.system = None
+
+
+@dataclass(frozen=True)
+class LimitReached:
+    """No static equilibrium exists at a load factor.
+
+    Attributes:
+        load_factor: The load factor that could not be carried.
+        last_accepted: The last load factor in equilibrium (None if none was).
+        message: "equilibrium lost at load factor ...: interface ... slides".
+        interfaces: (body name, body name, "slides" | "opens" | "hinges") of the failing
+            interfaces ("hinges": some of its pairs open, the joint rotates).
+        plastic_cells: Number of Mohr-Coulomb cells flowing plastically at the failed load
+            factor (a collapse mechanism when > 0).
+    """
+
+    load_factor: float
+    last_accepted: float | None
+    message: str
+    interfaces: tuple[tuple[str, str, str], ...]
+    plastic_cells: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class IncrementFailure:
+    """A static increment without equilibrium: the evidence of the limit search.
+
+    Attributes:
+        pairs: The increment's contact pairs.
+        delta: Its contact flows (empty if its LCP had no solution).
+        history: Its relative out-of-balance force per equilibrium iteration.
+        flowing: Its number of plastically flowing cells.
+        cause: Why it failed, if not the out-of-balance (e.g. a Lemke ray), or None.
+    """
+
+    pairs: ContactPairs
+    delta: np.ndarray
+    history: list[float]
+    flowing: int
+    cause: str | None
+
+
+@dataclass(frozen=True)
+class StepFailure:
+    """A dynamic step that must be retried (halved), with its cause."""
+
+    cause: str
+
+    def __str__(self) -> str:
+        return self.cause

@@ -1,0 +1,519 @@
+"""The increment pipeline that static and dynamic analyses share (docs/method.md, section 5).
+
+Each increment (paper, steps 1-5), run on a trial copy of the analysis' state
+(:meth:`IncrementalAnalysis._transaction`) and committed only when accepted:
+
+1. searches the contact pairs once (:func:`dda_fenicsx.contact.search_pairs`);
+2. assembles the bodies' UFL operators and the contact force elements, and reduces
+   them to the generalized dofs of rigid bodies and DDA blocks
+   (:mod:`dda_fenicsx.generalized`: T^T K T, T^T F, G T) (:meth:`~IncrementalAnalysis._assemble`);
+3. condenses equilibrium, contact flow and interface strength into one LCP
+   (:mod:`dda_fenicsx.condensation`, eq. 17-18, or the force-based condensation
+   where the contacts are redundant) (:meth:`~IncrementalAnalysis._condense`);
+4. solves it with :func:`dda_fenicsx.lcp.lemke`, warm-started from the previous
+   increment's basis, and recovers the flows and forces (eq. 17), growing the set of
+   candidate yield planes until no cell violates its yield surface
+   (:meth:`~IncrementalAnalysis._solve_coupled`);
+5. updates stress, geometry, contact forces and pair states
+   (:meth:`~dda_fenicsx.analysis.commit.Commit._update_state`).
+
+The static analysis (:mod:`~dda_fenicsx.analysis.static`) supplies its operator
+A = K + c M_1 and its acceptance rule (the equilibrium iteration); the dynamic one
+(:mod:`~dda_fenicsx.analysis.dynamic`) its Newmark operator and its step checks.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from dolfinx import fem
+
+from dda_fenicsx._compat import matrix_to_scipy
+from dda_fenicsx.condensation import (
+    CONDENSATIONS,
+    CondensedSystem,
+    RedundantContactError,
+    apply_J,
+    condense,
+    condense_force_based,
+)
+from dda_fenicsx.contact import (
+    BoundaryTopology,
+    ContactPairs,
+    contact_force_elements,
+    search_pairs,
+)
+from dda_fenicsx.generalized import GeneralizedCoordinates
+from dda_fenicsx.lcp import LCPBasis, LCPStatus, lemke
+from dda_fenicsx.materials import MohrCoulomb
+from dda_fenicsx.model import Model
+from dda_fenicsx.plasticity import PlasticCells
+from dda_fenicsx.results import IncrementResult, ResultsWriter
+
+from .commit import Commit
+from .forms import BodyForms
+from .outcomes import LCPFailure
+from .state import AnalysisState
+from .supports import SupportChecks
+
+
+class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
+    """What static and dynamic analyses share: set-up, one LCP per increment, updates.
+
+    Not used directly: see :class:`StaticAnalysis` and
+    :class:`dda_fenicsx.dynamics.DynamicAnalysis`.
+
+    Args:
+        model: The model (materials, joints, loads and supports defined).
+        search_distance: Pairs with a gap up to this distance enter an increment; default:
+            the median boundary facet length.
+        output: Optional output stem, e.g. ``"results/pull"``: writes ``pull.xdmf``
+            (displacement, stress) and ``pull_contacts.pvd`` as the run goes.
+        verbose: Print progress lines.
+        update_geometry: Move the mesh with the displacements (default, the method's large
+            motion); False keeps the reference geometry (a geometrically linear analysis,
+            e.g. for limit loads), for a single body only.
+        condensation: How an increment becomes one LCP: ``"paper"`` (eq. 17-18: the flows
+            delta as unknowns, K_R = S^-1), ``"force"`` (the contact forces as unknowns
+            with the Delassus operator, for redundant contacts:
+            :func:`~dda_fenicsx.condensation.condense_force_based`), or ``"auto"``
+            (default: the paper's, and the force-based one in an increment where S is
+            singular, e.g. a rigid block on two corners).
+    """
+
+    def __init__(
+        self,
+        model: Model,
+        *,
+        search_distance: float | None = None,
+        output: str | Path | None = None,
+        verbose: bool = True,
+        update_geometry: bool = True,
+        condensation: str = "auto",
+        initial: AnalysisState | IncrementalAnalysis | None = None,
+    ) -> None:
+        model.check()
+        if condensation not in CONDENSATIONS:
+            raise ValueError(
+                f"condensation must be one of {list(CONDENSATIONS)}, got {condensation!r}"
+            )
+        if condensation == "force" and any(
+            isinstance(b.material, MohrCoulomb) for b in model.bodies.values()
+        ):
+            raise ValueError(
+                "condensation='force' does not take Mohr-Coulomb bodies: use 'paper' or 'auto'"
+            )
+        self.condensation = condensation
+        if not update_geometry and len(model.bodies) > 1:
+            raise ValueError(
+                "update_geometry=False keeps the reference geometry, which contact between "
+                f"bodies cannot (the model has {len(model.bodies)} bodies); use it for a "
+                "single body, or keep update_geometry=True"
+            )
+        self.update_geometry = bool(update_geometry)
+        self.model = model
+        self.verbose = verbose
+        self.topology = BoundaryTopology.build(model)
+        x = model.mesh.geometry.x[:, :2]
+        lengths = np.linalg.norm(
+            x[self.topology.facet_nodes[:, 0]] - x[self.topology.facet_nodes[:, 1]], axis=1
+        )
+        if search_distance is None:
+            search_distance = float(np.median(lengths))
+        if not (math.isfinite(search_distance) and search_distance > 0):
+            raise ValueError(f"search_distance must be > 0, got {search_distance!r}")
+        self.search_distance = float(search_distance)
+        self.state_tolerance = 1e-9 * float(np.ptp(x, axis=0).max())
+        self.V = model.function_space
+        self.num_nodal_dofs = 2 * self.V.dofmap.index_map.size_local
+        self.generalized = GeneralizedCoordinates(model, self.V)
+        """The map T from generalized to nodal dofs (rigid bodies, DDA blocks)."""
+        self.num_dofs = self.generalized.num
+        self.reference_coordinates = model.mesh.geometry.x.copy()
+        """The model's reference configuration (the mesh node coordinates)."""
+        self.reference_coordinates.flags.writeable = False
+        self._build_forms()
+        self._build_supports()
+        self.displacement = fem.Function(self.V, name="displacement")
+        """The accumulated displacement of the committed state (on the reference mesh)."""
+        self.results: list[IncrementResult] = []
+        self._lcp_solves = 0
+        self._pending: list[tuple[IncrementResult, str | None]] = []
+        self.plastic: PlasticCells | None = (
+            PlasticCells(model, self.V)
+            if any(isinstance(b.material, MohrCoulomb) for b in model.bodies.values())
+            else None
+        )
+        """The Mohr-Coulomb cells' yield planes and plastic state (None without plasticity)."""
+        zeros = np.zeros(self.num_dofs)
+        self.state = AnalysisState(
+            coordinates=self.reference_coordinates.copy(),
+            generalized_displacement=zeros.copy(),
+            displacement=np.zeros_like(self.displacement.x.array),
+            stress=np.zeros_like(self.stress.x.array),
+            contact_force=zeros.copy(),
+            velocity=zeros.copy(),
+            acceleration=zeros.copy(),
+            plastic=self.plastic.state if self.plastic is not None else None,
+        )
+        """The committed state (:class:`~dda_fenicsx.analysis.AnalysisState`)."""
+        if initial is not None:
+            self.state = self._initial_state(initial)
+            self._load_state()
+        self._writer = ResultsWriter(output, model.mesh) if output is not None else None
+        # the bodies of the cells, their kinds and names, shared by every result (pictures)
+        tdim = model.mesh.topology.dim
+        cell_body = np.zeros(model.mesh.topology.index_map(tdim).size_local, np.int32)
+        for body in model.bodies.values():
+            cell_body[body.cells] = body.tag
+        cell_body.flags.writeable = False
+        self._body_fields = {
+            "cell_body": cell_body,
+            "body_kinds": {b.tag: b.kind for b in model.bodies.values()},
+            "body_names": {b.tag: b.name for b in model.bodies.values()},
+        }
+        with self._configuration(self.state.coordinates):
+            self._check_initial_contacts()
+
+    @property
+    def load_factor(self) -> float:
+        """The load factor of the last accepted increment."""
+        return self.state.load_factor
+
+    @property
+    def increment(self) -> int:
+        """The number of accepted increments."""
+        return self.state.increment
+
+    @property
+    def contact_force(self) -> np.ndarray:
+        """Generalized forces C_R R of the contacts at the last accepted increment."""
+        return self.state.contact_force
+
+    def _initial_state(self, initial: AnalysisState | IncrementalAnalysis) -> AnalysisState:
+        """The state this analysis starts from: a copy of ``initial``'s, at rest."""
+        if isinstance(initial, IncrementalAnalysis):
+            if initial.model is not self.model:
+                raise ValueError("initial must be an analysis of the same model, or its state")
+            initial = initial.state
+        if not isinstance(initial, AnalysisState):
+            raise TypeError(
+                "initial must be an AnalysisState (e.g. run.state) or an analysis of the same "
+                f"model, got {type(initial).__name__}"
+            )
+        sizes = (len(initial.generalized_displacement), len(initial.displacement))
+        if sizes != (self.num_dofs, len(self.displacement.x.array)) or (
+            initial.coordinates.shape != self.reference_coordinates.shape
+        ):
+            raise ValueError(
+                "initial is the state of another model (its dofs or nodes differ from this "
+                "model's): start from a state of an analysis of this model"
+            )
+        if (initial.plastic is None) != (self.plastic is None):
+            raise ValueError("initial is the state of a model with other Mohr-Coulomb bodies")
+        state = initial.at_rest()
+        state.increment = 0
+        state.time = 0.0
+        state.energy = {}
+        state.external_force = state.reaction = None
+        state.work_scale = state.support_work_booked = 0.0
+        return state
+
+    def _load_state(self) -> None:
+        """Put the state into the work objects (displacement, stress, plastic cells)."""
+        self.displacement.x.array[:] = self.state.displacement
+        self.stress.x.array[:] = self.state.stress
+        if self.plastic is not None:
+            self.plastic.state = self.state.plastic
+
+    @contextlib.contextmanager
+    def _configuration(self, coordinates: np.ndarray) -> Iterator[None]:
+        """Move the model's mesh to ``coordinates`` for the duration of the block."""
+        x = self.model.mesh.geometry.x
+        before = x.copy()
+        x[:] = coordinates
+        try:
+            yield
+        finally:
+            x[:] = before
+
+    def _transaction(self, attempt: Callable[[], IncrementResult | object]):
+        """Run one increment's ``attempt`` on a trial state; commit it if accepted.
+
+        The attempt works on a copy of the committed state (``self.state`` is the trial
+        state while it runs), with the mesh in the state's configuration. It returns the
+        increment's :class:`~dda_fenicsx.IncrementResult` when the increment is accepted:
+        the trial state becomes the committed one, and the result is published (written,
+        kept and printed). Anything else it returns (why it failed), or an exception or an
+        interrupt, leaves the committed state as it was. Either way the mesh is back in
+        its reference configuration afterwards.
+
+        Returns:
+            What ``attempt`` returned.
+        """
+        committed = self.state
+        self.state = committed.copy()
+        pending, self._pending = self._pending, []
+        accepted = False
+        try:
+            with self._configuration(self.state.coordinates):
+                self._load_state()
+                outcome = attempt()
+            accepted = isinstance(outcome, IncrementResult)
+        finally:
+            if not accepted:
+                self.state = committed
+                self._pending = pending
+            self._load_state()
+        published, self._pending = self._pending, pending
+        for result, line in published:
+            self._write(result, line)
+        return outcome
+
+    def generalized_dofs(self, body: str | int) -> np.ndarray:
+        """Return the accumulated generalized displacement of a rigid body or DDA block.
+
+        Args:
+            body: The body's name or cell tag.
+
+        Returns:
+            (u0, v0, theta) of a rigid body, (u0, v0, theta, eps_x, eps_y, gamma_xy) of a
+            DDA block: the motion of its centroid, its rotation (rad) and, for a DDA block,
+            the sum of its strain increments.
+
+        Raises:
+            ValueError: If the body is an FE body (its dofs are the nodal displacements).
+        """
+        name = self.model.body_name(self.model.body_tag(body))
+        for reduced in self.generalized.reduced:
+            if reduced.name == name:
+                total = self.state.generalized_displacement
+                return total[reduced.offset : reduced.offset + reduced.count].copy()
+        raise ValueError(
+            f"body {name!r} is a finite-element body: its dofs are the nodal displacements "
+            "(analysis.displacement)"
+        )
+
+    def _warm_basis(self, pairs: ContactPairs, system: CondensedSystem) -> LCPBasis | None:
+        """The stored basis of the pairs (by pair key) and yield planes (by id), or None.
+
+        A pair's stored entries are used only if they belong to the same condensation
+        (3 unknowns per pair in the paper's, 4 in the force-based one).
+        """
+        stored, stored_planes = self.state.basis, self.state.plastic_basis
+        if not stored and not stored_planes:
+            return None
+        width = system.unknowns_per_pair
+        active = np.zeros((len(pairs), width), dtype=bool)
+        for k, key in enumerate(map(tuple, pairs.key.tolist())):
+            previous = stored.get(key)
+            if previous is not None and previous.size == width:
+                active[k] = previous
+        planes = system.planes
+        plastic = np.array([stored_planes.get(int(p), False) for p in planes], dtype=bool)
+        return LCPBasis(np.concatenate([active.ravel(), plastic]))
+
+    def _store_basis(
+        self, pairs: ContactPairs, system: CondensedSystem, basis: LCPBasis | None
+    ) -> None:
+        """Keep the LCP basis per pair key and plane id, to warm-start the next solve."""
+        if basis is None:
+            self.state.basis, self.state.plastic_basis = {}, {}
+            return
+        planes = system.planes
+        width = system.unknowns_per_pair
+        count = width * len(pairs)
+        contact = basis.active[:count].reshape(-1, width)
+        self.state.basis = {
+            tuple(key): contact[k].copy() for k, key in enumerate(pairs.key.tolist())
+        }
+        self.state.plastic_basis = {
+            int(p): bool(a) for p, a in zip(planes, basis.active[count:], strict=True) if a
+        }
+
+    def _assemble(self, load_factor: float):
+        """Search the pairs and assemble the increment's operators (paper steps 1-2).
+
+        Returns:
+            (pairs, contact force elements, K, external force, internal force f_int(sigma_t)),
+            all on the generalized dofs (reduced by T on rigid bodies and DDA blocks).
+        """
+        self._lcp_solves = 0
+        generalized = self.generalized
+        generalized.update()  # T on the current geometry
+        pairs = search_pairs(
+            self.model, self.topology, self.search_distance, bonded=self.state.bonded
+        )
+        elements = self._contact_elements(pairs)
+        K = generalized.reduce(matrix_to_scipy(fem.assemble_matrix(self._stiffness)).tocsr())
+        if self.plastic is not None:
+            self.plastic.assemble()
+        external = self._loads(load_factor)
+        internal = generalized.reduce_vector(fem.assemble_vector(self._internal).array.copy())
+        if not (np.all(np.isfinite(external)) and np.all(np.isfinite(internal))):
+            raise ValueError("the loads contain NaN or inf: check gravity, tractions and density")
+        return pairs, elements, K, external, internal
+
+    def _contact_elements(self, pairs: ContactPairs):
+        """The contact force elements of the pairs on the generalized dofs (G T, T^T C_R)."""
+        nodal = contact_force_elements(pairs, self.num_nodal_dofs)
+        return replace(
+            nodal,
+            G=self.generalized.reduce_columns(nodal.G),
+            C_R=self.generalized.reduce_rows(nodal.C_R),
+        )
+
+    def _solve_lcp(self, system, elements, force_free, increment, basis, where: str, acting=None):
+        """Solve the increment's LCP (eq. 18) for a right-hand side, and recover (eq. 17).
+
+        Args:
+            system: The condensed system.
+            elements: Its contact force elements.
+            force_free: F of eq. (16a) on the free dofs, less A times ``increment``.
+            increment: The displacement increment so far (prescribed part, earlier iterates).
+            basis: Warm-start basis or None.
+            where: Description of the increment for error messages.
+            acting: Contact forces R_0 of the pairs taken as acting already (e.g. the
+                previous equilibrium iteration's), or None: the LCP is formed with
+                F + C_R R_0 and the gap e = b + W J R_0 (see
+                :meth:`~dda_fenicsx.condensation.CondensedSystem.lcp_vector`), the same
+                LCP, with only R - R_0 computed through W^{-1}.
+
+        Returns:
+            (displacement correction on the free dofs, R, delta, plastic multipliers,
+            Lemke result or None).
+
+        Raises:
+            LCPFailure: If Lemke ends without a solution (the cause is named).
+        """
+        if acting is not None:
+            force_free = force_free + (elements.C_R @ acting)[self.free]
+        displacement_load = system.solve(force_free)
+        free_gap = elements.gap + system.G @ increment + system.G_free @ displacement_load
+        if acting is not None:  # e = b + W J R_0, W = G A^-1 G^T + D_k: the joints' part
+            free_gap = free_gap + elements.compliance * apply_J(acting)
+        q = system.lcp_vector(free_gap, system.free_margin(increment, displacement_load), acting)
+        if not len(q):
+            return displacement_load, np.zeros(0), np.zeros(0), np.zeros(0), None
+        solution = lemke(system.M, q, basis=basis)
+        if solution.status is not LCPStatus.SOLVED:
+            raise LCPFailure(
+                f"{where}: the LCP of {len(q)} unknowns was not solved: {solution.message}",
+                solution.status,
+                solution.ray,
+            )
+        delta, multipliers, R = system.recover(solution.z, free_gap, acting)
+        change = R if acting is None else R - acting
+        correction = system.displacement(displacement_load, change, multipliers)
+        return correction, R, delta, multipliers, solution
+
+    def _condense(self, A, elements, planes, factor=None, pairs=None) -> CondensedSystem:
+        """Condense an increment with the given candidate yield planes.
+
+        The paper's condensation (eq. 17-18) is used unless ``condensation="force"``, or,
+        with ``"auto"``, the contact constraints are redundant (S singular): then the
+        force-based one (:func:`~dda_fenicsx.condensation.condense_force_based`).
+        """
+        generalized = self.generalized
+        plastic = None
+        if self.plastic is not None:
+            operators = self.plastic.operators(planes)
+            plastic = replace(
+                operators,
+                Y=generalized.reduce_columns(operators.Y),
+                C_p=generalized.reduce_rows(operators.C_p),
+            )
+        pair_bodies = None
+        if pairs is not None:
+            pair_bodies = np.column_stack([pairs.point_body, pairs.segment_body])
+        try:
+            if self.condensation == "auto" and self._surely_redundant(elements, pair_bodies):
+                raise RedundantContactError(
+                    "the contact constraints are redundant: more rigid constraint rows than "
+                    "rigid-body dofs"
+                )
+            if self.condensation != "force":
+                return condense(A, elements, self.free, plastic, factor=factor)
+        except RedundantContactError as error:
+            if self.condensation == "paper":
+                raise
+            if plastic is not None and len(plastic):
+                raise RedundantContactError(
+                    f"{error}; the force-based condensation does not take Mohr-Coulomb "
+                    "bodies (known limit): avoid redundant contacts next to yielding cells"
+                ) from error
+        return condense_force_based(
+            A, elements, self.free, factor=factor, **self._block_structure(pair_bodies)
+        )
+
+    def _surely_redundant(self, elements, pair_bodies: np.ndarray | None) -> bool:
+        """True if S is singular by counting: more rigid constraint rows than rigid dofs.
+
+        The rows of pairs between rigid bodies and DDA blocks with rigid joints get no
+        compliance from an FE body or a joint, so their part of W has rank at most the
+        number of free rigid-body and DDA-block dofs; with more rows it is singular, and
+        the paper's condensation need not be tried.
+        """
+        if pair_bodies is None or self.generalized.identity or not len(pair_bodies):
+            return False
+        reduced = np.array([body.tag for body in self.generalized.reduced])
+        stiff = (elements.compliance[0::2] == 0) & (elements.compliance[1::2] == 0)
+        rigid_pairs = np.isin(pair_bodies, reduced).all(axis=1) & stiff
+        rigid_dofs = np.isin(self.generalized.body_of_dof[self.free], reduced).sum()
+        return 2 * int(rigid_pairs.sum()) > int(rigid_dofs)
+
+    def _block_structure(self, pair_bodies: np.ndarray | None) -> dict:
+        """The bodies of the free dofs and of the pairs, for a sparse Delassus operator."""
+        if pair_bodies is None:
+            return {}
+        return {
+            "dof_body": self.generalized.body_of_dof[self.free],
+            "pair_bodies": pair_bodies,
+        }
+
+    @staticmethod
+    def _add_timings(timings: dict[str, float], system) -> None:
+        timings["factorization"] += system.timings["factorization"]
+        timings["schur"] += system.timings["schur"]
+
+    def _solve_coupled(self, A, pairs, elements, system, force_free, increment, basis, where):
+        """Solve the coupled contact and plasticity LCP, growing the candidate set.
+
+        After each solve every yield plane left out of the LCP is checked on the
+        resulting stress; violated planes join the candidate set and the LCP is solved
+        again (warm-started), so the accepted solution has every cell inside its yield
+        surface.
+
+        Returns:
+            (system, correction, R, delta, multipliers, Lemke result, Lemke pivots).
+        """
+        pivots = 0
+        while True:
+            self._lcp_solves += 1
+            try:
+                correction, R, delta, multipliers, solution = self._solve_lcp(
+                    system, elements, force_free, increment, basis, where
+                )
+            except LCPFailure as failure:
+                failure.system = system  # the LCP that failed (its candidate planes)
+                raise
+            pivots += solution.pivots if solution is not None else 0
+            if self.plastic is None:
+                return system, correction, R, delta, multipliers, solution, pivots
+            total = increment.copy()
+            total[self.free] += correction
+            violated = self.plastic.violations(
+                self.generalized.expand(total), system.planes, multipliers
+            )
+            if not violated.size:
+                return system, correction, R, delta, multipliers, solution, pivots
+            planes = np.union1d(system.planes, violated)
+            if solution is not None:
+                self._store_basis(pairs, system, solution.basis)
+            system = self._condense(A, elements, planes, factor=system.factor, pairs=pairs)
+            basis = self._warm_basis(pairs, system)
