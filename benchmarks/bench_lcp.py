@@ -1,4 +1,4 @@
-"""Benchmark of the bundled Lemke solver ``dda_fenicsx.lcp.lemke`` (issue 3, acceptance 5).
+"""Benchmark of the bundled Lemke solver ``dda_fenicsx.lcp.lemke``, against a target.
 
 Prints one table for n = 100, 500, 1000, 2000 (``--sizes``) over three families:
 
@@ -6,12 +6,12 @@ Prints one table for n = 100, 500, 1000, 2000 (``--sizes``) over three families:
     ``M = A A^T / n + 0.05 I`` with A standard normal and q standard normal: the family
     on which Siconos' C lexicographic Lemke (the reference implementation in nonsmooth
     mechanics, built and run on this machine type) took 0.33 s at n = 1000 (~506 pivots)
-    and 2.9 s at n = 2000 (~1052 pivots). The issue's target is 1.5x faster than that:
+    and 2.9 s at n = 2000 (~1052 pivots). The target is 1.5x faster than that:
     <= 0.22 s at n = 1000 and <= 1.9 s at n = 2000, with the time per pivot within 3x of
     one rank-1 update of an n x n array.
 ``contact``
-    A genuine frictional contact increment, solved as the Stewart-Trinkle LCP (METHOD.md
-    §6, force-based condensation). An elastic strip 1 x 0.25 (P1 triangles, plane strain,
+    A genuine frictional contact increment, solved as the Stewart-Trinkle LCP (docs/method.md,
+    section 6, force-based condensation). An elastic strip 1 x 0.25 (P1 triangles, plane strain,
     E = 1, nu = 0.3; ``nx = n_c - 1`` cells along the top, ``min(16, nx // 4)`` layers)
     is fixed at its bottom and indented on its top by a rigid parabolic punch (radius 1)
     that moves down by 10 % of the strip height and sideways by half of that; about 37 %
@@ -91,7 +91,7 @@ except ImportError:  # a source checkout that is not installed
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from dda_fenicsx.lcp import _ONE_BLAS_THREAD_MIN_N, LCPStatus, lemke
 
-SICONOS_ANCHOR = {1000: (0.33, 506), 2000: (2.9, 1052)}  # seconds, pivots (issue 3)
+SICONOS_ANCHOR = {1000: (0.33, 506), 2000: (2.9, 1052)}  # seconds, pivots of Siconos' Lemke
 TARGET_SPEEDUP = 1.5
 TARGET_DGER_RATIO = 3.0
 
@@ -424,7 +424,7 @@ def main(argv: list[str] | None = None) -> int:
     for text, mark in FOOTNOTES.items():
         print(f"{mark} {text}")
     if anchor_rows:
-        print("\nSiconos anchor (psd family, issue 3) and the 1.5x target:")
+        print("\nSiconos anchor (psd family) and the 1.5x target:")
         for n, pivots, elapsed, ratio in anchor_rows:
             anchor_time, anchor_pivots = SICONOS_ANCHOR[n]
             target = anchor_time / TARGET_SPEEDUP

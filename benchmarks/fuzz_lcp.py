@@ -21,12 +21,12 @@ Families (seeded; problem k of a family uses ``default_rng((family seed, k))``):
     A third each: ``M = A A^T / n + c I``, the same plus a skew part
     ``(B - B^T) / sqrt(n)`` (``c ~ 10^U(-6, 0)``), and a permuted triangular P-matrix
     (unit-order diagonal, off-diagonal ``10 N(0, 1) / sqrt(n)``); ``n ~ U{20..100}``,
-    then ``D M, D q`` with ``D = 10^U(-4, 4)`` per row (the issue's false-SOLVED
-    family).
+    then ``D M, D q`` with ``D = 10^U(-4, 4)`` per row (the family on which the
+    solver once returned false SOLVED results).
 ``psd-duplicates``
     ``G G^T / m`` (G an m x 2m standard normal), a fifth of its rows and columns
     duplicated, ``+ 1e-9 I``; q standard normal with the duplicated entries repeated;
-    ``n = m + m / 5`` in {60, 120, 180, 240, 360} (the issue's n = 360 case).
+    ``n = m + m / 5`` in {60, 120, 180, 240, 360} (n = 360 once ended in NUMERICAL_FAILURE).
 ``copositive-plus``
     skew-symmetric plus positive definite, n = 40: ``(B - B^T) / sqrt(n) + A A^T / n +
     c I``, c chosen so the condition number is about 80.

@@ -4,38 +4,40 @@ All bodies live in one DOLFINx mesh as disconnected components (METHOD.md
 section 2): cell tags are body ids, facet tags name boundary parts. A model
 is built from a gmsh model or ``.msh`` file (:meth:`Model.from_gmsh`), from a
 user's DOLFINx mesh with tags (:meth:`Model.from_mesh`), or by a layout
-helper of :mod:`dda_fenicsx.geometry`. The model is a description: it does
-not change during an analysis (the analysis moves the mesh coordinates).
+helper of :mod:`dda_fenicsx.geometry`. The model is a description: its
+definitions do not change during an analysis. The analyses move the mesh
+coordinates through :meth:`Model.configuration`, and the loads (gravity,
+tractions, body forces, pressures: :mod:`dda_fenicsx.loads`) are dead loads on
+:attr:`Model.reference_coordinates`.
 """
 
 from __future__ import annotations
 
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from mpi4py import MPI
 
 import numpy as np
+import numpy.typing as npt
 import ufl
 from dolfinx import fem
 from dolfinx import mesh as dmesh
 
-from dda_fenicsx._checks import (
-    describe,
-    finite_vector,
-    has_ufl_component,
-    is_ufl,
-    tangled_cells,
-)
+from dda_fenicsx._checks import finite_vector, tangled_cells
 from dda_fenicsx._compat import geometry_dofmap, gmsh_io
+from dda_fenicsx.loads.values import BodyForce, LoadDefinitions, Pressure, Traction
 from dda_fenicsx.materials import Elastic, Joint
+
+__all__ = ["Body", "BodyForce", "Model", "PrescribedDisplacement", "Pressure", "Traction"]
 
 Name = str | int
 
 
-@dataclass
+@dataclass(eq=False)
 class Body:
     """One body of the model.
 
@@ -51,23 +53,8 @@ class Body:
     name: str
     tag: int
     material: Elastic | None
-    cells: np.ndarray
+    cells: npt.NDArray[np.int32]
     kind: str = "fe"
-
-
-@dataclass(frozen=True)
-class Traction:
-    """A traction (Pa, force per unit length in 2D) on a tagged boundary part.
-
-    Attributes:
-        boundary: Facet tag value.
-        value: Traction vector (tx, ty).
-        scaled: True if multiplied by the analysis' load factor.
-    """
-
-    boundary: int
-    value: tuple[float, float]
-    scaled: bool
 
 
 @dataclass(frozen=True)
@@ -86,9 +73,15 @@ class PrescribedDisplacement:
     scaled: bool
 
 
-@dataclass
-class Model:
+@dataclass(eq=False)
+class Model(LoadDefinitions):
     """A 2D multi-body system for discontinuous deformation analysis.
+
+    The model records its reference configuration (:attr:`reference_coordinates`, the
+    mesh coordinates at construction). Analyses move the mesh through
+    :meth:`configuration` and never leave the mesh in a configuration the model does not
+    know about. Loads (:mod:`dda_fenicsx.loads`) are dead loads, assembled on the
+    reference configuration; :meth:`add_form` adds a user's term to a body's stiffness.
 
     Args:
         mesh: A 2D DOLFINx mesh whose connected components are the bodies.
@@ -101,6 +94,10 @@ class Model:
 
     Attributes:
         bodies: The bodies by name (material and kind set by :meth:`body`).
+        tractions: The tractions (:meth:`traction`).
+        body_forces: The body forces (:meth:`body_force`).
+        pressures: The pressures (:meth:`pressure`).
+        stiffness_terms: The user's bilinear terms (body cell tag, term) of :meth:`add_form`.
         default_joint: The joint of every pair between bodies for which no joint was
             defined (set it, e.g. ``model.default_joint = dda.Joint(friction_angle=30)``
             for a wall of many blocks); None gives frictionless pairs, with a warning.
@@ -123,6 +120,9 @@ class Model:
     gravity_vector: tuple[float, float] = field(init=False, default=(0.0, 0.0))
     gravity_scaled: bool = field(init=False, default=False)
     tractions: list[Traction] = field(init=False)
+    body_forces: list[BodyForce] = field(init=False)
+    pressures: list[Pressure] = field(init=False)
+    stiffness_terms: list[tuple[int, Callable]] = field(init=False)
     displacements: list[PrescribedDisplacement] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -135,8 +135,8 @@ class Model:
         if self.mesh.geometry.dim != 2 or self.mesh.topology.dim != 2:
             raise ValueError(
                 "dda-fenicsx models are 2D: give a mesh of triangles in the plane (geometric "
-                f"dimension 2, got {self.mesh.geometry.dim}; e.g. gdim=2 in "
-                "dolfinx.io.gmsh.model_to_mesh)"
+                f"and topological dimension 2, got {self.mesh.geometry.dim} and "
+                f"{self.mesh.topology.dim}; e.g. gdim=2 in dolfinx.io.gmsh.model_to_mesh)"
             )
         if self.mesh.topology.cell_type != dmesh.CellType.triangle:
             raise ValueError(
@@ -179,8 +179,13 @@ class Model:
         }
         self.joints = []
         self.tractions = []
+        self.body_forces = []
+        self.pressures = []
+        self.stiffness_terms = []
         self.displacements = []
         self._function_space: fem.FunctionSpace | None = None
+        self._reference_coordinates = self.mesh.geometry.x.copy()
+        self._reference_coordinates.flags.writeable = False
         self._check_cells()
 
     # -- construction -----------------------------------------------------
@@ -351,49 +356,55 @@ class Model:
             f"boundary parts: {sorted(self.boundary_names)}"
         )
 
-    def gravity(self, vector: Sequence[float] = (0.0, -9.81), *, scaled: bool = False) -> None:
-        """Set the gravitational acceleration (m/s^2) acting on every body's density.
+    def add_form(
+        self, body: Name, term: Callable[[ufl.Argument, ufl.Argument, ufl.Measure], ufl.Form]
+    ) -> None:
+        """Add a user's bilinear term to the stiffness of a body.
+
+        ``term(u, v, dx)`` returns a bilinear UFL form in the trial function u and the test
+        function v, with ``dx`` the cell measure restricted to the body, e.g. an elastic
+        foundation ``lambda u, v, dx: k * ufl.inner(u, v) * dx``. The analysis adds it to
+        the stiffness (on the current configuration, with the bodies' own forms) and its
+        action a(u, v) on the accumulated displacement u to the internal force; it adds no
+        stress. On a rigid body or DDA block the term is reduced through T like the
+        stiffness, T^T K_term T: it acts on the body's generalized motion.
 
         Args:
-            vector: (gx, gy), a vector of 2 numbers (not a single number).
-            scaled: Multiply by the load factor (default: a dead load, always full).
+            body: Body name or cell tag.
+            term: The function (u, v, dx) -> bilinear form.
 
         Raises:
-            TypeError: If ``vector`` is not a vector of 2 numbers (e.g. a single number).
-            ValueError: If a component is NaN or inf.
+            TypeError: If ``term`` is not callable or does not return a UFL form.
+            ValueError: If the body is unknown or the form is not bilinear.
         """
-        self.gravity_vector = finite_vector("gravity", vector, components="(gx, gy)")
-        self.gravity_scaled = scaled
-
-    def traction(self, boundary: Name, value: Sequence[float], *, scaled: bool = True) -> None:
-        """Apply a traction (force per unit length) on a boundary part.
-
-        Only a constant traction is supported: the same vector on the whole boundary part,
-        multiplied by the load factor if ``scaled``. For a traction that varies along a
-        boundary, split it into boundary parts (physical curves) of constant tractions.
-
-        Args:
-            boundary: Boundary-part name or facet tag.
-            value: (tx, ty) in Pa, a vector of 2 numbers.
-            scaled: Multiply by the analysis' load factor (default True).
-
-        Raises:
-            TypeError: If ``value`` is not a constant vector of 2 numbers: a single number,
-                a UFL expression or a Python function.
-            ValueError: If a component is NaN or inf.
-        """
-        tag = self.boundary_tag(boundary)
-        if is_ufl(value) or callable(value) or has_ufl_component(value):
+        tag = self.body_tag(body)
+        if not callable(term):
             raise TypeError(
-                f"traction on {boundary!r}: got {describe(value)}, but only a "
-                "constant traction vector (tx, ty) of 2 numbers is supported (the same on the "
-                "whole boundary part, multiplied by the load factor when scaled=True); UFL "
-                "expressions and functions of position or time are not: split the boundary "
-                "into parts with constant tractions"
+                f"term must be a function (u, v, dx) -> bilinear UFL form, got {term!r}"
             )
-        self.tractions.append(
-            Traction(tag, finite_vector("traction", value, components="(tx, ty)"), scaled)
-        )
+        V = self.function_space
+        form = term(ufl.TrialFunction(V), ufl.TestFunction(V), self.measure(tag))
+        if not isinstance(form, ufl.Form):
+            raise TypeError(
+                f"the term of body {self.body_name(tag)!r} returned {type(form).__name__}, not a "
+                "UFL form: return e.g. k * ufl.inner(u, v) * dx"
+            )
+        if len(form.arguments()) != 2:
+            raise ValueError(
+                f"the term of body {self.body_name(tag)!r} must be bilinear in (u, v), got a form "
+                f"of arity {len(form.arguments())}: a load goes to body_force or traction"
+            )
+        self.stiffness_terms.append((tag, term))
+
+    def user_stiffness_form(self, u: ufl.Argument, v: ufl.Argument) -> ufl.Form | None:
+        """The sum of the user's terms (:meth:`add_form`), or None without any.
+
+        Args:
+            u: Trial function on :attr:`function_space`.
+            v: Test function on :attr:`function_space`.
+        """
+        forms = [term(u, v, self.measure(tag)) for tag, term in self.stiffness_terms]
+        return sum(forms[1:], start=forms[0]) if forms else None
 
     def fix(self, boundary: Name, components: Sequence[int] = (0, 1)) -> None:
         """Hold a boundary part fixed (zero displacement) in the given components."""
@@ -446,6 +457,43 @@ class Model:
             "overlaps itself and areas, weights and stiffness would be wrong; fix the node "
             "coordinates or remesh the body"
         )
+
+    # -- configurations -----------------------------------------------------
+    @property
+    def reference_coordinates(self) -> npt.NDArray[np.float64]:
+        """The mesh coordinates at construction (read-only), where the loads are assembled."""
+        return self._reference_coordinates
+
+    @contextmanager
+    def configuration(self, coordinates: npt.ArrayLike) -> Iterator[None]:
+        """Put the mesh in a configuration, restoring the previous one on exit.
+
+        ``mesh.geometry.x[:] = coordinates`` for the ``with`` block, then the previous
+        coordinates again (also if the block raises), e.g. to assemble on the reference:
+        ``with model.configuration(model.reference_coordinates): ...``.
+
+        Args:
+            coordinates: The node coordinates, of the shape of ``mesh.geometry.x`` (or of
+                its first two columns).
+
+        Raises:
+            ValueError: If the shape does not match or a coordinate is NaN or inf.
+        """
+        x = self.mesh.geometry.x
+        coordinates = np.asarray(coordinates, dtype=x.dtype)
+        if coordinates.shape not in (x.shape, (x.shape[0], 2)):
+            raise ValueError(
+                f"coordinates must have the shape {x.shape} of mesh.geometry.x (or "
+                f"({x.shape[0]}, 2)), got {coordinates.shape}"
+            )
+        if not np.all(np.isfinite(coordinates)):
+            raise ValueError("coordinates contain NaN or inf")
+        previous = x.copy()
+        try:
+            x[:, : coordinates.shape[1]] = coordinates
+            yield
+        finally:
+            x[:] = previous
 
     # -- derived ------------------------------------------------------------
     @property

@@ -207,23 +207,10 @@ def test_a_single_number_for_gravity_or_traction_is_refused(block_on_base):
     assert model.tractions == []
 
 
-def test_ufl_and_function_tractions_are_refused(block_on_base):
-    import ufl
-    from dolfinx import fem
-
+def test_a_traction_function_of_the_point_is_refused_with_the_ufl_way(block_on_base):
     model = block_on_base(dda.Joint(friction_angle=30.0))
-    x = ufl.SpatialCoordinate(model.mesh)
-    values = [
-        lambda point: (0.0, -1e4 * point[1]),
-        ufl.as_vector((0.0, -1e4 * x[1])),
-        (0.0, -1e4 * x[1]),
-        fem.Constant(model.mesh, (0.0, -1e4)),
-    ]
-    for value in values:
-        with pytest.raises(
-            TypeError, match=r"only a constant traction vector \(tx, ty\) of 2 numbers"
-        ):
-            model.traction("block_left", value)
+    with pytest.raises(TypeError, match=r"load function f\(t\).*SpatialCoordinate"):
+        model.traction("block_left", lambda point: (0.0, -1e4 * point[1]))
     assert model.tractions == []
 
 

@@ -1,4 +1,6 @@
-"""Contact pairs and contact force elements (METHOD.md section 4)."""
+"""Contact pairs and contact force elements (docs/method.md, section 4)."""
+
+import warnings
 
 import numpy as np
 import pytest
@@ -11,6 +13,17 @@ from dda_fenicsx.contact import BoundaryTopology, contact_force_elements, search
 
 def _pairs(model, search_distance=0.05):
     return search_pairs(model, BoundaryTopology.build(model), search_distance)
+
+
+def _block_on_finer_base(rock, joint):
+    """A 1 x 0.5 block on a base of finer mesh (the base gives the points)."""
+    model = dda.geometry.block_on_base(
+        block_width=1.0, block_height=HEIGHT, mesh_size=0.05, block_mesh_size=0.13, conforming=False
+    ).to_model()
+    model.body("base", rock, fixed="base_bottom")
+    model.body("block", rock)
+    model.joint("block", "base", joint)
+    return model
 
 
 def _stiffness_with_pseudo_mass(model):
@@ -47,16 +60,7 @@ def test_block_pairs_cover_the_contact_length(block_on_base, conforming):
 
 def test_nodes_beside_a_block_corner_are_not_paired(rock):
     """A finer base gives the points: its nodes just outside the block make no pairs."""
-    model = dda.geometry.block_on_base(
-        block_width=1.0,
-        block_height=HEIGHT,
-        mesh_size=0.05,
-        block_mesh_size=0.13,
-        conforming=False,
-    ).to_model()
-    model.body("base", rock, fixed="base_bottom")
-    model.body("block", rock)
-    model.joint("block", "base", dda.Joint())
+    model = _block_on_finer_base(rock, dda.Joint())
     pairs = _pairs(model, search_distance=0.05)
     base = model.body_tag("base")
     from_base = pairs.point_body == base
@@ -106,6 +110,67 @@ def test_every_node_near_a_curved_contact_is_paired():
     arc = (1.0 - np.sqrt(1.0 - x**2)) * np.sqrt(1.0 - x**2)
     sagitta = 0.0025**2 / 8.0
     assert np.all(np.abs(gap - arc) <= 2 * sagitta + 1e-12)
+
+
+def test_pairs_take_their_joint_scaled_by_the_tributary_length(rock):
+    """tan(phi), tan(psi), c l, T l, c_r l, T_r l and 1 / (k l); debonded pairs: residual."""
+    joint = dda.Joint(
+        friction_angle=30.0,
+        dilation_angle=10.0,
+        cohesion=2e3,
+        tensile_strength=1e3,
+        residual_cohesion=4e2,
+        residual_tensile_strength=1e2,
+        normal_stiffness=1e10,
+        shear_stiffness=5e9,
+    )
+    # a finer base gives the points; the block's corners make corner pairs
+    model = _block_on_finer_base(rock, joint)
+    topology = BoundaryTopology.build(model)
+    pairs = search_pairs(model, topology, 0.05)
+    length = pairs.tributary
+    loaded = length > 0
+    assert loaded.any() and not loaded.all()  # contact pairs and corner pairs
+    properties = pairs.properties
+    np.testing.assert_allclose(properties.friction, np.tan(np.radians(30.0)), rtol=1e-15)
+    np.testing.assert_allclose(properties.dilation, np.tan(np.radians(10.0)), rtol=1e-15)
+    np.testing.assert_allclose(properties.cohesion, 2e3 * length, rtol=1e-15)
+    np.testing.assert_allclose(properties.tension, 1e3 * length, rtol=1e-15)
+    np.testing.assert_allclose(properties.residual_cohesion, 4e2 * length, rtol=1e-15)
+    np.testing.assert_allclose(properties.residual_tension, 1e2 * length, rtol=1e-15)
+    np.testing.assert_allclose(properties.normal_compliance[loaded], 1e-10 / length[loaded])
+    np.testing.assert_allclose(properties.shear_compliance[loaded], 2e-10 / length[loaded])
+    # a corner pair (no length) is rigid: it only prevents penetration
+    assert np.all(properties.normal_compliance[~loaded] == 0.0)
+    assert np.all(properties.shear_compliance[~loaded] == 0.0)
+    np.testing.assert_array_equal(pairs.cohesion, properties.cohesion)
+    # pairs no longer bonded carry the residual strengths; missing keys stay bonded
+    broken = {(int(i), int(j)): False for i, j in pairs.key[::2]}
+    debonded = search_pairs(model, topology, 0.05, bonded=broken)
+    np.testing.assert_array_equal(debonded.key, pairs.key)
+    expected = pairs.cohesion.copy()
+    expected[::2] = pairs.residual_cohesion[::2]
+    np.testing.assert_array_equal(debonded.cohesion, expected)
+    expected = pairs.tension.copy()
+    expected[::2] = pairs.residual_tension[::2]
+    np.testing.assert_array_equal(debonded.tension, expected)
+
+
+def test_a_missing_joint_is_frictionless_with_one_warning_per_body_pair(rock):
+    layout = dda.geometry.stack(2, mesh_size=0.25)
+    model = layout.to_model()
+    for name in model.body_names:
+        model.body(name, rock)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        pairs = _pairs(model)
+    messages = sorted(str(w.message) for w in caught)
+    assert messages == [
+        "no joint defined between 'base' and 'block0': using a frictionless joint",
+        "no joint defined between 'block0' and 'block1': using a frictionless joint",
+    ]
+    assert len(pairs) > 0
+    assert np.all(pairs.friction == 0.0) and np.all(pairs.cohesion == 0.0)
 
 
 def test_virtual_work_identity(block_on_base):

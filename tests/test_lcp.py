@@ -1,6 +1,8 @@
-"""Tests of the bundled Lemke LCP solver (issue 3; METHOD.md eq. 18, §7).
+"""Tests of the bundled Lemke LCP solver (docs/method.md, eq. (18), section 7).
 
-Every acceptance item of the issue has a test here; see the section comments.
+The Siconos test problems, textbook cases, property tests against enumeration, the
+warm start, input checks, the acceptance rule, the sparse (revised) path and the
+robustness cases. The Siconos problems are vendored in ``tests/data/siconos``.
 """
 
 from __future__ import annotations
@@ -16,11 +18,7 @@ import scipy.sparse as sp
 from dda_fenicsx import lcp
 from dda_fenicsx.lcp import LCPBasis, LCPError, LCPResult, LCPStatus, lemke, read_siconos
 
-SICONOS_DIR = Path(__file__).resolve().parents[2] / "shared" / "lcp-data" / "siconos"
-needs_siconos = pytest.mark.skipif(
-    not SICONOS_DIR.is_dir(),
-    reason=f"Siconos LCP test data not found at {SICONOS_DIR} (shared/ beside the repo)",
-)
+SICONOS_DIR = Path(__file__).resolve().parent / "data" / "siconos"
 
 
 # ---------------------------------------------------------------------------------------
@@ -123,7 +121,6 @@ def psd_family(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray
 # ---------------------------------------------------------------------------------------
 
 
-@needs_siconos
 def test_read_siconos_is_column_major():
     M, q = read_siconos(SICONOS_DIR / "lcp_CPS_2.dat")
     np.testing.assert_array_equal(M, [[0, -1, 2], [2, 0, -2], [-1, 1, 0]])
@@ -145,7 +142,7 @@ def test_read_siconos_roundtrip_and_errors(tmp_path):
 
 
 # ---------------------------------------------------------------------------------------
-# Acceptance 1: the Siconos test problems
+# The Siconos test problems (tests/data/siconos, README.md there)
 # ---------------------------------------------------------------------------------------
 
 # file -> (status, known z: a vector, "brute-force" (unique, found by enumeration) or None)
@@ -162,12 +159,10 @@ SICONOS_EXPECTED = {
 }
 
 
-@needs_siconos
 def test_every_siconos_file_has_an_expected_outcome():
     assert {p.name for p in SICONOS_DIR.glob("*.dat")} == set(SICONOS_EXPECTED)
 
 
-@needs_siconos
 @pytest.mark.parametrize("name", sorted(SICONOS_EXPECTED))
 def test_siconos_problem(name):
     status, known = SICONOS_EXPECTED[name]
@@ -191,7 +186,7 @@ def test_siconos_problem(name):
 
 
 # ---------------------------------------------------------------------------------------
-# Acceptance 2: textbook cases
+# Textbook cases
 # ---------------------------------------------------------------------------------------
 
 KOSTREVA_M = np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 2.0], [2.0, 0.0, 1.0]])
@@ -207,7 +202,7 @@ def test_kostreva_example_1():
 def test_kostreva_cycles_when_ties_go_to_the_first_index(monkeypatch):
     # The lexicographic rule is what saves Kostreva's example: with ties broken by first
     # index instead, the same code cycles until the pivot cap.
-    monkeypatch.setattr(lcp._Tableau, "lexmin", lambda self, rows, denom: int(rows[0]))
+    monkeypatch.setattr(lcp.dense._Tableau, "lexmin", lambda self, rows, denom: int(rows[0]))
     result = solve(KOSTREVA_M, -np.ones(3), max_pivots=200)
     assert result.status is LCPStatus.MAX_PIVOTS
     assert result.pivots == 200
@@ -252,7 +247,7 @@ def test_infeasible_copositive_plus_gives_secondary_ray():
 
 
 # ---------------------------------------------------------------------------------------
-# Acceptance 3: property tests
+# Property tests
 # ---------------------------------------------------------------------------------------
 
 P_CASES = [
@@ -440,16 +435,16 @@ def test_refactorization_at_every_check_changes_nothing(monkeypatch):
     rng = np.random.default_rng(21)
     M, q = psd_family(rng, 150)
     reference = solve(M, q)
-    monkeypatch.setattr(lcp, "_CHECK_EVERY", 1)
-    monkeypatch.setattr(lcp, "_DRIFT_TOL", -1.0)
+    monkeypatch.setattr(lcp.path, "_CHECK_EVERY", 1)
+    monkeypatch.setattr(lcp.path, "_DRIFT_TOL", -1.0)
     calls = []
-    original = lcp._Tableau.refactor
+    original = lcp.dense._Tableau.refactor
 
     def counting_refactor(self, factor=None):
         calls.append(1)
         original(self, factor)
 
-    monkeypatch.setattr(lcp._Tableau, "refactor", counting_refactor)
+    monkeypatch.setattr(lcp.dense._Tableau, "refactor", counting_refactor)
     again = solve(M, q)
     assert len(calls) >= again.pivots - 1
     assert again.pivots == reference.pivots
@@ -476,26 +471,38 @@ def test_frictional_contact_lcp(n):
 
 
 def test_end_of_degenerate_path_is_no_false_ray(monkeypatch):
-    # On the contact LCP (n = 400) rounding leaves z0 at ~1e-13 instead of 0 where the
+    # On the contact LCP (n = 400) rounding leaves z0 at ~1e-18 instead of 0 where the
     # path ends, and the next entering column has no pivot: a false ray. Two safeguards
     # catch it: z0 leaves once it falls below 1e-9 of its first value, and a path that
     # ends with z0 still basic is completed to a complementary basis and verified.
     M, q = contact_problem(400)
     assert solve(M, q).status is LCPStatus.SOLVED
-    monkeypatch.setattr(lcp, "_Z0_RTOL", 0.0)
-    assert solve(M, q).status is LCPStatus.SOLVED  # the completion alone
-
-    def no_completion(prob, tab, tol):  # polish only the z-basic set, as it is
-        active = lcp._active_set(prob, tab)
-        point, why_not = lcp._solution_on(prob, active, tol)
-        return point, active, why_not
-
-    monkeypatch.setattr(lcp, "_solution_at_end", no_completion)
-    assert solve(M, q).status is LCPStatus.SECONDARY_RAY  # the trap is real
+    # the z0 rule alone: with a tolerance no basis can meet, the path still ends on a
+    # complementary basis (a numerical failure), not on a ray
+    assert solve(M, q, tol=1e-300).status is LCPStatus.NUMERICAL_FAILURE
+    monkeypatch.setattr(lcp.rules, "_Z0_RTOL", 0.0)
+    completed = solve(M, q)
+    assert completed.status is LCPStatus.SOLVED  # the completion alone
+    # The trap is real: where the completion cannot be accepted (tol), the same path is
+    # reported as it ended, on a secondary ray at a point that solves the LCP up to z0.
+    trapped = solve(M, q, tol=1e-300)
+    assert trapped.status is LCPStatus.SECONDARY_RAY and trapped.ray is not None
+    assert trapped.pivots == completed.pivots
+    assert 0.0 < trapped.z0 <= 1e-15 * np.abs(q).max()
+    assert trapped.error <= 1e-15
+    # The completion made z basic in the one pair with neither member basic, and only the
+    # completed basis solves the LCP (the basis as the path left it is singular).
+    assert np.all(completed.basis.active >= trapped.basis.active)
+    assert completed.basis.active.sum() == trapped.basis.active.sum() + 1
+    direct = lemke(M, q, basis=completed.basis, max_pivots=0)
+    assert direct.status is LCPStatus.SOLVED and direct.start == "warm: direct"
+    as_left = lemke(M, q, basis=trapped.basis, max_pivots=0)
+    assert as_left.status is not LCPStatus.SOLVED
+    assert as_left.start.startswith("warm: fell back to cold (given basis unusable")
 
 
 # ---------------------------------------------------------------------------------------
-# Acceptance 4: warm start
+# Warm start
 # ---------------------------------------------------------------------------------------
 
 
@@ -786,10 +793,9 @@ def solve_sparse(M, q, **kwargs) -> LCPResult:
 @pytest.fixture
 def revised(monkeypatch):
     """Send every sparse problem to the revised method (no densifying of small ones)."""
-    monkeypatch.setattr(lcp, "SPARSE_CROSSOVER", 0)
+    monkeypatch.setattr(lcp.driver, "SPARSE_CROSSOVER", 0)
 
 
-@needs_siconos
 @pytest.mark.parametrize("name", sorted(SICONOS_EXPECTED))
 @pytest.mark.parametrize("fmt", ["csr", "csc", "coo"])
 def test_sparse_matches_dense_on_siconos(revised, name, fmt):
@@ -819,7 +825,7 @@ def test_sparse_random_problems_match_dense(revised, n, nonsymmetric):
 def test_sparse_refactorization_after_every_pivot_changes_nothing(revised, monkeypatch):
     M, q = sparse_psd(600, seed=3)
     reference = solve_sparse(M, q)
-    monkeypatch.setattr(lcp, "_SPARSE_REFACTOR_EVERY", 1)
+    monkeypatch.setattr(lcp.sparse, "_SPARSE_REFACTOR_EVERY", 1)
     again = solve_sparse(M, q)
     assert again.pivots == reference.pivots
     np.testing.assert_allclose(again.z, reference.z, rtol=1e-10, atol=1e-12)
@@ -917,8 +923,8 @@ def test_sparse_input_checks(M, q, match):
 
 
 # ---------------------------------------------------------------------------------------
-# Robustness (issue: false SOLVED on row-scaled problems, degenerate duplicates,
-# spurious failures, overflow, complex input, BLAS threads)
+# Robustness (false SOLVED on row-scaled problems, degenerate duplicates, spurious
+# failures, overflow, complex input, BLAS threads)
 # ---------------------------------------------------------------------------------------
 
 

@@ -131,3 +131,42 @@ def test_joint_between_boundary_parts_takes_precedence(rock):
     run = dda.StaticAnalysis(model, verbose=False)
     run.run([0.5, 0.9, 0.99, 1.01, 1.1])
     assert 0.99 <= run.limit.last_accepted < run.limit.load_factor <= 1.01
+
+
+def _tagged(domain_mesh):
+    from dolfinx import mesh
+
+    tdim = domain_mesh.topology.dim
+    cells = np.arange(domain_mesh.topology.index_map(tdim).size_local, dtype=np.int32)
+    return mesh.meshtags(domain_mesh, tdim, cells, np.ones_like(cells))
+
+
+def test_meshes_that_are_not_planar_triangles_are_refused():
+    """A 3D mesh and a surface of triangles in 3D (geometric dimension 3) are both refused."""
+    import basix.ufl
+    import ufl
+    from dolfinx import mesh
+
+    cube = mesh.create_unit_cube(MPI.COMM_WORLD, 1, 1, 1)
+    with pytest.raises(ValueError, match=r"models are 2D.*got 3 and 3"):
+        dda.Model.from_mesh(cube, _tagged(cube))
+    points = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.5]])
+    element = basix.ufl.element("Lagrange", "triangle", 1, shape=(3,))
+    surface = mesh.create_mesh(
+        MPI.COMM_WORLD, np.array([[0, 1, 2]], dtype=np.int64), ufl.Mesh(element), points
+    )
+    with pytest.raises(ValueError, match=r"models are 2D.*got 3 and 2"):
+        dda.Model.from_mesh(surface, _tagged(surface))
+
+
+def test_models_and_bodies_compare_without_raising():
+    """Bodies hold arrays: == is identity (it raised on the cell arrays before)."""
+    from dolfinx import mesh
+
+    square = mesh.create_unit_square(MPI.COMM_WORLD, 2, 2)
+    model = dda.Model.from_mesh(square, _tagged(square), body_names={"square": 1})
+    body = model.bodies["square"]
+    copy = dda.model.Body(body.name, body.tag, body.material, body.cells.copy())
+    assert body == body and body != copy
+    assert model == model and model != dda.Model.from_mesh(square, _tagged(square))
+    assert len({model, body.name}) == 2  # a model is hashable (a key of a cache)

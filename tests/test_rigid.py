@@ -345,7 +345,7 @@ def test_p2_rigid_and_dda_blocks_carry_their_weight(kind):
     # every node of the block (vertices and midsides) moved by the block's map T q
     nodes = np.unique(run.V.dofmap.list[model.bodies["block"].cells].ravel())
     moved = result.displacement.x.array.reshape(-1, 2)[nodes]
-    x = run.V.tabulate_dof_coordinates()[nodes, :2] - moved  # the reference positions
+    x = run.V.tabulate_dof_coordinates()[nodes, :2]  # the mesh stays at the reference
     dx, dy = (x - x.mean(axis=0)).T  # the block's centroid (a symmetric mesh)
     expected = np.column_stack(
         [

@@ -26,7 +26,7 @@ class Commit:
 
     def _write(self, result: IncrementResult, line: str | None) -> None:
         """Write the result, keep it, and print its progress line."""
-        if self._writer is not None:
+        if self._writer is not None and result.increment % self.output_every == 0:
             self._writer.write(result)
         self.results.append(result)
         if self.verbose and line:
@@ -131,13 +131,17 @@ class Commit:
             )
             state.plastic = self.plastic.state
         state.stress[:] = self.stress.x.array
+        # the total displacement (exact rotation of rigid bodies); f_int acts on it through
+        # a user's terms (Model.add_form)
+        motion = generalized.motion(increment) if self.update_geometry else nodal
+        state.displacement += motion
+        self.displacement.x.array[:] = state.displacement
         if equilibrium:  # before the geometry moves: the stresses are on the configuration t
             accepted = generalized.reduce_vector(fem.assemble_vector(self._internal).array)
             self._imbalance = accepted - external
             if len(R):
                 self._imbalance -= elements.C_R @ R
-        # geometry update (vertex dofs, exact rotation of rigid bodies) and total displacement
-        motion = generalized.motion(increment) if self.update_geometry else nodal
+        # geometry update (vertex dofs)
         if self.update_geometry:
             x = self.model.mesh.geometry.x
             nodes = np.flatnonzero(self.topology.dof_of_node >= 0)
@@ -145,8 +149,6 @@ class Commit:
             x[nodes, 0] += motion[2 * blocks]
             x[nodes, 1] += motion[2 * blocks + 1]
             state.coordinates[:] = x
-        state.displacement += motion
-        self.displacement.x.array[:] = state.displacement
         state.generalized_displacement += increment
         state.contact_force = elements.C_R @ R if len(R) else np.zeros(self.num_dofs)
         contacts = self._contact_results(pairs, elements, increment, R, delta, motion)

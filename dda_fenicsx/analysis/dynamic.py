@@ -65,7 +65,6 @@ stops with the cause.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -73,14 +72,14 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-import scipy.sparse
 
-from dda_fenicsx._checks import finite_number, positive_number
-from dda_fenicsx.contact import ContactPairs
 from dda_fenicsx.errors import AnalysisError
 from dda_fenicsx.model import Model
 from dda_fenicsx.results import IncrementResult
 
+from .damping import Damping, RayleighDamping
+from .energy import ENERGY_KEYS, EnergyBookkeeping
+from .impact import ContactStabilized, frictionless
 from .outcomes import StepFailure
 from .pipeline import IncrementalAnalysis
 from .state import AnalysisState
@@ -93,116 +92,7 @@ NEWMARK_SCHEMES: dict[str, tuple[float, float]] = {
 """The paper's (alpha, beta) of the named Newmark schemes."""
 
 
-_IMPACT_ROUNDS = 8
-"""Largest number of active-set rounds of the end-of-step impact projection."""
-
-ENERGY_KEYS = (
-    "kinetic",
-    "strain",
-    "external_work",
-    "contact_work",
-    "support_work",
-    "friction_dissipation",
-    "plastic_dissipation",
-    "impact_dissipation",
-    "viscous_dissipation",
-    "balance_error",
-    "balance_error_absolute",
-)
 """The entries of a dynamic analysis' energy dictionary (J per unit thickness)."""
-
-
-@dataclasses.dataclass(frozen=True)
-class RayleighDamping:
-    """Rayleigh damping C = a_M M + a_K K, given by a critical damping ratio.
-
-    The damping ratio of a mode of angular frequency omega is
-    zeta(omega) = a_M / (2 omega) + a_K omega / 2. ``kind`` chooses which part is used:
-
-    * ``"stiffness"`` (default): a_K = 2 zeta / omega_1, a_M = 0; the ratio grows with the
-      frequency, so the fast (e.g. contact rocking) modes are damped most;
-    * ``"mass"``: a_M = 2 zeta omega_1, a_K = 0 (it also damps rigid-body motion);
-    * ``"rayleigh"``: the ratio ``zeta`` at both ``frequency`` and ``upper_frequency``,
-      a_M = 2 zeta omega_1 omega_2 / (omega_1 + omega_2), a_K = 2 zeta / (omega_1 + omega_2).
-
-    Rigid bodies have no stiffness: only mass-proportional damping acts on them.
-
-    Args:
-        ratio: The critical damping ratio zeta at ``frequency`` (0.03 for 3 %), >= 0.
-        frequency: The frequency f_1 (Hz, omega_1 = 2 pi f_1), > 0.
-        kind: ``"stiffness"``, ``"mass"`` or ``"rayleigh"``.
-        upper_frequency: f_2 > f_1 (Hz) for ``kind="rayleigh"``.
-        bodies: Names of the damped bodies; None damps every body.
-
-    Example::
-
-        damping = dda.RayleighDamping(ratio=0.03, frequency=400.0)  # 3 % at 400 Hz
-        run = dda.DynamicAnalysis(model, 1e-4, newmark="contact-stabilized", damping=damping)
-    """
-
-    ratio: float
-    frequency: float
-    kind: Literal["stiffness", "mass", "rayleigh"] = "stiffness"
-    upper_frequency: float | None = None
-    bodies: tuple[str, ...] | None = None
-
-    def __post_init__(self) -> None:
-        ratio = finite_number("damping ratio", self.ratio)
-        if ratio < 0:
-            raise ValueError(f"the damping ratio must be >= 0, got {self.ratio!r}")
-        frequency = positive_number("damping frequency (Hz)", self.frequency)
-        if self.kind not in ("stiffness", "mass", "rayleigh"):
-            raise ValueError(
-                f"damping kind must be 'stiffness', 'mass' or 'rayleigh', got {self.kind!r}"
-            )
-        if self.kind == "rayleigh":
-            if self.upper_frequency is None:
-                raise ValueError("kind='rayleigh' needs upper_frequency (Hz), > frequency")
-            upper = positive_number("upper_frequency (Hz)", self.upper_frequency)
-            if upper <= frequency:
-                raise ValueError(
-                    f"upper_frequency ({upper:g} Hz) must be above frequency ({frequency:g} Hz)"
-                )
-            object.__setattr__(self, "upper_frequency", upper)
-        bodies = self.bodies
-        if isinstance(bodies, str):
-            bodies = (bodies,)
-        object.__setattr__(self, "ratio", ratio)
-        object.__setattr__(self, "frequency", frequency)
-        object.__setattr__(self, "bodies", None if bodies is None else tuple(bodies))
-
-    @property
-    def coefficients(self) -> tuple[float, float]:
-        """(a_M, a_K) of C = a_M M + a_K K."""
-        omega = 2.0 * math.pi * self.frequency
-        if self.kind == "stiffness":
-            return 0.0, 2.0 * self.ratio / omega
-        if self.kind == "mass":
-            return 2.0 * self.ratio * omega, 0.0
-        upper = 2.0 * math.pi * self.upper_frequency
-        return (
-            2.0 * self.ratio * omega * upper / (omega + upper),
-            2.0 * self.ratio / (omega + upper),
-        )
-
-
-def frictionless(pairs: ContactPairs) -> ContactPairs:
-    """The same pairs as pure non-penetration constraints (no friction, cohesion, stiffness).
-
-    Used by the contact-stabilized predictor, a projection onto the admissible set.
-    """
-    zero = np.zeros(len(pairs))
-    return dataclasses.replace(
-        pairs,
-        friction=zero,
-        dilation=zero,
-        cohesion=zero,
-        tension=zero,
-        residual_cohesion=zero,
-        residual_tension=zero,
-        normal_compliance=zero,
-        shear_compliance=zero,
-    )
 
 
 def settle_on_incline(model: Model, slope: float, *, gravity: float = 9.81):
@@ -231,7 +121,7 @@ def settle_on_incline(model: Model, slope: float, *, gravity: float = 9.81):
     return settled
 
 
-class DynamicAnalysis(IncrementalAnalysis):
+class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, IncrementalAnalysis):
     """Newmark dynamics of a multi-body system, with a contact search every step.
 
     Args:
@@ -259,6 +149,9 @@ class DynamicAnalysis(IncrementalAnalysis):
         damping: Rayleigh damping (:class:`RayleighDamping`), model-wide or per body (a
             list with one entry per group of bodies); None (default) is undamped. Its
             dissipation is booked as ``energy["viscous_dissipation"]``.
+        output_every: Write every this many steps to ``output`` (default 1: every step).
+        petsc_options, petsc_options_prefix, keep_results: See
+            :class:`~dda_fenicsx.analysis.IncrementalAnalysis`.
 
     Example::
 
@@ -282,8 +175,12 @@ class DynamicAnalysis(IncrementalAnalysis):
         output: str | Path | None = None,
         progress_every: int = 100,
         verbose: bool = True,
-        condensation: str = "auto",
+        condensation: Literal["auto", "paper", "force"] = "auto",
         damping: RayleighDamping | Sequence[RayleighDamping] | None = None,
+        output_every: int = 1,
+        petsc_options: dict[str, object] | None = None,
+        petsc_options_prefix: str | None = None,
+        keep_results: bool | int = True,
     ) -> None:
         from dda_fenicsx import _checks
 
@@ -326,7 +223,11 @@ class DynamicAnalysis(IncrementalAnalysis):
             verbose=verbose,
             condensation=condensation,
             initial=initial,
+            petsc_options=petsc_options,
+            petsc_options_prefix=petsc_options_prefix,
+            keep_results=keep_results,
         )
+        self.output_every = _checks.count("output_every", output_every, 1, hint="steps")
         self.alpha, self.beta = alpha, beta
         self.stabilized = newmark == "contact-stabilized"
         self.dt = float(dt)
@@ -345,7 +246,7 @@ class DynamicAnalysis(IncrementalAnalysis):
         state = self.state
         state.time = 0.0
         state.load_factor = float(self._factor(0.0))
-        state.external_force = self._loads(state.load_factor)
+        state.external_force = self._loads(state.load_factor, state.time)
         state.shear_force = {}
         state.energy = dict.fromkeys(ENERGY_KEYS, 0.0)
         self._steps_done = 0
@@ -358,30 +259,6 @@ class DynamicAnalysis(IncrementalAnalysis):
         total_mass = float(along_x @ (self.mass @ along_x))
         gravity = float(np.linalg.norm(model.gravity_vector))
         self._gravity_scale = total_mass * gravity * extent
-
-    def _damped_dofs(self, damping) -> list[tuple[RayleighDamping, np.ndarray]]:
-        """Each damping with the mask of the generalized dofs of the bodies it damps."""
-        if damping is None:
-            return []
-        if isinstance(damping, RayleighDamping):
-            entries = [damping]
-        elif isinstance(damping, Sequence) and not isinstance(damping, str):
-            entries = list(damping)
-        else:
-            raise TypeError(
-                "damping must be a dda.RayleighDamping (e.g. RayleighDamping(ratio=0.05, "
-                f"frequency=100.0)) or a list of them, got {damping!r}"
-            )
-        damped = []
-        for entry in entries:
-            if not isinstance(entry, RayleighDamping):
-                raise TypeError(
-                    f"damping must be a dda.RayleighDamping or a list of them, got {entry!r}"
-                )
-            names = list(self.model.bodies) if entry.bodies is None else list(entry.bodies)
-            tags = [self.model.body_tag(name) for name in names]
-            damped.append((entry, np.isin(self.generalized.body_of_dof, tags)))
-        return damped
 
     @property
     def time(self) -> float:
@@ -465,7 +342,7 @@ class DynamicAnalysis(IncrementalAnalysis):
         load_factor = float(self._factor(t_new))
         if not math.isfinite(load_factor):
             raise ValueError(f"the load factor at t = {t_new:.6g} s is not finite")
-        pairs, elements, K, external, internal = self._assemble(load_factor)
+        pairs, elements, K, external, internal = self._assemble(load_factor, t_new)
         M = self.generalized.reduce(self.mass)  # T^T M T on this geometry
         C = self._damping_matrix(M, K)
         start_contact, start_inertia = self.contact_force.copy(), M @ self.acceleration
@@ -691,217 +568,3 @@ class DynamicAnalysis(IncrementalAnalysis):
         return result
 
     # -- the contact-stabilized predictor and impacts -----------------------------------
-    def _project(self, system, elements, M, guess, increment, dt, where) -> np.ndarray:
-        """Project a displacement increment onto the admissible set in the mass norm.
-
-        Returns the increment closest to ``guess`` in the norm of M among those that satisfy
-        the frictionless non-penetration constraints of ``elements`` (prescribed dofs take
-        their values from ``increment``): the Deuflhard-Krause-Ertel predictor.
-        """
-        correction, *_ = self._solve_lcp(
-            system,
-            elements,
-            (M @ (guess - increment))[self.free] / dt**2,
-            increment,
-            None,
-            where + ", contact-stabilized predictor",
-        )
-        projected = increment.copy()
-        projected[self.free] += correction
-        return projected
-
-    def _stop_approach(self, projection, pairs, elements, M, increment, velocity, dt, where):
-        """Remove the approach velocity at the pairs that closed within the step.
-
-        A pair that closed within the step (open at t, its gap within the state tolerance
-        at t + dt, rigid joint) whose normal relative velocity still points into the contact
-        gets a perfectly plastic impact:
-        the velocity is projected, in the mass norm and without friction, onto the
-        velocities that do not approach at the closed pairs (with the predictor's
-        factorization of the mass). The projection is solved on the approaching pairs
-        first; closed pairs that the projected velocity makes approach join, and it is
-        solved again (an active set: pairs left out carry no impulse and do not
-        approach). This keeps each LCP small and its q away from zero (a wall of resting
-        blocks has hundreds of closed pairs, a few of them approaching). Without it, the
-        velocity of a block that landed within the step would keep its approach until the
-        next step's predictor.
-
-        Returns:
-            (the corrected velocity, the impact bookkeeping of the projection).
-
-        Raises:
-            AnalysisError: If a projection's LCP fails, or the active set does not settle.
-        """
-        if not len(pairs):
-            return velocity, self._no_impact()
-        gap = pairs.gap + (elements.G @ increment)[0::2]
-        closed = (gap <= self.state_tolerance) & (pairs.normal_compliance == 0)
-        frictionless_pairs = frictionless(pairs)
-        fixed_part = np.zeros(self.num_dofs)
-        fixed_part[self.fixed] = dt * velocity[self.fixed]
-        corrected = velocity
-        active = np.zeros(len(pairs), dtype=bool)
-        # the impacts: pairs that closed within the step (the approach left at pairs closed
-        # since the start is removed by the next step's predictor); the pairs closed before
-        # join if the projection makes them approach
-        candidates = closed & (pairs.gap > self.state_tolerance)
-        for _ in range(_IMPACT_ROUNDS):
-            moving_in = (elements.G @ corrected)[0::2] * dt < -self.state_tolerance
-            approaching = moving_in & (candidates if not active.any() else closed)
-            if not (approaching & ~active).any():
-                return corrected, self._velocity_jump(M, velocity, corrected)
-            active |= approaching
-            subset = _select_pairs(frictionless_pairs, active)
-            subset = dataclasses.replace(subset, gap=np.zeros(int(active.sum())))
-            subset_elements = self._contact_elements(subset)
-            system = self._condense(
-                M / dt**2, subset_elements, np.zeros(0, int), factor=projection.factor, pairs=subset
-            )
-            corrected = (
-                self._project(
-                    system, subset_elements, M, dt * velocity, fixed_part, dt, where + ", impact"
-                )
-                / dt
-            )
-        raise AnalysisError(
-            f"{where}: the impact projection found no stable set of approaching pairs in "
-            f"{_IMPACT_ROUNDS} rounds"
-        )
-
-    def _no_impact(self) -> np.ndarray:
-        """Impact bookkeeping of a step without impact: (dissipation, support work)."""
-        return np.zeros(2)
-
-    def _velocity_jump(self, M, before: np.ndarray, after: np.ndarray) -> np.ndarray:
-        """Energy of a velocity jump by an impulse: (impact dissipation, support work).
-
-        With delta = after - before, the kinetic energy changes by
-        (before + after) / 2 . M delta. Its part on the free dofs is the work of the contact
-        impulse (minus the impact dissipation); its part on the prescribed dofs is the work
-        of the supports' impulse.
-        """
-        mean = 0.5 * (before + after)
-        impulse = M @ (after - before)
-        fixed = self.fixed
-        on_supports = float(mean[fixed] @ impulse[fixed])
-        return np.array([-(float(mean @ impulse) - on_supports), on_supports])
-
-    def _book_impact(self, impact: np.ndarray) -> None:
-        self.energy["impact_dissipation"] += float(impact[0])
-        self.energy["support_work"] += float(impact[1])
-
-    def _damping_matrix(self, M, K):
-        """Rayleigh damping C = a_M M_b + a_K K_b on the damped bodies' dofs."""
-        if not self._damping:
-            return scipy.sparse.csr_matrix(M.shape)
-        C = scipy.sparse.csr_matrix(M.shape)
-        for damping, mask in self._damping:
-            restrict = scipy.sparse.diags(mask.astype(float))
-            mass, stiffness = damping.coefficients
-            C = C + restrict @ (mass * M + stiffness * K) @ restrict
-        return C.tocsr()
-
-    def _bookkeeping(
-        self,
-        increment,
-        velocity,
-        start_velocity,
-        K,
-        C,
-        internal,
-        external,
-        mean_contact_force,
-        pairs,
-        elements,
-        R,
-        planes,
-        multipliers,
-        plastic_force,
-        dt,
-    ) -> None:
-        """Trapezoidal energy increments of the step (exact for linear elastic bodies).
-
-        The internal work of the step is (f_int(sigma_t) + f_int(sigma_t+dt)) / 2 . Delta U
-        with f_int(sigma_t+dt) = f_int(sigma_t) + K Delta U - C_p Delta lambda. Its part
-        sum_e |e| sigma_e(t + dt) . Delta eps^p_e is the plastic dissipation; the rest is
-        the change of strain energy. The viscous dissipation is Delta U . C (v_t + v_t+dt) / 2
-        (Delta U . C Delta U / dt with the contact-stabilized scheme, whose damping force
-        is C Delta U / dt).
-        """
-        energy = self.energy
-        work = internal @ increment + 0.5 * increment @ (K @ increment)
-        if self.plastic is not None and planes.size:
-            work -= 0.5 * increment @ plastic_force
-            stress = self.plastic.stress_after(
-                self.generalized.expand(increment), planes, multipliers
-            )
-            plastic_strain = self.plastic.plastic_strain_increment(planes, multipliers)
-            dissipation = float(np.einsum("e,ej,ej->", self.plastic.area, stress, plastic_strain))
-            energy["plastic_dissipation"] += dissipation
-            work -= dissipation
-        energy["strain"] += float(work)
-        if self._damping:
-            mean_velocity = increment / dt if self.stabilized else 0.5 * (start_velocity + velocity)
-            energy["viscous_dissipation"] += float(increment @ (C @ mean_velocity))
-        external_work = float(0.5 * (self.state.external_force + external) @ increment)
-        contact_work = float(mean_contact_force @ increment)
-        if self.stabilized and len(pairs):
-            # the normal force of a rigid pair works only on a pair that closes within the
-            # step (R . J G dU, its normal part): the discrete impact, a dissipation
-            rigid = pairs.normal_compliance == 0
-            closing = 0.5 * R[0::2][rigid] @ (elements.G @ increment)[0::2][rigid]
-            energy["impact_dissipation"] -= float(closing)
-            contact_work -= float(closing)
-        energy["external_work"] += external_work
-        energy["contact_work"] += contact_work
-        self.state.work_scale += abs(external_work) + abs(contact_work)
-        if len(pairs):
-            slip = (elements.G @ increment)[1::2]
-            shear = R[1::2] * (0.5 if self.stabilized else 1.0)
-            previous = np.array(
-                [self.state.shear_force.get(tuple(k), 0.0) for k in pairs.key.tolist()]
-            )
-            mean = shear if self.stabilized else 0.5 * (previous + shear)
-            # friction on the segment body acts along t; its work on the relative slip is
-            # -tau slip (C_R = G^T J): dissipation is tau slip
-            energy["friction_dissipation"] += float(mean @ slip)
-            self.state.shear_force = {
-                tuple(k): float(s) for k, s in zip(pairs.key.tolist(), shear, strict=True)
-            }
-
-    def _update_balance(self) -> None:
-        """The energy balance error, absolute and relative to a reference that cannot vanish.
-
-        The reference is the largest of the work done so far (the sum of the magnitudes of
-        each step's work of the loads, contacts and supports), the kinetic energy, the
-        strain energy change and the dissipations, and m |g| L (the total mass, gravity,
-        and the model size).
-        """
-        energy = self.energy
-        dissipated = (
-            energy["plastic_dissipation"]
-            + energy["impact_dissipation"]
-            + energy["viscous_dissipation"]
-        )
-        stored = energy["kinetic"] + energy["strain"] + dissipated
-        supplied = energy["external_work"] + energy["contact_work"] + energy["support_work"]
-        self.state.work_scale += abs(energy["support_work"] - self.state.support_work_booked)
-        self.state.support_work_booked = energy["support_work"]
-        reference = max(
-            self.state.work_scale,
-            energy["kinetic"],
-            abs(energy["strain"]),
-            abs(dissipated),
-            self._gravity_scale,
-            1e-300,
-        )
-        energy["balance_error_absolute"] = stored - supplied
-        energy["balance_error"] = (stored - supplied) / reference
-
-
-def _select_pairs(pairs: ContactPairs, mask: np.ndarray) -> ContactPairs:
-    """The pairs where ``mask`` is True (every per-pair array restricted)."""
-    return dataclasses.replace(
-        pairs,
-        **{item.name: getattr(pairs, item.name)[mask] for item in dataclasses.fields(pairs)},
-    )

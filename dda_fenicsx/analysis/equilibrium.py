@@ -141,7 +141,7 @@ class EquilibriumIteration:
             return None
         mask = scipy.sparse.diags((~split).astype(float))
         A = (K + mask @ pseudo_mass @ mask).tocsr()
-        return RigidModeSolver(A[free][:, free].tocsr(), bodies)
+        return RigidModeSolver(A[free][:, free].tocsr(), bodies, **self._solver)
 
     def _deformation(self, increment: np.ndarray) -> np.ndarray:
         """The increment less the rigid motion of each floating FE body: K dU = K (dU - Q Q^T dU).
@@ -171,14 +171,18 @@ class EquilibriumIteration:
         a soft base (E_block / E_base = 1e9) it competes with the base's stiffness and
         spoils the contact forces (a base reaction off by 2e-7 of the weight).
 
+        Bodies with a user's stiffness term (:meth:`dda_fenicsx.Model.add_form`, e.g. an
+        elastic foundation) keep theirs: the term may act on their rigid motion.
+
         Returns:
             (K, f_int) with those entries zero (the same objects for FE bodies only).
         """
-        if self.generalized.identity:
+        # a user's term (Model.add_form) can hold a body's rigid motion: kept
+        held = {self.model.body_name(tag) for tag, _ in self.model.stiffness_terms}
+        reduced = [body for body in self.generalized.reduced if body.name not in held]
+        if not reduced:
             return K, internal
-        rigid = np.concatenate(
-            [np.arange(body.offset, body.offset + 3) for body in self.generalized.reduced]
-        )
+        rigid = np.concatenate([np.arange(body.offset, body.offset + 3) for body in reduced])
         keep = np.ones(self.num_dofs)
         keep[rigid] = 0.0
         mask = scipy.sparse.diags(keep)

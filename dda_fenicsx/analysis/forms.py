@@ -13,7 +13,8 @@ import ufl
 from dolfinx import fem
 
 from dda_fenicsx._compat import matrix_to_scipy
-from dda_fenicsx.elements import gravity_form, mass_form, stiffness_form, strain
+from dda_fenicsx.elements import mass_form, stiffness_form, strain
+from dda_fenicsx.loads import ExternalLoads
 
 
 class BodyForms:
@@ -25,33 +26,21 @@ class BodyForms:
         degree = model.degree
         self.stress_space = fem.functionspace(model.mesh, ("DG", degree - 1, (2, 2)))
         self.stress = fem.Function(self.stress_space, name="stress")
+        self.displacement = fem.Function(V, name="displacement")
+        """The accumulated displacement of the committed state (on the reference mesh)."""
         stiffness = 0
-        gravity_loads = 0
-        direction = fem.Constant(model.mesh, np.zeros(2))
         groups = self._material_groups()
         for material, tags, _ in groups:
             dx = ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags)
             stiffness += stiffness_form(u, v, material, dx)
-            if material.density > 0.0:
-                gravity_loads += gravity_form(v, material, direction, dx)
-        # Loads are dead loads: their nodal forces are assembled once, on the reference
-        # configuration, for unit components (so mass and applied forces are conserved
-        # while the geometry is updated).
-        ds = ufl.Measure("ds", domain=model.mesh, subdomain_data=model.facet_tags)
-        unit_loads = [("gravity", None, gravity_loads)] + [
-            ("traction", traction, ufl.inner(direction, v) * ds(traction.boundary))
-            for traction in model.tractions
-        ]
-        self._unit_loads = []
-        for kind, traction, form in unit_loads:
-            if not isinstance(form, ufl.Form) or form.empty():
-                continue  # e.g. no body has a density
-            compiled = fem.form(form)
-            vectors = []
-            for component in (0, 1):
-                direction.value[:] = np.eye(2)[component]
-                vectors.append(fem.assemble_vector(compiled).array.copy())
-            self._unit_loads.append((kind, traction, vectors))
+        # the user's own bilinear terms (Model.add_form), e.g. an elastic foundation
+        user = model.user_stiffness_form(u, v)
+        if user is not None:
+            stiffness += user
+        # Loads are dead loads, assembled on the reference configuration (so mass and
+        # applied forces are conserved while the geometry is updated): ExternalLoads
+        self.external_loads = ExternalLoads(model, V)
+        """The model's loads as nodal forces (:class:`~dda_fenicsx.loads.ExternalLoads`)."""
         self._stiffness = fem.form(stiffness)
         mass = sum(
             (
@@ -72,7 +61,10 @@ class BodyForms:
             if isinstance(mass, ufl.Form)
             else None
         )
-        self._internal = fem.form(ufl.inner(self.stress, strain(v)) * model.measure())
+        internal = ufl.inner(self.stress, strain(v)) * model.measure()
+        if user is not None:  # the user's terms act on the accumulated displacement
+            internal += ufl.action(user, self.displacement)
+        self._internal = fem.form(internal)
         # stress increment expressions per body
         self._increment_function = fem.Function(V)
         points = self.stress_space.element.interpolation_points
@@ -136,23 +128,14 @@ class BodyForms:
         mask[self.fixed] = False
         self.free = np.flatnonzero(mask)
 
-    def _nodal_load_parts(self) -> tuple[np.ndarray, np.ndarray]:
-        """The nodal external forces: (the dead part, the part at load factor 1 that scales)."""
-        model = self.model
-        dead, scaled = np.zeros(self.num_nodal_dofs), np.zeros(self.num_nodal_dofs)
-        for kind, traction, (unit_x, unit_y) in self._unit_loads:
-            if kind == "gravity":
-                value, is_scaled = np.array(model.gravity_vector), model.gravity_scaled
-            else:
-                value, is_scaled = np.array(traction.value), traction.scaled
-            part = scaled if is_scaled else dead
-            part += value[0] * unit_x + value[1] * unit_y
-        return dead, scaled
+    def _loads(self, load_factor: float, time: float | None = None) -> np.ndarray:
+        """External generalized forces T^T F at ``load_factor`` and ``time``.
 
-    def _loads(self, load_factor: float) -> np.ndarray:
-        """External generalized forces T^T F at ``load_factor`` (gravity and tractions)."""
-        dead, scaled = self._nodal_load_parts()
-        return self.generalized.reduce_vector(dead + load_factor * scaled)
+        ``time`` is the time of a dynamic analysis; a static analysis passes none, and
+        loads given as functions of time see the load factor.
+        """
+        nodal = self.external_loads.vector(load_factor, load_factor if time is None else time)
+        return self.generalized.reduce_vector(nodal)
 
     def _prescribed_increment(self, load_factor: float) -> np.ndarray:
         current = self.state.generalized_displacement[self.fixed]

@@ -24,13 +24,16 @@ A = K + c M_1 and its acceptance rule (the equilibrium iteration); the dynamic o
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
+import scipy.sparse
 from dolfinx import fem
 
 from dda_fenicsx._compat import matrix_to_scipy
@@ -38,6 +41,7 @@ from dda_fenicsx.condensation import (
     CONDENSATIONS,
     CondensedSystem,
     RedundantContactError,
+    SparseCholesky,
     apply_J,
     condense,
     condense_force_based,
@@ -84,6 +88,19 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
             :func:`~dda_fenicsx.condensation.condense_force_based`), or ``"auto"``
             (default: the paper's, and the force-based one in an increment where S is
             singular, e.g. a rigid block on two corners).
+        initial: A state to start from (:class:`~dda_fenicsx.AnalysisState`, e.g.
+            ``other.state``, or an analysis of the same model), at rest; default: the
+            model's reference configuration, unstressed.
+        petsc_options: PETSc options of the sparse factorization of each increment's
+            operator (a KSP ``preonly`` with a PC ``cholesky`` and MUMPS by default, as in
+            DOLFINx's ``LinearProblem``), e.g. ``{"pc_factor_mat_solver_type": "superlu"}``
+            or MUMPS ``mat_mumps_icntl_*`` options; see
+            :class:`~dda_fenicsx.condensation.SparseCholesky`.
+        petsc_options_prefix: The options prefix of the factorization (default: a unique
+            one, so that no global option acts on it).
+        keep_results: Which accepted results ``run.results`` keeps: True (default) all,
+            an integer n the last n (a long run's memory stays bounded), False none (the
+            results are still yielded by ``steps`` and written to ``output``).
     """
 
     def __init__(
@@ -94,10 +111,17 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         output: str | Path | None = None,
         verbose: bool = True,
         update_geometry: bool = True,
-        condensation: str = "auto",
+        condensation: Literal["auto", "paper", "force"] = "auto",
         initial: AnalysisState | IncrementalAnalysis | None = None,
+        petsc_options: dict[str, object] | None = None,
+        petsc_options_prefix: str | None = None,
+        keep_results: bool | int = True,
     ) -> None:
         model.check()
+        self.petsc_options = _checked_petsc_options(petsc_options, petsc_options_prefix)
+        self.petsc_options_prefix = petsc_options_prefix
+        self.factorization: str | None = None
+        """The solver that factorized the last increment's operator (e.g. "mumps")."""
         if condensation not in CONDENSATIONS:
             raise ValueError(
                 f"condensation must be one of {list(CONDENSATIONS)}, got {condensation!r}"
@@ -139,9 +163,11 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         self.reference_coordinates.flags.writeable = False
         self._build_forms()
         self._build_supports()
-        self.displacement = fem.Function(self.V, name="displacement")
-        """The accumulated displacement of the committed state (on the reference mesh)."""
-        self.results: list[IncrementResult] = []
+        self.results: list[IncrementResult] | collections.deque[IncrementResult] = _results_store(
+            keep_results
+        )
+        """The accepted results kept (see ``keep_results``)."""
+        self.output_every = 1
         self._lcp_solves = 0
         self._pending: list[tuple[IncrementResult, str | None]] = []
         self.plastic: PlasticCells | None = (
@@ -336,7 +362,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
             int(p): bool(a) for p, a in zip(planes, basis.active[count:], strict=True) if a
         }
 
-    def _assemble(self, load_factor: float):
+    def _assemble(self, load_factor: float, time: float | None = None):
         """Search the pairs and assemble the increment's operators (paper steps 1-2).
 
         Returns:
@@ -353,7 +379,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         K = generalized.reduce(matrix_to_scipy(fem.assemble_matrix(self._stiffness)).tocsr())
         if self.plastic is not None:
             self.plastic.assemble()
-        external = self._loads(load_factor)
+        external = self._loads(load_factor, time)
         internal = generalized.reduce_vector(fem.assemble_vector(self._internal).array.copy())
         if not (np.all(np.isfinite(external)) and np.all(np.isfinite(internal))):
             raise ValueError("the loads contain NaN or inf: check gravity, tractions and density")
@@ -438,7 +464,9 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
                     "rigid-body dofs"
                 )
             if self.condensation != "force":
-                return condense(A, elements, self.free, plastic, factor=factor)
+                return self._factorized(
+                    condense(A, elements, self.free, plastic, factor=factor, **self._solver)
+                )
         except RedundantContactError as error:
             if self.condensation == "paper":
                 raise
@@ -447,9 +475,28 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
                     f"{error}; the force-based condensation does not take Mohr-Coulomb "
                     "bodies (known limit): avoid redundant contacts next to yielding cells"
                 ) from error
-        return condense_force_based(
-            A, elements, self.free, factor=factor, **self._block_structure(pair_bodies)
+        return self._factorized(
+            condense_force_based(
+                A,
+                elements,
+                self.free,
+                factor=factor,
+                **self._block_structure(pair_bodies),
+                **self._solver,
+            )
         )
+
+    @property
+    def _solver(self) -> dict:
+        """The factorization's options, as keyword arguments of the condensations."""
+        return {
+            "petsc_options": self.petsc_options,
+            "petsc_options_prefix": self.petsc_options_prefix,
+        }
+
+    def _factorized(self, system: CondensedSystem) -> CondensedSystem:
+        self.factorization = system.solver_type
+        return system
 
     def _surely_redundant(self, elements, pair_bodies: np.ndarray | None) -> bool:
         """True if S is singular by counting: more rigid constraint rows than rigid dofs.
@@ -517,3 +564,34 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
                 self._store_basis(pairs, system, solution.basis)
             system = self._condense(A, elements, planes, factor=system.factor, pairs=pairs)
             basis = self._warm_basis(pairs, system)
+
+
+def _results_store(keep_results: bool | int) -> list | collections.deque:
+    """The container of the accepted results: all, the last n, or none."""
+    if keep_results is True:
+        return []
+    if keep_results is False:
+        return collections.deque(maxlen=0)
+    if isinstance(keep_results, int | np.integer) and keep_results >= 0:
+        return collections.deque(maxlen=int(keep_results))
+    raise ValueError(
+        "keep_results must be True (keep every result), False (keep none) or a number n >= 0 "
+        f"(keep the last n), got {keep_results!r}"
+    )
+
+
+def _checked_petsc_options(options: dict | None, prefix: str | None) -> dict | None:
+    """Check the factorization options at once (factorizing a 1 x 1 matrix with them)."""
+    if options is None:
+        return None
+    if not isinstance(options, dict):
+        raise TypeError(
+            "petsc_options must be a dict of PETSc options, e.g. "
+            f'{{"pc_factor_mat_solver_type": "superlu"}}, got {type(options).__name__}'
+        )
+    SparseCholesky(
+        scipy.sparse.identity(1, format="csr"),
+        petsc_options=dict(options),
+        petsc_options_prefix=prefix,
+    )
+    return dict(options)

@@ -46,6 +46,7 @@ import math
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import scipy.sparse
@@ -64,6 +65,7 @@ from .equilibrium import PLATEAU_RATIO, RETRY_INERTIA, ROUND_OFF_FLOOR, Equilibr
 from .limit import MAX_HALVINGS, ZERO_BRACKET, LimitSearch
 from .outcomes import IncrementFailure, LCPFailure, LimitReached
 from .pipeline import IncrementalAnalysis
+from .state import AnalysisState
 
 
 class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
@@ -84,6 +86,8 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             geometrically linear analysis of a single body (e.g. a limit load).
         condensation: ``"auto"`` (default), ``"paper"`` or ``"force"`` (see
             :class:`IncrementalAnalysis`).
+        initial, petsc_options, petsc_options_prefix, keep_results: See
+            :class:`IncrementalAnalysis`.
 
     Example::
 
@@ -104,7 +108,11 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         output: str | Path | None = None,
         verbose: bool = True,
         update_geometry: bool = True,
-        condensation: str = "auto",
+        condensation: Literal["auto", "paper", "force"] = "auto",
+        initial: AnalysisState | IncrementalAnalysis | None = None,
+        petsc_options: dict[str, object] | None = None,
+        petsc_options_prefix: str | None = None,
+        keep_results: bool | int = True,
     ) -> None:
         from dda_fenicsx import _checks
 
@@ -121,6 +129,10 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             verbose=verbose,
             update_geometry=update_geometry,
             condensation=condensation,
+            initial=initial,
+            petsc_options=petsc_options,
+            petsc_options_prefix=petsc_options_prefix,
+            keep_results=keep_results,
         )
         self.tolerance = tolerance
         self.max_iterations = max_iterations
@@ -150,8 +162,13 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         """Pseudo-mass forms, their coefficient c and bodies: of the floating bodies (False),
         of every body (True)."""
         self._all_floating = len(floating) == len(model.bodies)
+        # the rigid modes of a floating FE body are split off its solves (its stiffness
+        # annihilates them), unless a user's term (Model.add_form) acts on them
+        held = {tag for tag, _ in model.stiffness_terms}
         self._floating_fe = [
-            body for body in model.bodies.values() if body.name in floating and body.kind == "fe"
+            body
+            for body in model.bodies.values()
+            if body.name in floating and body.kind == "fe" and body.tag not in held
         ]
         self._rigid_basis: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self._mechanism_warned = False

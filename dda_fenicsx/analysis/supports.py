@@ -130,7 +130,7 @@ class SupportChecks:
         free = values <= 1e-12 * values.max(axis=1, keepdims=True)
 
         unbalanced = np.zeros(count, dtype=bool)
-        for load in self._nodal_load_parts():
+        for load in self.external_loads.parts(0.0):
             f = load.reshape(-1, 2)
             work = np.column_stack(
                 [per_group(f[:, 0]), per_group(f[:, 1]), per_group(xi * f[:, 1] - eta * f[:, 0])]

@@ -1,0 +1,204 @@
+"""The force-based condensation: the contact forces as LCP unknowns (docs/method.md, section 6).
+
+Where the contact constraints are redundant, S = G A^{-1} C_R of the paper's condensation
+(:mod:`dda_fenicsx.condensation.paper`) is singular; this condensation never inverts the
+Delassus operator W = G A^{-1} G^T + D_k.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+import numpy.typing as npt
+import scipy.sparse
+
+from dda_fenicsx.condensation.factorization import SparseCholesky, factorize_free
+from dda_fenicsx.condensation.paper import CondensedSystem, apply_J
+from dda_fenicsx.condensation.rigid_modes import RigidModeSolver
+from dda_fenicsx.contact import ContactForceElements
+
+
+@dataclass(eq=False)
+class ForceCondensedSystem(CondensedSystem):
+    """The force-based condensation: contact forces as LCP unknowns (docs/method.md, section 6).
+
+    With the Delassus operator W = G A^{-1} G^T + D_k (positive semidefinite, singular
+    when contact constraints are redundant), a pair's local relative displacement is
+    g = b + W J R, b = g0 + G A^{-1} F. Friction goes through the two tangent directions
+    (Stewart & Trinkle 1996, in 2D): tau = tau_1 - tau_2, with a slip magnitude lam.
+    Per pair the unknowns are z = (p + T l, tau_1, tau_2, lam) and
+
+        w = g_n - tan(psi) lam              >= 0  _|_  p + T l >= 0   (F3, the opening)
+        w = lam - g_t                       >= 0  _|_  tau_1   >= 0
+        w = lam + g_t                       >= 0  _|_  tau_2   >= 0
+        w = p tan(phi) + c l - tau_1 - tau_2 >= 0  _|_  lam     >= 0   (F1, F2)
+
+    that is the paper's interface law (eq. 16b-d), with the flows recovered as
+    delta_1 = max(g_t, 0), delta_2 = max(-g_t, 0), delta_3 = g_n - tan(psi) |g_t|. In
+    matrix form M = P^T W P + E with J R = P z - (T l, 0) and E the constant coupling of
+    the four rows. W couples only pairs that share a body, so M is sparse.
+
+    The forces are LCP unknowns in units of ``force_scale`` s = 1 / median diag(W) (and
+    the slip rows divided by s), so that the Delassus block and the unit coupling of
+    the friction rows have one scale: W is about 1 / (c m) for rigid bodies under the
+    static pseudo-inertia, and without this scaling Lemke's pivot tolerances drop its
+    entries (a false secondary ray).
+
+    Attributes:
+        delassus: Sparse W = G A^{-1} G^T + D_k (2P x 2P).
+        force_scale: The force unit s of the LCP unknowns.
+    """
+
+    delassus: scipy.sparse.csr_matrix | None = None
+    force_scale: float = 1.0
+
+    condensation: ClassVar[str] = "force"
+    unknowns_per_pair: ClassVar[int] = 4  # p + T l, tau_1, tau_2 and lam
+
+    def lcp_vector(
+        self,
+        free_gap: npt.NDArray[np.float64],
+        free_margin: npt.NDArray[np.float64] | None = None,
+        acting: npt.NDArray[np.float64] | None = None,
+    ) -> npt.NDArray[np.float64]:
+        """Return q of the force-based LCP for the free gap b = g0 + G (A^{-1} F).
+
+        With ``acting`` R_0, ``free_gap`` is e = b + W J R_0 (see
+        :meth:`CondensedSystem.lcp_vector`) and b = e - W J R_0.
+        """
+        if acting is not None:
+            free_gap = free_gap - self.delassus @ apply_J(acting)
+        tension = self.elements.K_fc[2::3]
+        shift = np.zeros(free_gap.size)
+        shift[0::2] = -tension  # the gap with only p = -T l acting
+        loaded = free_gap + self.delassus @ shift
+        cohesion = self.elements.K_fc[0::3]
+        q = np.empty(self.contact_unknowns)
+        q[0::4] = loaded[0::2]
+        q[1::4] = -loaded[1::2]
+        q[2::4] = loaded[1::2]
+        q[3::4] = (cohesion - self.elements.friction * tension) / self.force_scale
+        return q
+
+    def recover(
+        self,
+        z: npt.NDArray[np.float64],
+        free_gap: npt.NDArray[np.float64],
+        acting: npt.NDArray[np.float64] | None = None,
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Return the flows delta (3 per pair), no multipliers, and R = (p, tau).
+
+        The gap is b + W J R, or with ``acting`` R_0 (``free_gap`` e = b + W J R_0)
+        e + W J (R - R_0).
+        """
+        count = self.elements.friction.size
+        z = z.reshape(count, 4) * np.array([self.force_scale] * 3 + [1.0])
+        R = np.empty(2 * count)
+        R[0::2] = z[:, 0] - self.elements.K_fc[2::3]
+        R[1::2] = z[:, 1] - z[:, 2]
+        gap = free_gap + self.delassus @ apply_J(R if acting is None else R - acting)
+        delta = np.empty((count, 3))
+        delta[:, 0] = np.maximum(gap[1::2], 0.0)
+        delta[:, 1] = np.maximum(-gap[1::2], 0.0)
+        delta[:, 2] = np.maximum(gap[0::2] - self.elements.dilation * np.abs(gap[1::2]), 0.0)
+        return delta.ravel(), np.zeros(0), R
+
+
+def condense_force_based(
+    A: scipy.sparse.spmatrix,
+    elements: ContactForceElements,
+    free: npt.NDArray[np.int64],
+    *,
+    factor: SparseCholesky | RigidModeSolver | None = None,
+    petsc_options: Mapping[str, Any] | None = None,
+    petsc_options_prefix: str | None = None,
+    dof_body: npt.NDArray[np.int64] | None = None,
+    pair_bodies: npt.NDArray[np.int64] | None = None,
+) -> ForceCondensedSystem:
+    """Factorize A and form the Delassus operator W and the force-based LCP matrix.
+
+    The bodies are disconnected, so A is block diagonal by body and A^{-1} G^T has
+    nonzeros only on the dofs of each pair's two bodies: given ``dof_body`` and
+    ``pair_bodies`` the influence and W are kept sparse (W couples only pairs that
+    share a body).
+
+    Args:
+        A: The increment's (pseudo-)dynamic stiffness on all dofs.
+        elements: The contact force elements.
+        free: Free scalar dofs.
+        factor: A factorization of A on the free dofs to reuse.
+        petsc_options: The PETSc options of the factorization of A when ``factor`` is
+            None (:class:`~dda_fenicsx.condensation.SparseCholesky`; None: MUMPS Cholesky).
+        petsc_options_prefix: Their options prefix (None: a prefix of its own).
+        dof_body: Body tag of each free dof.
+        pair_bodies: (P, 2) body tags of each pair's point and segment.
+
+    Returns:
+        The condensed system (see :class:`ForceCondensedSystem`), with a sparse M
+        (:func:`~dda_fenicsx.lcp.lemke` densifies small ones itself).
+    """
+    factor, seconds = factorize_free(A, free, factor, petsc_options, petsc_options_prefix)
+    timings = {"factorization": seconds}
+    start = time.perf_counter()
+    G_free = elements.G[:, free].tocsr()
+    count = elements.friction.size
+    influence = factor.solve(np.asarray(G_free.T.todense())) if count else np.zeros((len(free), 0))
+    if count and dof_body is not None and pair_bodies is not None:
+        column_bodies = np.repeat(pair_bodies, 2, axis=0)  # (2P, 2)
+        keep = (dof_body[:, None] == column_bodies[:, 0]) | (
+            dof_body[:, None] == column_bodies[:, 1]
+        )
+        influence = scipy.sparse.csc_matrix(np.where(keep, influence, 0.0))
+    else:
+        influence = scipy.sparse.csc_matrix(influence)
+    W = (G_free @ influence).tocsr() + scipy.sparse.diags(elements.compliance)
+    W = (0.5 * (W + W.T)).tocsr()
+    diagonal = np.abs(W.diagonal())
+    force_scale = 1.0 / float(np.median(diagonal[diagonal > 0])) if (diagonal > 0).any() else 1.0
+    pairs = np.arange(count)
+    P = scipy.sparse.csr_matrix(
+        (
+            np.tile([1.0, -1.0, 1.0], count),
+            (
+                np.column_stack([2 * pairs, 2 * pairs + 1, 2 * pairs + 1]).ravel(),
+                np.column_stack([4 * pairs, 4 * pairs + 1, 4 * pairs + 2]).ravel(),
+            ),
+        ),
+        shape=(2 * count, 4 * count),
+    )
+    ones = np.ones(count)
+    E = scipy.sparse.csr_matrix(
+        (
+            np.column_stack(
+                [-elements.dilation, ones, ones, elements.friction, -ones, -ones]
+            ).ravel(),
+            (
+                np.column_stack(
+                    [4 * pairs, 4 * pairs + 1, 4 * pairs + 2] + [4 * pairs + 3] * 3
+                ).ravel(),
+                np.column_stack(
+                    [4 * pairs + 3] * 3 + [4 * pairs, 4 * pairs + 1, 4 * pairs + 2]
+                ).ravel(),
+            ),
+        ),
+        shape=(4 * count, 4 * count),
+    )
+    M = (P.T @ (force_scale * W) @ P + E).tocsr()  # Lemke takes it sparse (lcp.py)
+    timings["schur"] = time.perf_counter() - start
+    return ForceCondensedSystem(
+        free,
+        factor,
+        elements.G,
+        G_free,
+        influence,
+        np.zeros((0, 0)),
+        M,
+        elements,
+        timings=timings,
+        delassus=W,
+        force_scale=force_scale,
+    )

@@ -1,0 +1,127 @@
+"""The boundary in the current configuration: facet normals, point normals, convex corners.
+
+The contact search (docs/method.md, section 4) works on the boundary facets and points of
+:class:`~dda_fenicsx.contact.topology.BoundaryTopology` at the coordinates of the start of
+the increment. With a facet running from a to b (its body on the left), its outward unit
+normal is ``n = (t_y, -t_x) / |t|``, t = b - a; a point's normal is the normalized sum of
+the normals of the (one or two) facets it lies on.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from dda_fenicsx.contact.topology import BoundaryTopology
+
+_CORNER_ANGLE = math.radians(30.0)
+_FACING = -0.3  # n_point . n_segment below this: the two surfaces face each other
+
+
+@dataclass(eq=False)
+class BoundaryGeometry:
+    """The boundary facets and points of all bodies at the current coordinates.
+
+    Attributes:
+        topology: The boundary topology the arrays refer to.
+        facet_start: (F, 2) coordinates of the first node of each facet (a).
+        facet_end: (F, 2) coordinates of the second node of each facet (b).
+        facet_length: (F,) length |b - a| of each facet.
+        facet_normal: (F, 2) outward unit normal of each facet.
+        point_coordinates: (P, 2) coordinates of each boundary point.
+        point_normal: (P, 2) averaged outward unit normal at each boundary point.
+        convex_corner: (P,) True at points where the boundary turns by more than 30 degrees
+            at a convex corner.
+    """
+
+    topology: BoundaryTopology
+    facet_start: npt.NDArray[np.float64]
+    facet_end: npt.NDArray[np.float64]
+    facet_length: npt.NDArray[np.float64]
+    facet_normal: npt.NDArray[np.float64]
+    point_coordinates: npt.NDArray[np.float64]
+    point_normal: npt.NDArray[np.float64]
+    convex_corner: npt.NDArray[np.bool_]
+
+    @classmethod
+    def build(cls, topology: BoundaryTopology, x: npt.NDArray[np.float64]) -> BoundaryGeometry:
+        """The boundary at the geometry node coordinates ``x`` (N, 2)."""
+        start, end = x[topology.facet_nodes[:, 0]], x[topology.facet_nodes[:, 1]]
+        tangent = end - start
+        length = np.linalg.norm(tangent, axis=1)
+        facet_normal = np.column_stack([tangent[:, 1], -tangent[:, 0]]) / length[:, None]
+        averaged = facet_normal[topology.point_facets].sum(axis=1)
+        averaged /= np.linalg.norm(averaged, axis=1)[:, None]
+        first = topology.point_facets[:, 0]
+        coordinates = start[first] + topology.point_position[:, None] * (end[first] - start[first])
+        return cls(
+            topology=topology,
+            facet_start=start,
+            facet_end=end,
+            facet_length=length,
+            facet_normal=facet_normal,
+            point_coordinates=coordinates,
+            point_normal=averaged,
+            convex_corner=_convex_corners(topology, facet_normal),
+        )
+
+    def node_facets(
+        self, node: npt.NDArray[np.int64]
+    ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+        """The boundary facets starting and ending at geometry nodes."""
+        facet_nodes = self.topology.facet_nodes
+        start = np.full(self.topology.dof_of_node.shape[0], -1, dtype=np.int64)
+        finish = np.full(self.topology.dof_of_node.shape[0], -1, dtype=np.int64)
+        start[facet_nodes[:, 0]] = np.arange(facet_nodes.shape[0])
+        finish[facet_nodes[:, 1]] = np.arange(facet_nodes.shape[0])
+        return start[node], finish[node]
+
+    def node_normals(
+        self, node: npt.NDArray[np.int64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+        """Averaged outward normal at geometry nodes, and whether the boundary is smooth there.
+
+        The boundary is smooth at a node where its two facets turn by less than 30 degrees.
+        """
+        start, finish = self.node_facets(node)
+        n_out, n_in = self.facet_normal[start], self.facet_normal[finish]
+        averaged = n_out + n_in
+        averaged /= np.linalg.norm(averaged, axis=1)[:, None]
+        smooth = np.sum(n_out * n_in, axis=1) > math.cos(_CORNER_ANGLE)
+        return averaged, smooth
+
+    def facing_side(
+        self, node: npt.NDArray[np.int64], points: npt.NDArray[np.int64]
+    ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
+        """For points on segment end nodes: whether a side at the node faces a side of the point.
+
+        Args:
+            node: (k,) the geometry nodes (segment ends).
+            points: (k,) the boundary points lying on them.
+
+        Returns:
+            (mask, normal): True where one of the node's two facets is anti-parallel (within
+            the corner angle) to one of the point's two facets, and that facet's normal.
+        """
+        sides = np.stack(self.node_facets(node), axis=1)  # (k, 2)
+        node_sides = self.facet_normal[sides]  # (k, 2, 2)
+        point_sides = self.facet_normal[self.topology.point_facets[points]]  # (k, 2, 2)
+        dots = np.einsum("kic,kjc->kij", node_sides, point_sides).min(axis=2)  # (k, 2)
+        best = np.argmin(dots, axis=1)
+        chosen = node_sides[np.arange(len(node)), best]
+        return dots.min(axis=1) < -math.cos(_CORNER_ANGLE), chosen
+
+
+def _convex_corners(
+    topology: BoundaryTopology, facet_normal: npt.NDArray[np.float64]
+) -> npt.NDArray[np.bool_]:
+    """Boolean mask of points at convex corners (normals turning by more than 30 degrees)."""
+    n_out = facet_normal[topology.point_facets[:, 0]]
+    n_in = facet_normal[topology.point_facets[:, 1]]
+    turn = np.arccos(np.clip(np.sum(n_out * n_in, axis=1), -1.0, 1.0))
+    # convex if the outgoing facet turns left (counter-clockwise boundary)
+    cross = n_in[:, 0] * n_out[:, 1] - n_in[:, 1] * n_out[:, 0]
+    return (turn > _CORNER_ANGLE) & (cross > 0)

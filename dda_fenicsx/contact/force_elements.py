@@ -1,0 +1,124 @@
+"""Contact force element operators of the pairs of an increment (paper eq. 11-16).
+
+With n the unit outward normal of the segment's body i (pointing towards the point's body
+j), t = (-n_y, n_x) and L = [[n_x, n_y], [-n_y, n_x]], the relative displacement of a pair
+in its local frame is
+
+    Delta g = L (Delta u_j - Delta u_i),
+
+normal part separation-positive, tangential part the slip of j relative to i. The pair
+force R = (p, tau) has p compression-positive; it acts as ``-p n + tau t`` on body i and as
+its opposite on body j. Per pair, :func:`contact_force_elements` builds
+(docs/method.md, section 4):
+
+* G (2 x dofs): Delta g = G Delta U, the kinematic operator;
+* C_R = G^T J with J = diag(1, -1): the generalized nodal forces of R, the work conjugate
+  of G (R . (J G dU) = (C_R R) . dU for every dU);
+* H = [h1 h2 h3] (2 x 3): flow directions h1 = (tan psi, 1), h2 = (tan psi, -1),
+  h3 = (1, 0) (eq. 16b);
+* M^c (3 x 2) and K^fc (3): the interface strength lambda^c = K^fc - M^c R >= 0 with rows
+  F1 = tau - p tan phi - c l, F2 = -tau - p tan phi - c l, F3 = -p - T l (eq. 16c-d), l the
+  pair's tributary length;
+* the joint compliance 1 / (k l) per local direction, and the initial gaps (g0, 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import scipy.sparse
+
+from dda_fenicsx.contact.pairs import ContactPairs
+
+
+@dataclass(eq=False)
+class ContactForceElements:
+    """Operators of the contact force elements of one increment (docs/method.md, section 4).
+
+    Attributes:
+        G: (2P x N) sparse kinematic operator, Delta g = G Delta U (rows: n, t per pair).
+        C_R: (N x 2P) sparse contact force operator, C_R = G^T J, J = diag(1, -1).
+        H: (2P x 3P) sparse block-diagonal flow directions [h1 h2 h3] (eq. 16b).
+        M_c: (3P x 2P) sparse strength matrix, lambda^c = K_fc - M_c R (eq. 16c).
+        K_fc: (3P,) strength vector (c l, c l, T l).
+        compliance: (2P,) joint compliance 1/(k l) per local direction (0: rigid).
+        gap: (2P,) initial gap vector (g0, 0) per pair.
+        friction: (P,) tan(phi) per pair.
+        dilation: (P,) tan(psi) per pair.
+    """
+
+    G: scipy.sparse.csr_matrix
+    C_R: scipy.sparse.csc_matrix
+    H: scipy.sparse.csr_matrix
+    M_c: scipy.sparse.csr_matrix
+    K_fc: npt.NDArray[np.float64]
+    compliance: npt.NDArray[np.float64]
+    gap: npt.NDArray[np.float64]
+    friction: npt.NDArray[np.float64]
+    dilation: npt.NDArray[np.float64]
+
+
+def contact_force_elements(pairs: ContactPairs, num_dofs: int) -> ContactForceElements:
+    """Build G, C_R, H, M^c and K^fc for the pairs (paper eq. 11-16).
+
+    Args:
+        pairs: The increment's contact pairs.
+        num_dofs: Number of scalar displacement dofs (2 x dof blocks).
+
+    Returns:
+        The operators; the virtual-work identity R . (J G dU) = (C_R R) . dU holds exactly.
+    """
+    count = len(pairs)
+    n, t = pairs.normal, pairs.tangent
+    k = pairs.segment_dofs.shape[1]
+    # each local row (n or t) has 2 entries for the point and 2 k for the segment
+    blocks = np.column_stack([pairs.point_dof[:, None], pairs.segment_dofs])  # (P, 1 + k)
+    coefficient = np.column_stack([np.ones(count), -pairs.weights])  # (P, 1 + k)
+    rows, cols, vals = [], [], []
+    for local, direction in enumerate((n, t)):
+        for component in (0, 1):
+            rows.append(np.repeat(2 * np.arange(count) + local, 1 + k))
+            cols.append((2 * blocks + component).ravel())
+            vals.append((coefficient * direction[:, component][:, None]).ravel())
+    G = scipy.sparse.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(2 * count, num_dofs),
+    )
+    J = scipy.sparse.diags(np.tile([1.0, -1.0], count))
+    C_R = (G.T @ J).tocsc()
+    tan_psi, tan_phi = pairs.dilation, pairs.friction
+    h_rows = np.concatenate([2 * np.arange(count)] * 3 + [2 * np.arange(count) + 1] * 2)
+    h_cols = np.concatenate(
+        [
+            3 * np.arange(count),
+            3 * np.arange(count) + 1,
+            3 * np.arange(count) + 2,
+            3 * np.arange(count),
+            3 * np.arange(count) + 1,
+        ]
+    )
+    h_vals = np.concatenate([tan_psi, tan_psi, np.ones(count), np.ones(count), -np.ones(count)])
+    H = scipy.sparse.csr_matrix((h_vals, (h_rows, h_cols)), shape=(2 * count, 3 * count))
+    # F1 = tau - p tan phi - c ; F2 = -tau - p tan phi - c ; F3 = -p - T  (R = (p, tau))
+    m_rows = np.concatenate(
+        [3 * np.arange(count)] * 2 + [3 * np.arange(count) + 1] * 2 + [3 * np.arange(count) + 2]
+    )
+    m_cols = np.concatenate(
+        [
+            2 * np.arange(count),
+            2 * np.arange(count) + 1,
+            2 * np.arange(count),
+            2 * np.arange(count) + 1,
+            2 * np.arange(count),
+        ]
+    )
+    m_vals = np.concatenate([-tan_phi, np.ones(count), -tan_phi, -np.ones(count), -np.ones(count)])
+    M_c = scipy.sparse.csr_matrix((m_vals, (m_rows, m_cols)), shape=(3 * count, 2 * count))
+    K_fc = np.column_stack([pairs.cohesion, pairs.cohesion, pairs.tension]).ravel()
+    compliance = np.column_stack([pairs.normal_compliance, pairs.shear_compliance]).ravel()
+    gap = np.column_stack([pairs.gap, np.zeros(count)]).ravel()
+    return ContactForceElements(
+        G, C_R, H, M_c, K_fc, compliance, gap, tan_phi.copy(), tan_psi.copy()
+    )

@@ -1,0 +1,94 @@
+"""The input checks of :func:`~dda_fenicsx.lcp.lemke`.
+
+Complex M, q or d raise ``TypeError`` (the imaginary part is never dropped); NaN or inf,
+wrong shapes, a covering vector that is not positive, a basis of the wrong size or a
+non-positive tolerance raise ``ValueError``, each naming the argument.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+import scipy.sparse
+
+from dda_fenicsx.lcp.types import LCPBasis
+
+
+class _ComplexInputError(TypeError, ValueError):
+    """Complex M, q or d: a TypeError (and, as before for a complex sparse M, a ValueError)."""
+
+
+def _refuse_complex(name: str, value: object) -> None:
+    """Raise :class:`_ComplexInputError` for complex data (never drop its imaginary part)."""
+    dtype = getattr(value, "dtype", None)
+    if (dtype is not None and dtype.kind == "c") or (dtype is None and np.iscomplexobj(value)):
+        raise _ComplexInputError(f"{name} must be a real array, got complex data")
+
+
+def _as_finite(name: str, value: object, ndim: int) -> npt.NDArray[np.float64]:
+    """``value`` as a real float array of ``ndim`` dimensions without NaN or inf."""
+    _refuse_complex(name, value)
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a real array: {exc}") from exc
+    if array.ndim != ndim:
+        kind = "a square matrix" if ndim == 2 else "a vector"
+        raise ValueError(f"{name} must be {kind} ({ndim}-D), got shape {array.shape}")
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} contains NaN or inf")
+    return array
+
+
+def _check_sparse_matrix(M: object) -> scipy.sparse.csc_array:
+    """The checks of :func:`_as_finite` for a scipy.sparse M; returns it as float CSC."""
+    if M.ndim != 2:
+        raise ValueError(f"M must be a square matrix (2-D), got shape {M.shape}")
+    _refuse_complex("M", M)
+    if M.dtype.kind not in "biuf":
+        raise ValueError(f"M must be a real array: its dtype is {M.dtype}")
+    M = scipy.sparse.csc_array(M, dtype=float)
+    M.sum_duplicates()
+    if not np.isfinite(M.data).all():
+        raise ValueError("M contains NaN or inf")
+    return M
+
+
+def _check_inputs(
+    M: object, q: object, d: object, basis: LCPBasis | None, tol: float | None
+) -> tuple[
+    npt.NDArray[np.float64] | scipy.sparse.csc_array,
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64] | None,
+]:
+    """Check the arguments of :func:`~dda_fenicsx.lcp.lemke`; return M, q and d as floats.
+
+    A dense M that is neither C- nor Fortran-contiguous is copied to C order; a sparse
+    M becomes a float CSC array without duplicate entries.
+    """
+    if scipy.sparse.issparse(M):
+        M = _check_sparse_matrix(M)
+    else:
+        M = _as_finite("M", M, 2)
+    if M.shape[0] != M.shape[1]:
+        raise ValueError(f"M must be square, got shape {M.shape}")
+    if not scipy.sparse.issparse(M) and not (M.flags.c_contiguous or M.flags.f_contiguous):
+        M = np.ascontiguousarray(M)
+    n = M.shape[0]
+    q = _as_finite("q", q, 1)
+    if q.shape != (n,):
+        raise ValueError(f"shape mismatch: M is {M.shape} but q has shape {q.shape}")
+    if d is not None:
+        d = _as_finite("d", d, 1)
+        if d.shape != (n,):
+            raise ValueError(f"shape mismatch: M is {M.shape} but d has shape {d.shape}")
+        if not np.all(d > 0):
+            raise ValueError("covering vector d must be positive (d > 0 entrywise)")
+    if basis is not None:
+        if not isinstance(basis, LCPBasis):
+            raise TypeError(f"basis must be an LCPBasis or None, got {type(basis).__name__}")
+        if basis.n != n:
+            raise ValueError(f"basis is for an LCP of size {basis.n}, but M is {M.shape}")
+    if tol is not None and not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be positive and finite, got {tol!r}")
+    return M, q, d
