@@ -3,7 +3,8 @@
 #   make test   same set-up, then ruff and the test suite
 # Options: PYTHON=/path/to/python3.12  (interpreter used to create .venv)
 #          SYSTEM_DOLFINX=1            (venv sees the system/conda DOLFINx; the
-#                                       DOLFINx wheel is not installed)
+#                                       DOLFINx wheel is not installed; ADIOS2 for the
+#                                       checkpoints comes from the same system/conda)
 SHELL := /bin/bash
 VENV ?= .venv
 VPY := $(VENV)/bin/python
@@ -16,7 +17,7 @@ ifeq ($(SYSTEM_DOLFINX),1)
   EXTRAS := test
 else
   VENV_FLAGS :=
-  EXTRAS := dolfinx,test
+  EXTRAS := dolfinx,test,checkpoint
 endif
 
 .PHONY: demo test lint install bench clean
@@ -29,6 +30,7 @@ $(VPY):
 $(STAMP): pyproject.toml | $(VPY)
 	$(VPY) -m pip install --quiet --upgrade pip
 	$(VPY) -m pip install --quiet -e ".[$(EXTRAS)]"
+	$(VPY) -m pip install --quiet --no-deps "adios4dolfinx==0.11.0"
 	@touch $(STAMP)
 
 install: $(STAMP)

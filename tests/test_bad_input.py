@@ -1,4 +1,4 @@
-"""Bad input gets a clear error that names the problem (issue 4, acceptance 5)."""
+"""Bad input gets a clear error that names the problem."""
 
 import math
 import warnings
@@ -121,7 +121,7 @@ def test_no_warning_for_a_well_defined_model(block_on_base):
     assert len(results) == 1
 
 
-# -- issue "No silent wrong answer", item 5: geometry and input accepted silently --------
+# -- geometry and input that must not be accepted silently ---------------------------------
 RIGID_ROCK = dda.Elastic(E=5e10, nu=0.25, density=2600.0)
 
 

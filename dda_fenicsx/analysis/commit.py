@@ -14,7 +14,10 @@ from dda_fenicsx.contact import (
     ContactPairs,
     PairState,
 )
+from dda_fenicsx.plasticity import PlasticResults
 from dda_fenicsx.results import ContactResults, IncrementResult
+
+from .outcomes import Assembly, Solution
 
 
 class Commit:
@@ -71,28 +74,23 @@ class Commit:
 
     def _update_state(
         self,
-        load_factor,
-        pairs,
-        elements,
-        increment,
-        R,
-        delta,
-        K,
-        internal,
-        external,
-        bonded_now,
-        planes=None,
-        multipliers=None,
+        load_factor: float,
+        assembly: Assembly,
+        increment: np.ndarray,
+        solution: Solution,
+        bonded_now: np.ndarray,
         *,
         equilibrium: bool = False,
         deformation: np.ndarray | None = None,
-    ):
+    ) -> tuple[ContactResults, np.ndarray, PlasticResults | None]:
         """Accept the increment: update stress, plastic state, geometry and pairs (step 5).
 
         The arrays are on the generalized dofs: ``increment`` is the increment's
-        displacement, ``K``, ``internal`` and ``external`` its stiffness and forces, ``R``
-        and ``delta`` the pair forces and flows, ``planes`` and ``multipliers`` the
-        plastic unknowns of the final LCP. With ``equilibrium=True`` (statics) the
+        displacement; ``assembly`` holds its pairs, contact force elements, stiffness and
+        forces; ``solution`` the pair forces R and flows delta (as reported: the dynamic
+        contact-stabilized scheme reports the step's mean force) and the plastic unknowns
+        of the final LCP (its system's candidate planes and their multipliers);
+        ``bonded_now`` the pairs that keep their bond. With ``equilibrium=True`` (statics) the
         imbalance of the accepted state, f_int(sigma_new) - F - C_R R with f_int assembled
         from the updated stresses on the configuration at t, is kept in
         ``self._imbalance`` (generalized dofs; nonzero at the prescribed dofs: the
@@ -104,6 +102,10 @@ class Commit:
             The contact results, the generalized reactions at the prescribed dofs, and
             the plastic results (None without plasticity).
         """
+        pairs, elements = assembly.pairs, assembly.elements
+        K, internal, external = assembly.stiffness, assembly.internal, assembly.external
+        R, delta = solution.forces, solution.flows
+        planes, multipliers = solution.system.planes, solution.multipliers
         state = self.state
         state.increment += 1
         state.load_factor = load_factor

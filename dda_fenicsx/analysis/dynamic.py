@@ -66,8 +66,10 @@ stops with the cause.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Literal
 
@@ -260,6 +262,44 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         gravity = float(np.linalg.norm(model.gravity_vector))
         self._gravity_scale = total_mass * gravity * extent
 
+    @classmethod
+    def restart(
+        cls, path: str | os.PathLike, model: Model, dt: float | None = None, **options: object
+    ) -> DynamicAnalysis:
+        """Continue a dynamic analysis from its checkpoint (:meth:`checkpoint`).
+
+        The restarted run reproduces the uninterrupted one (to round-off: bit for bit on
+        the same machine): time, velocity, energies and the pairs' states go on. The time
+        step, scheme and other stored options default to the checkpointed analysis'; the
+        ``load_factor`` function, ``damping`` and ``output=`` must be given again.
+
+        Args:
+            path: The checkpoint directory.
+            model: The same model (refused if its mesh, bodies or dofs differ).
+            dt: The time step; default: the checkpointed analysis'.
+            **options: Options of :class:`DynamicAnalysis`, e.g. ``verbose=False``.
+
+        Returns:
+            The analysis, in the checkpoint's state.
+        """
+        from .checkpoint import read_metadata
+
+        stored = read_metadata(path)["options"]
+        if "newmark" not in options:
+            scheme = stored.get("scheme")
+            options["newmark"] = (
+                scheme if scheme in NEWMARK_SCHEMES else (stored["alpha"], stored["beta"])
+            )
+        for name in ("search_distance", "penetration_tolerance", "max_halvings", "condensation"):
+            if stored.get(name) is not None:
+                options.setdefault(name, stored[name])
+        if options.get("initial") is not None:
+            raise ValueError("a restart continues the checkpoint's state: give no initial=")
+        run = cls(model, stored["dt"] if dt is None else dt, **options)
+        run._restore(path)
+        run._steps_done = run.state.increment
+        return run
+
     @property
     def time(self) -> float:
         """The time (s) of the last accepted step."""
@@ -342,7 +382,9 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         load_factor = float(self._factor(t_new))
         if not math.isfinite(load_factor):
             raise ValueError(f"the load factor at t = {t_new:.6g} s is not finite")
-        pairs, elements, K, external, internal = self._assemble(load_factor, t_new)
+        assembly = self._assemble(load_factor, t_new)
+        pairs, elements, external = assembly.pairs, assembly.elements, assembly.external
+        K, internal = assembly.stiffness, assembly.internal
         M = self.generalized.reduce(self.mass)  # T^T M T on this geometry
         C = self._damping_matrix(M, K)
         start_contact, start_inertia = self.contact_force.copy(), M @ self.acceleration
@@ -396,7 +438,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             self._add_timings(timings, system)
             start = time.perf_counter()
             first = system
-            system, correction, R, delta, multipliers, solution, pivots = self._solve_coupled(
+            solved = self._solve_coupled(
                 A,
                 pairs,
                 elements,
@@ -406,6 +448,13 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
                 self._warm_basis(pairs, system),
                 where,
             )
+            system, correction, R, delta = (
+                solved.system,
+                solved.correction,
+                solved.forces,
+                solved.flows,
+            )
+            multipliers, solution, pivots = solved.multipliers, solved.lcp, solved.pivots
             if system is not first:
                 self._add_timings(timings, system)
             timings["lcp"] += time.perf_counter() - start
@@ -498,18 +547,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         self._book_impact(impact)
         self.energy["kinetic"] = float(0.5 * velocity @ (M @ velocity))
         contacts, reaction, plastic = self._update_state(
-            load_factor,
-            pairs,
-            elements,
-            increment,
-            reported_R,
-            delta,
-            K,
-            internal,
-            external,
-            bonded_now,
-            system.planes,
-            multipliers,
+            load_factor, assembly, increment, replace(solved, forces=reported_R), bonded_now
         )
         inertia = M @ acceleration + (C @ increment / dt if self.stabilized else C @ velocity)
         reaction[self.fixed] += inertia[self.fixed]

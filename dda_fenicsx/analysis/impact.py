@@ -55,14 +55,14 @@ class ContactStabilized:
         the frictionless non-penetration constraints of ``elements`` (prescribed dofs take
         their values from ``increment``): the Deuflhard-Krause-Ertel predictor.
         """
-        correction, *_ = self._solve_lcp(
+        correction = self._solve_lcp(
             system,
             elements,
             (M @ (guess - increment))[self.free] / dt**2,
             increment,
             None,
             where + ", contact-stabilized predictor",
-        )
+        ).correction
         projected = increment.copy()
         projected[self.free] += correction
         return projected

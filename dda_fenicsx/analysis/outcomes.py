@@ -12,12 +12,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse
 
-from dda_fenicsx.contact import (
-    ContactPairs,
-)
+from dda_fenicsx.condensation import CondensedSystem
+from dda_fenicsx.contact import ContactForceElements, ContactPairs
 from dda_fenicsx.errors import AnalysisError
-from dda_fenicsx.lcp import LCPStatus
+from dda_fenicsx.lcp import LCPResult, LCPStatus
 
 
 class LCPFailure(AnalysisError):
@@ -84,3 +84,45 @@ class StepFailure:
 
     def __str__(self) -> str:
         return self.cause
+
+
+@dataclass(frozen=True, eq=False)
+class Assembly:
+    """An increment's operators on the generalized dofs (paper steps 1-2).
+
+    Attributes:
+        pairs: The contact pairs of the increment's search.
+        elements: Their contact force elements (G T, T^T C_R, H, strengths, compliance).
+        stiffness: K = T^T K T on the configuration at the start of the increment.
+        external: The external force T^T F at the increment's load factor (and time).
+        internal: The internal force T^T f_int(sigma_t) of the stresses at the start.
+    """
+
+    pairs: ContactPairs
+    elements: ContactForceElements
+    stiffness: scipy.sparse.csr_matrix
+    external: np.ndarray
+    internal: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """An LCP of the increment, solved and recovered (paper steps 3-4, eq. 17-18).
+
+    Attributes:
+        system: The condensed system that was solved (its candidate yield planes).
+        correction: The displacement correction on the free dofs.
+        forces: The contact forces R (normal, shear per pair).
+        flows: The contact flows delta (3 per pair).
+        multipliers: The plastic multipliers of the system's candidate planes.
+        lcp: Lemke's result (None when the LCP was empty).
+        pivots: The Lemke pivots spent (over the candidate-set rounds).
+    """
+
+    system: CondensedSystem
+    correction: np.ndarray
+    forces: np.ndarray
+    flows: np.ndarray
+    multipliers: np.ndarray
+    lcp: LCPResult | None
+    pivots: int = 0

@@ -27,6 +27,7 @@ from __future__ import annotations
 import collections
 import contextlib
 import math
+import os
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
@@ -61,7 +62,7 @@ from dda_fenicsx.results import IncrementResult, ResultsWriter
 
 from .commit import Commit
 from .forms import BodyForms
-from .outcomes import LCPFailure
+from .outcomes import Assembly, LCPFailure, Solution
 from .state import AnalysisState
 from .supports import SupportChecks
 
@@ -250,6 +251,33 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         state.work_scale = state.support_work_booked = 0.0
         return state
 
+    def checkpoint(self, path: str | os.PathLike) -> Path:
+        """Write the committed state to a checkpoint (mesh, functions and every other state).
+
+        The mesh and the displacement, stress and velocity functions are written with
+        adios4dolfinx, the rest of the :class:`~dda_fenicsx.AnalysisState` (pairs, bonds,
+        plastic state, warm-start bases, energies) beside them; writing is atomic, so a
+        kill leaves the previous checkpoint readable. Safe inside ``for r in
+        run.steps(...)``: each step is committed before it is yielded. Continue with
+        :meth:`StaticAnalysis.restart` / :meth:`DynamicAnalysis.restart`.
+
+        Args:
+            path: The checkpoint directory (created or replaced).
+
+        Returns:
+            The checkpoint directory.
+        """
+        from .checkpoint import write_checkpoint
+
+        return write_checkpoint(path, self)
+
+    def _restore(self, path: str | os.PathLike) -> None:
+        """Take the committed state of a checkpoint of this model and analysis kind."""
+        from .checkpoint import read_checkpoint
+
+        self.state = read_checkpoint(path, self)
+        self._load_state()
+
     def _load_state(self) -> None:
         """Put the state into the work objects (displacement, stress, plastic cells)."""
         self.displacement.x.array[:] = self.state.displacement
@@ -362,12 +390,13 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
             int(p): bool(a) for p, a in zip(planes, basis.active[count:], strict=True) if a
         }
 
-    def _assemble(self, load_factor: float, time: float | None = None):
+    def _assemble(self, load_factor: float, time: float | None = None) -> Assembly:
         """Search the pairs and assemble the increment's operators (paper steps 1-2).
 
         Returns:
-            (pairs, contact force elements, K, external force, internal force f_int(sigma_t)),
-            all on the generalized dofs (reduced by T on rigid bodies and DDA blocks).
+            The pairs, their contact force elements, K, the external force and the internal
+            force f_int(sigma_t), all on the generalized dofs (reduced by T on rigid bodies
+            and DDA blocks).
         """
         self._lcp_solves = 0
         generalized = self.generalized
@@ -383,7 +412,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         internal = generalized.reduce_vector(fem.assemble_vector(self._internal).array.copy())
         if not (np.all(np.isfinite(external)) and np.all(np.isfinite(internal))):
             raise ValueError("the loads contain NaN or inf: check gravity, tractions and density")
-        return pairs, elements, K, external, internal
+        return Assembly(pairs, elements, K, external, internal)
 
     def _contact_elements(self, pairs: ContactPairs):
         """The contact force elements of the pairs on the generalized dofs (G T, T^T C_R)."""
@@ -394,7 +423,9 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
             C_R=self.generalized.reduce_rows(nodal.C_R),
         )
 
-    def _solve_lcp(self, system, elements, force_free, increment, basis, where: str, acting=None):
+    def _solve_lcp(
+        self, system, elements, force_free, increment, basis, where: str, acting=None
+    ) -> Solution:
         """Solve the increment's LCP (eq. 18) for a right-hand side, and recover (eq. 17).
 
         Args:
@@ -411,8 +442,8 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
                 LCP, with only R - R_0 computed through W^{-1}.
 
         Returns:
-            (displacement correction on the free dofs, R, delta, plastic multipliers,
-            Lemke result or None).
+            The :class:`~dda_fenicsx.analysis.outcomes.Solution`: the displacement correction
+            on the free dofs, R, delta, the plastic multipliers and Lemke's result.
 
         Raises:
             LCPFailure: If Lemke ends without a solution (the cause is named).
@@ -425,7 +456,8 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
             free_gap = free_gap + elements.compliance * apply_J(acting)
         q = system.lcp_vector(free_gap, system.free_margin(increment, displacement_load), acting)
         if not len(q):
-            return displacement_load, np.zeros(0), np.zeros(0), np.zeros(0), None
+            empty = np.zeros(0)
+            return Solution(system, displacement_load, empty, empty, empty, None)
         solution = lemke(system.M, q, basis=basis)
         if solution.status is not LCPStatus.SOLVED:
             raise LCPFailure(
@@ -436,7 +468,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         delta, multipliers, R = system.recover(solution.z, free_gap, acting)
         change = R if acting is None else R - acting
         correction = system.displacement(displacement_load, change, multipliers)
-        return correction, R, delta, multipliers, solution
+        return Solution(system, correction, R, delta, multipliers, solution, solution.pivots)
 
     def _condense(self, A, elements, planes, factor=None, pairs=None) -> CondensedSystem:
         """Condense an increment with the given candidate yield planes.
@@ -528,7 +560,9 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         timings["factorization"] += system.timings["factorization"]
         timings["schur"] += system.timings["schur"]
 
-    def _solve_coupled(self, A, pairs, elements, system, force_free, increment, basis, where):
+    def _solve_coupled(
+        self, A, pairs, elements, system, force_free, increment, basis, where
+    ) -> Solution:
         """Solve the coupled contact and plasticity LCP, growing the candidate set.
 
         After each solve every yield plane left out of the LCP is checked on the
@@ -537,31 +571,29 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         surface.
 
         Returns:
-            (system, correction, R, delta, multipliers, Lemke result, Lemke pivots).
+            The final system's solution, with the pivots of every round.
         """
         pivots = 0
         while True:
             self._lcp_solves += 1
             try:
-                correction, R, delta, multipliers, solution = self._solve_lcp(
-                    system, elements, force_free, increment, basis, where
-                )
+                solved = self._solve_lcp(system, elements, force_free, increment, basis, where)
             except LCPFailure as failure:
                 failure.system = system  # the LCP that failed (its candidate planes)
                 raise
-            pivots += solution.pivots if solution is not None else 0
+            pivots += solved.pivots
             if self.plastic is None:
-                return system, correction, R, delta, multipliers, solution, pivots
+                return replace(solved, pivots=pivots)
             total = increment.copy()
-            total[self.free] += correction
+            total[self.free] += solved.correction
             violated = self.plastic.violations(
-                self.generalized.expand(total), system.planes, multipliers
+                self.generalized.expand(total), system.planes, solved.multipliers
             )
             if not violated.size:
-                return system, correction, R, delta, multipliers, solution, pivots
+                return replace(solved, pivots=pivots)
             planes = np.union1d(system.planes, violated)
-            if solution is not None:
-                self._store_basis(pairs, system, solution.basis)
+            if solved.lcp is not None:
+                self._store_basis(pairs, system, solved.lcp.basis)
             system = self._condense(A, elements, planes, factor=system.factor, pairs=pairs)
             basis = self._warm_basis(pairs, system)
 

@@ -43,8 +43,10 @@ collapse mechanism is warned about.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Iterator, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Literal
 
@@ -176,6 +178,35 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         # on the reference geometry (a collapse distorts the mesh)
         self._crossed_mesh = self._crossed_diagonal_mesh() if self.plastic is not None else True
 
+    @classmethod
+    def restart(cls, path: str | os.PathLike, model: Model, **options: object) -> StaticAnalysis:
+        """Continue a static analysis from its checkpoint (:meth:`checkpoint`).
+
+        The restarted run reproduces the uninterrupted one (to round-off: bit for bit on
+        the same machine). The options default to those the checkpointed analysis had
+        (search distance, tolerance, ...); ``output=`` must be given again (a new stem, or
+        the old one to overwrite).
+
+        Args:
+            path: The checkpoint directory.
+            model: The same model (refused if its mesh, bodies or dofs differ).
+            **options: Options of :class:`StaticAnalysis`, e.g. ``verbose=False``.
+
+        Returns:
+            The analysis, in the checkpoint's state.
+        """
+        from .checkpoint import read_metadata
+
+        stored = read_metadata(path)["options"]
+        for name in ("search_distance", "tolerance", "max_iterations", "update_geometry"):
+            if stored.get(name) is not None:
+                options.setdefault(name, stored[name])
+        if stored.get("condensation") is not None:
+            options.setdefault("condensation", stored["condensation"])
+        run = cls(model, **options)
+        run._restore(path)
+        return run
+
     def steps(
         self, load_factors: Sequence[float], *, limit_tolerance: float | None = 1e-3
     ) -> Iterator[IncrementResult]:
@@ -279,7 +310,9 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         """
         timings = dict.fromkeys(("assembly", "factorization", "schur", "lcp", "update"), 0.0)
         start = time.perf_counter()
-        pairs, elements, K, external, internal = self._assemble(load_factor)
+        assembly = self._assemble(load_factor)
+        pairs, elements, external = assembly.pairs, assembly.elements, assembly.external
+        K, internal = assembly.stiffness, assembly.internal
         K, internal = self._exact_rigid_modes(K, internal)
         self._rigid_basis = self._fe_rigid_modes()
         pseudo = self._pseudo_mass[every_body]
@@ -325,9 +358,11 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             out_of_balance = external - internal - K @ self._deformation(deformation)
             previous = system
             try:
-                system, correction, R, delta, multipliers, solution, spent = self._solve_coupled(
+                solved = self._solve_coupled(
                     A, pairs, elements, system, out_of_balance[free], increment, basis, where
                 )
+                system, R, delta = solved.system, solved.forces, solved.flows
+                multipliers, solution, spent = solved.multipliers, solved.lcp, solved.pivots
             except LCPFailure as failure:
                 if (
                     failure.status is LCPStatus.NUMERICAL_FAILURE
@@ -442,17 +477,10 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         previous_load_factor = self.load_factor
         contacts, reaction, plastic = self._update_state(
             load_factor,
-            pairs,
-            elements,
+            replace(assembly, stiffness=K, internal=internal),
             increment,
-            R,
-            delta,
-            K,
-            internal,
-            external,
+            replace(solved, system=system, forces=R, flows=delta, multipliers=multipliers),
             bonded_now,
-            system.planes,
-            multipliers,
             equilibrium=True,
             deformation=self._deformation(deformation),
         )
