@@ -1,4 +1,4 @@
-"""Scaling of rigid-block walls under gravity (issue 7, acceptance 6).
+"""Scaling of rigid-block walls under gravity: time per increment against the number of blocks.
 
 Running-bond brick walls of 10, 100 and 400 rigid blocks (0.4 m x 0.2 m bricks, one
 or two triangles each, a rigid base fixed at its bottom, joint friction 30 deg) are

@@ -1,4 +1,4 @@
-"""Time per static increment, split by phase, on the Hertz mesh sequence (issue 4).
+"""Time per static increment, split by phase, on the Hertz mesh sequence.
 
 Phases: assembly (UFL operators, contact search and contact force elements),
 factorization (sparse LU of A), Schur complement (A^-1 G^T, S and K_R, the

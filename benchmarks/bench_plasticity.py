@@ -1,18 +1,21 @@
 """Prandtl strip footing: limit pressures under mesh refinement, LCP sizes and time.
 
-Issue 6, acceptance 2 and 5. A rigid smooth footing (half width 1 m) is pushed
-into a weightless Mohr-Coulomb layer under displacement control with the
-reference geometry kept (``update_geometry=False``), until the footing pressure
-stops growing. For each crossed-diagonal mesh of the sequence the table gives:
+A rigid smooth footing (half width 1 m) is pushed into a weightless Mohr-Coulomb
+layer under displacement control with the reference geometry kept
+(``update_geometry=False``), until the footing pressure stops growing. For each
+crossed-diagonal mesh of the sequence the table gives:
 
-* the limit pressure q / c and its ratio to the exact value (N_c = 2 + pi for
-  phi = 0, (N_q - 1) cot(phi) for phi > 0, BENCHMARKS.md), and the change of q
-  over the last step (the plateau);
+* the limit pressure q / c and its ratio to the exact value of Prandtl's
+  mechanism (L. Prandtl 1920, Über die Härte plastischer Körper, Nachr. Ges.
+  Wiss. Göttingen, Math.-Phys. Kl., 74-85): N_c = 2 + pi for phi = 0 and
+  N_c = (N_q - 1) cot(phi), N_q = exp(pi tan(phi)) tan^2(45 deg + phi / 2), for
+  phi > 0 (N_q as written by H. Reissner 1924, Zum Erddruckproblem, Proc. 1st
+  Int. Congr. Appl. Mech., Delft, 295-311), and the change of q over the last
+  step (the plateau);
 * the LCP size with the candidate set (largest over the increments) and
   without it (every plane of every cell), the pivots and the time per increment.
 
-It checks the issue's bounds on the finest mesh and exits with status 1 if one
-fails:
+It checks these bounds on the finest mesh and exits with status 1 if one fails:
 
 * phi = 0, N = 6: 0.85 <= q / (5.14 c) <= 1.03;
 * phi = 0, N = 24: within 3 % of 5.14 c;
@@ -123,7 +126,7 @@ def main(quick: bool = False) -> int:
     for failure in failures:
         print("FAILED:", failure)
     if not quick and not failures:
-        print("all limit pressures on the finest mesh are within the issue's bounds")
+        print("all limit pressures on the finest mesh are within their bounds")
     return 1 if failures else 0
 
 

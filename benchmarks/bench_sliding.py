@@ -1,4 +1,4 @@
-"""Speed of dynamics: steps per second and wall time for 1 s of simulated sliding (issue 5).
+"""Speed of dynamics: steps per second and wall time for 1 s of simulated sliding.
 
 The sliding-block case of demos/demo_sliding_block.py (1 m x 0.5 m block, mesh size
 0.1, a 4 m base, slope 30 deg, phi = 20 deg, dt = 1e-3 s), for each Newmark scheme.

@@ -23,56 +23,78 @@ from dda_fenicsx import (  # noqa: E402
     generalized,
     geometry,
     lcp,
+    loads,
     materials,
     model,
     plasticity,
     plot,
     results,
 )
-from dda_fenicsx.analysis import AnalysisState, LimitReached, StaticAnalysis  # noqa: E402
+from dda_fenicsx.analysis import (  # noqa: E402
+    AnalysisState,
+    DynamicAnalysis,
+    LCPFailure,
+    LimitReached,
+    RayleighDamping,
+    StaticAnalysis,
+)
+from dda_fenicsx.condensation import RedundantContactError  # noqa: E402
 from dda_fenicsx.contact import PairState, contact_force_elements, search_pairs  # noqa: E402
-from dda_fenicsx.dynamics import DynamicAnalysis, RayleighDamping  # noqa: E402
 from dda_fenicsx.errors import AnalysisError, DDAError  # noqa: E402
-from dda_fenicsx.lcp import LCPResult, LCPStatus, lemke, read_siconos  # noqa: E402
+from dda_fenicsx.geometry import Layout  # noqa: E402
+from dda_fenicsx.lcp import LCPError, LCPResult, LCPStatus, lemke, read_siconos  # noqa: E402
 from dda_fenicsx.materials import Elastic, Joint, MohrCoulomb  # noqa: E402
 from dda_fenicsx.model import Model  # noqa: E402
+from dda_fenicsx.plot import plot_result  # noqa: E402
 from dda_fenicsx.results import ContactResults, IncrementResult  # noqa: E402
 
 __version__ = "0.1.0.dev0"
 
 __all__ = [
-    "AnalysisError",
-    "AnalysisState",
-    "ContactResults",
-    "DDAError",
+    # analyses and their state
+    "StaticAnalysis",
     "DynamicAnalysis",
+    "RayleighDamping",
+    "AnalysisState",
+    "LimitReached",
+    # model
+    "Model",
     "Elastic",
-    "IncrementResult",
+    "MohrCoulomb",
     "Joint",
+    "Layout",
+    # results
+    "IncrementResult",
+    "ContactResults",
+    "PairState",
+    "plot_result",
+    # the method's pieces
+    "search_pairs",
+    "contact_force_elements",
+    "lemke",
     "LCPResult",
     "LCPStatus",
-    "LimitReached",
-    "Model",
-    "MohrCoulomb",
-    "PairState",
-    "RayleighDamping",
-    "StaticAnalysis",
+    "read_siconos",
+    # errors: every failure while an analysis runs is a DDAError
+    "DDAError",
+    "AnalysisError",
+    "LCPFailure",
+    "LCPError",
+    "RedundantContactError",
+    # modules
     "analysis",
     "condensation",
     "contact",
-    "contact_force_elements",
     "dynamics",
     "elements",
     "errors",
     "generalized",
     "geometry",
     "lcp",
-    "lemke",
+    "loads",
     "materials",
     "model",
     "plasticity",
     "plot",
-    "read_siconos",
     "results",
-    "search_pairs",
 ]

@@ -1,8 +1,8 @@
-"""Generalized-element operators of the bodies as UFL forms (METHOD.md section 2).
+"""Generalized-element operators of the bodies as UFL forms (docs/method.md, section 2).
 
 Every body's stiffness, mass and load are UFL forms integrated over that
 body's cells, ``dx(body_id)``, and assembled by DOLFINx. Non-FE bodies
-(rigid, DDA block) reuse the same forms through a linear map T (later issues).
+(rigid, DDA block) reuse the same forms through a linear map T (:mod:`dda_fenicsx.generalized`).
 """
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ def average_stress_form(
     """Return b(u, q) = int (D eps(u))_voigt . q dx, for q in a cell-wise constant space.
 
     Assembled with q in DG0 (3 components), row block e is |e| D E_e U: the cell's
-    area times the stress of its element-average strain E_e = int B dx / |e| (METHOD.md
+    area times the stress of its element-average strain E_e = int B dx / |e| (docs/method.md,
     section 3). Its transpose maps a cell's plastic strain (eps_x, eps_y, gamma_xy) to
     the nodal forces int eps(v) : D eps^p dx, the plastic coupling C_p of eq. (16a).
 

@@ -1,4 +1,4 @@
-"""Generalized degrees of freedom of rigid bodies and DDA blocks (METHOD.md section 2).
+"""Generalized degrees of freedom of rigid bodies and DDA blocks (docs/method.md, section 2).
 
 Every body lives in the one DOLFINx mesh and its operators are assembled from
 the same UFL forms (:mod:`dda_fenicsx.elements`). A finite-element body keeps
@@ -36,7 +36,7 @@ GENERALIZED_DOFS = {"rigid": 3, "dda": 6}
 """Number of generalized degrees of freedom of a non-FE body."""
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(eq=False)
 class _ReducedBody:
     """A non-FE body: its dof blocks, cells and place among the generalized dofs."""
 

@@ -1,4 +1,4 @@
-"""Bulk materials of the bodies (METHOD.md section 3).
+"""Bulk materials of the bodies (docs/method.md, section 3).
 
 Sign convention, kept throughout the package: stresses and strains are
 tension-positive (as in DOLFINx code); shear strain in Voigt vectors is the
@@ -107,11 +107,11 @@ class Elastic:
 
 @dataclass(frozen=True, kw_only=True)
 class MohrCoulomb(Elastic):
-    """Elastic-perfectly plastic Mohr-Coulomb material in plane strain (METHOD.md section 3).
+    """Elastic-perfectly plastic Mohr-Coulomb material in plane strain (docs/method.md, section 3).
 
     With s = (sigma_x - sigma_y) / 2, t = tau_xy and m = (sigma_x + sigma_y) / 2
     (tension positive), the yield condition sqrt(s^2 + t^2) <= R(m) = c cos(phi) - m sin(phi)
-    is linearized by the N-sided polygon inscribed in the circle, planes (paper eq. 4)::
+    is linearized by the N-sided polygon inscribed in the circle, planes (paper eq. 10)::
 
         f_k = s cos(theta_k) + t sin(theta_k) - cos(pi / N) R(m) <= 0,  theta_k = (2k - 1) pi / N
 
@@ -149,7 +149,7 @@ class MohrCoulomb(Elastic):
         super().__post_init__()
         if self.plane != "strain":
             raise ValueError(
-                "MohrCoulomb bodies are in plane strain (METHOD.md section 3); remove "
+                "MohrCoulomb bodies are in plane strain (docs/method.md, section 3); remove "
                 f"plane={self.plane!r}"
             )
         c = finite_number("cohesion", self.cohesion)
@@ -199,7 +199,7 @@ class MohrCoulomb(Elastic):
 
         With sigma = (sigma_x, sigma_y, tau_xy), plane k reads f_k = a_k . sigma - r_k
         and its flow direction is b_k = dg_k / dsigma, the plastic strain rate
-        (eps_x, eps_y, gamma_xy) with the engineering shear strain (METHOD.md section 3)::
+        (eps_x, eps_y, gamma_xy) with the engineering shear strain (docs/method.md, section 3)::
 
             a_k = (cos(theta_k) / 2 + kappa sin(phi) / 2,
                    -cos(theta_k) / 2 + kappa sin(phi) / 2,  sin(theta_k)),
@@ -230,7 +230,7 @@ class MohrCoulomb(Elastic):
 
 @dataclass(frozen=True)
 class Joint:
-    """Mohr-Coulomb interface between two bodies (METHOD.md section 4, paper eq. 16b-d).
+    """Mohr-Coulomb interface between two bodies (docs/method.md, sections 4.3-4.5; eq. 16b-d).
 
     Strength of a contact pair carrying compression p (compression-positive)
     and shear tau, per unit contact length::

@@ -1,6 +1,6 @@
 """The multi-body model: mesh, bodies, joints, loads and boundary conditions.
 
-All bodies live in one DOLFINx mesh as disconnected components (METHOD.md
+All bodies live in one DOLFINx mesh as disconnected components (docs/method.md,
 section 2): cell tags are body ids, facet tags name boundary parts. A model
 is built from a gmsh model or ``.msh`` file (:meth:`Model.from_gmsh`), from a
 user's DOLFINx mesh with tags (:meth:`Model.from_mesh`), or by a layout
@@ -288,7 +288,7 @@ class Model(LoadDefinitions):
     ):
         """Assign a material and a kind to a body, optionally fixing boundary parts of it.
 
-        The kinds are the paper's generalized elements (METHOD.md section 2): ``"fe"``, a
+        The kinds are the paper's generalized elements (docs/method.md, section 2): ``"fe"``, a
         finite-element body on its mesh; ``"rigid"``, a rigid body with 3 dofs (u0, v0,
         theta) about its centroid; ``"dda"``, Shi's first-order DDA block with 6 dofs
         (rigid motion and a constant strain). A rigid body uses only the density of its

@@ -1,4 +1,7 @@
-"""Elasto-plastic generalized elements: Mohr-Coulomb yield planes in the LCP (METHOD.md 3, 5, 6).
+"""Elasto-plastic generalized elements: Mohr-Coulomb yield planes in the LCP.
+
+The method is that of docs/method.md, sections 3 (yield planes, flow rule, one stress
+per cell), 5.2 (the increment equations) and 6.1 (the condensation).
 
 Each cell of a :class:`~dda_fenicsx.MohrCoulomb` body carries one stress for
 plasticity, the stress of its element-average strain (the paper's E_e =
@@ -60,7 +63,7 @@ YIELD_TOLERANCE = 1e-9
 """Largest accepted yield function value, relative to the cell's strength scale."""
 
 
-@dataclass
+@dataclass(eq=False)
 class PlasticOperators:
     """The candidate yield planes of one increment and their operators (eq. 16a, 16e-f).
 
@@ -82,7 +85,7 @@ class PlasticOperators:
         return int(self.planes.size)
 
 
-@dataclass
+@dataclass(eq=False)
 class PlasticResults:
     """The plastic state of the Mohr-Coulomb cells at the end of an increment.
 

@@ -12,9 +12,8 @@
 # base that is fixed at its bottom. The block is held only by its contacts
 # (its stiffness matrix alone is singular). The exact answer: the contact
 # pressure integrates to the block's weight W = rho g b h, the shear sums to
-# zero, and every pair is closed and sticking (BENCHMARKS.md, "Block resting
-# on a fixed block"). We solve it with conforming and with non-matching
-# interface meshes.
+# zero, and every pair is closed and sticking (README.md, "What is verified").
+# We solve it with conforming and with non-matching interface meshes.
 
 # %%
 from pathlib import Path

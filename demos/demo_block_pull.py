@@ -12,7 +12,7 @@
 # Mohr-Coulomb joint (friction angle phi, cohesion c, tensile strength T) over
 # a contact length l. A horizontal pull P on its left face grows in load
 # increments. The block sticks while P < c l + W tan(phi) and slides beyond
-# (BENCHMARKS.md, "Block pulled horizontally on a fixed base").
+# (Coulomb's friction law with cohesion; README.md, "What is verified").
 #
 # Every increment is one LCP: the contact states (stick / slip / open) come
 # out of the complementarity solution, with no penalty and no open-close

@@ -11,7 +11,10 @@
 # A half cylinder of radius R, pressed by a load P per unit thickness on its
 # flat face, rests on an elastic block fixed at its bottom. Both bodies are
 # deformable and of the same material, so friction does not change the
-# normal pressure (Dundurs' beta = 0). Hertz's solution (BENCHMARKS.md):
+# normal pressure (Dundurs' beta = 0). Hertz's solution for cylinders in plane
+# strain (H. Hertz 1882, Über die Berührung fester elastischer Körper, J. reine
+# angew. Math. 92, 156-171; K. L. Johnson 1985, Contact Mechanics, Cambridge
+# University Press, chapter 4):
 #
 # $1/E^* = (1-\nu_1^2)/E_1 + (1-\nu_2^2)/E_2$, $a = 2\sqrt{P R / (\pi E^*)}$,
 # $p_0 = 2P/(\pi a)$, $p(x) = p_0\sqrt{1 - x^2/a^2}$.

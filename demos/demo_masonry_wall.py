@@ -13,9 +13,9 @@
 # every joint is frictional (30 degrees). A rigid brick has 3 degrees of freedom
 # and rests on at least two corners, so its contacts are redundant (the paper's
 # S = G A^-1 C_R is singular): the increment is condensed with the contact forces as
-# LCP unknowns (the force-based, Stewart-Trinkle condensation, METHOD.md section 6).
+# LCP unknowns (the force-based, Stewart-Trinkle condensation, docs/method.md, section 6.3).
 #
-# Checks (BENCHMARKS.md):
+# Checks (README.md, "What is verified"):
 #
 # * standing: the total base reaction equals the total weight, and no brick moves;
 # * on a base tilted by 35 degrees, beyond the friction angle, the wall slides:

@@ -8,7 +8,7 @@
 # %% [markdown]
 # # One body of each kind in one analysis
 #
-# The paper's generalized elements (METHOD.md section 2) mixed in one model:
+# The paper's generalized elements (docs/method.md, section 2) mixed in one model:
 #
 # * a Mohr-Coulomb **elasto-plastic** soil layer (FE body, fixed at its bottom);
 # * on it an **elastic** FE block, a **DDA block** (Shi's first-order block: rigid

@@ -19,8 +19,9 @@
 # force reaches the soil only through the contact forces.
 #
 # For phi = 0 the limit pressure of a rough footing is Prandtl's as for a smooth
-# one, q = (2 + pi) c (BENCHMARKS.md); the inscribed hexagon (6 planes) and
-# the mesh give a value a few per cent off it. Under the rough footing an elastic
+# one, q = (2 + pi) c (L. Prandtl 1920, Über die Härte plastischer Körper,
+# Nachr. Ges. Wiss. Göttingen, Math.-Phys. Kl., 74-85); the inscribed hexagon
+# (6 planes) and the mesh give a value a few per cent off it. Under the rough footing an elastic
 # wedge forms (cells that yielded early and then stopped flowing), and the
 # joint sticks.
 

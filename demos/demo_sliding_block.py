@@ -11,10 +11,10 @@
 # A 1 m x 0.5 m block rests on an incline of angle alpha = 30 deg through a
 # frictional joint with phi = 20 deg < alpha, and is released from rest. A
 # rigid block slides with a = g (sin alpha - cos alpha tan phi):
-# d(t) = a t^2 / 2 (BENCHMARKS.md). The incline is modelled in the slope's frame:
-# the base is horizontal and gravity is tilted by alpha. The block first settles
-# statically under the normal component of its weight, so it starts at rest in
-# equilibrium normal to the slope.
+# d(t) = a t^2 / 2 (Newton's second law with Coulomb friction). The incline is
+# modelled in the slope's frame: the base is horizontal and gravity is tilted by
+# alpha. The block first settles statically under the normal component of its
+# weight, so it starts at rest in equilibrium normal to the slope.
 #
 # Every step searches the contact pairs and solves one LCP; no penalty. We compare
 # three Newmark schemes:

@@ -10,10 +10,12 @@
 #
 # A rigid, smooth strip footing of width B = 2 m is pushed into a weightless
 # layer of cohesion c with phi = 0 (Tresca). Prandtl's limit pressure is
-# q = (2 + pi) c = 5.14 c (BENCHMARKS.md). By symmetry we model half of the
-# layer; the footing is a prescribed vertical displacement with free horizontal
-# motion (smooth), increased step by step (displacement control), so the
-# analysis follows the load-displacement curve up to the limit plateau.
+# q = (2 + pi) c = 5.14 c (L. Prandtl 1920, Über die Härte plastischer Körper,
+# Nachr. Ges. Wiss. Göttingen, Math.-Phys. Kl., 74-85). By symmetry we model
+# half of the layer; the footing is a prescribed vertical displacement with
+# free horizontal motion (smooth), increased step by step (displacement
+# control), so the analysis follows the load-displacement curve up to the
+# limit plateau.
 #
 # Every cell carries six yield planes (the paper's inscribed hexagon); the
 # plastic multipliers of the cells near yield are LCP unknowns, solved by Lemke
@@ -23,7 +25,8 @@
 # as Prandtl's solution does.
 #
 # The inscribed hexagon is a lower bound of the circle (0.87 c to c), and the
-# finite elements overestimate: the issue accepts 0.85 to 1.03 of 5.14 c.
+# finite elements overestimate: tests/test_demos.py accepts 0.85 to 1.03 of
+# 5.14 c.
 # `benchmarks/bench_plasticity.py` runs the mesh refinement with 6 and 24
 # planes, and phi = 20 deg.
 

@@ -10,7 +10,8 @@
 #
 # A block of width b (along the slope) and height h stands on an incline of
 # angle alpha with joint friction angle phi. Wyllie & Mah's regimes
-# (BENCHMARKS.md): stable if alpha < phi and b/h > tan alpha; slides if
+# (D. C. Wyllie, C. W. Mah 2004, Rock Slope Engineering: Civil and Mining, 4th
+# ed., Spon Press, London): stable if alpha < phi and b/h > tan alpha; slides if
 # alpha > phi and b/h > tan alpha; topples if alpha < phi and b/h < tan alpha;
 # slides and topples if alpha > phi and b/h < tan alpha.
 #

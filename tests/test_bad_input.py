@@ -5,6 +5,7 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import WEIGHT
 
 import dda_fenicsx as dda
 
@@ -119,6 +120,8 @@ def test_no_warning_for_a_well_defined_model(block_on_base):
         warnings.simplefilter("error")
         results = dda.StaticAnalysis(model, verbose=False).run([1.0])
     assert len(results) == 1
+    # and the answer is the right one: the contacts carry the block's weight
+    assert results[0].contacts.normal_force.sum() == pytest.approx(WEIGHT, rel=1e-8)
 
 
 # -- geometry and input that must not be accepted silently ---------------------------------
@@ -221,7 +224,11 @@ def test_numpy_scalars_are_accepted_wherever_a_number_is_expected():
     static = dda.StaticAnalysis(
         model, verbose=False, tolerance=np.float32(1e-11), max_iterations=np.int64(30)
     )
-    assert len(static.run([np.float32(1.0)])) == 1
+    static_results = static.run([np.float32(1.0)])
+    assert len(static_results) == 1
+    # the default 1 m x 0.5 m block, under the float32 gravity given above
+    block_weight = 2600.0 * float(np.float32(9.81)) * 1.0 * 0.5
+    assert static_results[0].contacts.normal_force.sum() == pytest.approx(block_weight, rel=1e-8)
     run = dda.DynamicAnalysis(
         rigid_block_on_base(),
         np.float32(1e-3),

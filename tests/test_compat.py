@@ -1,4 +1,4 @@
-"""DOLFINx version gate: missing, too old, supported (issue 2, acceptance 3)."""
+"""DOLFINx version gate: missing, too old, supported."""
 
 import os
 import subprocess

@@ -13,16 +13,16 @@ DEMOS = Path(__file__).resolve().parents[1] / "demos"
 # demo file -> largest relative error accepted against its analytical reference
 CASES = {
     "demo_elastic_column.py": 1e-10,
-    "demo_block_on_block.py": 1e-8,  # total normal force = weight (issue 4, acceptance 1)
+    "demo_block_on_block.py": 1e-8,  # total normal force = weight
     "demo_block_pull.py": 0.01,  # gross sliding within 1 % of c l + W tan(phi)
     "demo_hertz.py": 0.03,  # p0 within 3 % on the finest mesh
-    "demo_sliding_block.py": 0.005,  # travel within 0.5 % over about 1 m (issue 5)
-    "demo_toppling.py": 0.0,  # all four Wyllie & Mah regimes (issue 5, acceptance 4)
-    # Prandtl with the inscribed hexagon: 0.85 to 1.03 of 5.14 c (issue 6, acceptance 2)
+    "demo_sliding_block.py": 0.005,  # travel within 0.5 % over about 1 m
+    "demo_toppling.py": 0.0,  # all four Wyllie & Mah regimes
+    # Prandtl with the inscribed hexagon: 0.85 to 1.03 of 5.14 c
     "demo_strip_footing.py": 0.15,
     "demo_rough_footing.py": 0.15,  # plasticity and a frictional joint in one LCP
-    "demo_masonry_wall.py": 1e-8,  # base reaction = weight of 55 rigid bricks (issue 7)
-    "demo_mixed_bodies.py": 1e-8,  # rigid, DDA, elastic and plastic bodies (issue 7)
+    "demo_masonry_wall.py": 1e-8,  # base reaction = weight of 55 rigid bricks
+    "demo_mixed_bodies.py": 1e-8,  # rigid, DDA, elastic and plastic bodies
 }
 
 
@@ -96,7 +96,7 @@ def test_demo_matches_reference(name, tolerance):
 
 
 def test_hertz_half_width_and_convergence():
-    """Issue 4, acceptance 3: a within 3 % too, and both errors fall under refinement."""
+    """Hertz: a within 3 % too, and both errors fall under refinement."""
     params = run_demo("demo_hertz.py")[0]["params"]
     assert len(params["contact_sizes"]) >= 3
     assert params["half_width_rel_error"] <= 0.03
@@ -105,7 +105,7 @@ def test_hertz_half_width_and_convergence():
 
 
 def test_pull_demo_frictional_and_brittle_cases():
-    """Issue 4, acceptance 2: c = 0 limit within 1 %; brittle residual W tan(phi) within 1 %."""
+    """Pull ramp: c = 0 limit within 1 %; brittle residual W tan(phi) within 1 %."""
     params = run_demo("demo_block_pull.py")[0]["params"]
     frictional = params["frictional_limit_N"] / params["frictional_reference_N"]
     assert abs(frictional - 1.0) <= 0.01
@@ -116,7 +116,7 @@ def test_pull_demo_frictional_and_brittle_cases():
 
 
 def test_sliding_demo_error_against_dt_and_steady_normal_force():
-    """Issue 5, acceptance 1 (Shi): within 0.5 % for every time step; N steady."""
+    """Sliding block, Shi's scheme: travel within 0.5 % for every time step; N steady."""
     params = run_demo("demo_sliding_block.py")[0]["params"]
     assert len(params["shi_errors_vs_dt"]) >= 3
     assert all(error <= 0.005 for error in params["shi_errors_vs_dt"].values())
@@ -137,7 +137,7 @@ def test_sliding_demo_damped_soft_block_slides_steadily():
 
 @pytest.mark.parametrize("name", ["demo_strip_footing.py", "demo_rough_footing.py"])
 def test_footing_limits_are_within_the_hexagon_bounds(name):
-    """Issue 6: 0.85 <= q / (2 + pi) c <= 1.03 with six planes, on a reached plateau."""
+    """Prandtl: 0.85 <= q / (2 + pi) c <= 1.03 with six planes, on a reached plateau."""
     params = run_demo(name)[0]["params"]
     assert 0.85 <= params["ratio"] <= 1.03
     if "last_step_change" in params:

@@ -1,4 +1,4 @@
-"""Newmark dynamics (issue 5): sliding, sticking, energy, step control, the soft-block limit."""
+"""Newmark dynamics: sliding, sticking, energy, step control, the soft-block limit."""
 
 import numpy as np
 import pytest
@@ -146,7 +146,7 @@ def _free_vibration(scheme, steps=1000):
 
 @pytest.mark.parametrize("scheme", ["average-acceleration", "contact-stabilized"])
 def test_free_vibration_conserves_energy(scheme):
-    """Issue 5, acceptance 3: total energy within 1 % over 1000 steps."""
+    """Total energy within 1 % over 1000 steps."""
     kinetic, total, normal, states = _free_vibration(scheme)
     assert all(s["open"] == 0 for s in states) and normal.min() > 0  # never opens
     assert np.abs(total).max() <= 0.01 * kinetic.max()
@@ -180,7 +180,7 @@ def test_energy_conserving_schemes_slide_steadily_without_elastic_coupling(schem
 def test_soft_block_rocking_is_converged_in_the_time_step(rock):
     """The growing normal-force oscillation of the soft block is physical, not numerical.
 
-    E = 1 GPa, nu = 0.25 block sliding on an elastic base (issue 5): with the
+    E = 1 GPa, nu = 0.25 block sliding on an elastic base: with the
     contact-stabilized scheme, halving the time step gives about the same normal force
     at the same physical time, and it has grown well beyond the +/-10 % band: a
     friction-induced vibration of the model (README, Known limits).

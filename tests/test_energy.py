@@ -88,8 +88,11 @@ def test_the_work_of_a_shaken_base_closes_the_balance(scheme, motion):
 def test_balance_reference_includes_every_work():
     """The relative error is the absolute one over a reference no smaller than any energy."""
     energies = shaken_base("contact-stabilized", sine, steps=30)
+    checked = 0
     for e in energies:
         if e["balance_error"] != 0.0:
             reference = e["balance_error_absolute"] / e["balance_error"]
             assert reference >= max(e["kinetic"], abs(e["support_work"]), abs(e["strain"]))
+            checked += 1
+    assert checked > 0, "every balance error was exactly 0: the reference went unchecked"
     assert np.isfinite([e["balance_error"] for e in energies]).all()

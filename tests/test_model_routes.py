@@ -1,4 +1,4 @@
-"""Every model route, joint options and the serial guard (issue 4)."""
+"""Every model route, joint options and the serial guard."""
 
 import shutil
 import subprocess

@@ -4,7 +4,6 @@ import math
 
 from mpi4py import MPI
 
-import h5py
 import numpy as np
 import pytest
 from dolfinx import mesh as dmesh
@@ -15,7 +14,7 @@ E, NU, C = 1.0e7, 0.3, 1.0e4
 
 
 def independent_planes(c, phi_deg, psi, n):
-    """METHOD.md section 3, written out again: f_k(s, t, m) and the gradient of g_k."""
+    """docs/method.md, section 3, written out again: f_k(s, t, m) and the gradient of g_k."""
     theta = (2 * np.arange(1, n + 1) - 1) * np.pi / n
     kappa, sin_phi = math.cos(math.pi / n), math.sin(math.radians(phi_deg))
 
@@ -185,10 +184,16 @@ def test_mohr_coulomb_bad_input(kwargs, message):
 
 
 def test_contracting_flow_is_accepted_within_bounds():
-    material = dda.MohrCoulomb(E=E, nu=NU, cohesion=C, friction_angle=30.0, dilatancy=-1.0)
+    """a_k^T D b_k = mu + (lambda + mu) kappa^2 psi sin^2(phi), positive for psi = -1 here."""
+    psi, phi = -1.0, math.radians(30.0)
+    material = dda.MohrCoulomb(E=E, nu=NU, cohesion=C, friction_angle=30.0, dilatancy=psi)
     a, b, _ = material.yield_planes()
     D = material.matrix()
-    assert (np.einsum("ki,ij,kj->k", a, D, b) > 0).all()  # the plastic modulus stays positive
+    mu, lam = E / (2 * (1 + NU)), E * NU / ((1 + NU) * (1 - 2 * NU))
+    kappa = math.cos(math.pi / 6)
+    modulus = mu + (lam + mu) * kappa**2 * psi * math.sin(phi) ** 2
+    assert modulus > 0  # the plastic modulus stays positive
+    np.testing.assert_allclose(np.einsum("ki,ij,kj->k", a, D, b), modulus, rtol=1e-12)
 
 
 # -- the candidate set -----------------------------------------------------------------
@@ -238,16 +243,29 @@ def test_limit_load_under_load_control_is_reported():
 
 
 def test_plastic_fields_are_written(tmp_path):
+    """The plastic state of every increment is in the BP output, with the result's values."""
+    adios2 = pytest.importorskip("adios2", reason="reading BP files needs the adios2 package")
     run = dda.StaticAnalysis(small_footing(), output=tmp_path / "footing", verbose=False)
-    run.run([3.0, 6.0])
-    with h5py.File(tmp_path / "footing.h5") as data:
-        names = set(data["Function"].keys())
+    results = run.run([3.0, 6.0])
+    # in the stress file when the stress is DG0 (P1), else in a file of its own
+    path = tmp_path / "footing_plastic.bp"
+    if not path.exists():
+        path = tmp_path / "footing_stress.bp"
+    with adios2.FileReader(str(path)) as reader:
+        names = set(reader.available_variables())
+        steps = reader.num_steps()
+        zone = reader.read("plastic_zone", step_selection=[steps - 1, 1]).ravel()
+        multiplier = reader.read("plastic_multiplier", step_selection=[steps - 1, 1]).ravel()
     assert {
         "plastic_strain",
         "equivalent_plastic_strain",
         "plastic_zone",
         "plastic_multiplier",
     } <= names
+    assert steps == 2
+    last = results[-1].plastic
+    assert np.count_nonzero(zone == 2) == np.count_nonzero(last.zone == 2) > 0
+    assert multiplier.sum() == pytest.approx(last.multipliers.sum(), rel=1e-12)
 
 
 # -- plasticity and contact in one LCP ----------------------------------------------------

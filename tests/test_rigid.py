@@ -1,4 +1,4 @@
-"""Rigid bodies, DDA blocks and the force-based condensation (issue 7)."""
+"""Rigid bodies, DDA blocks and the force-based condensation."""
 
 import numpy as np
 import pytest
@@ -33,7 +33,7 @@ def total_weight(model) -> float:
     return RHO * G * fem.assemble_scalar(fem.form(1.0 * model.measure()))
 
 
-# -- acceptance 1: redundant contacts ---------------------------------------------------
+# -- redundant contacts -----------------------------------------------------------------
 def test_rigid_block_on_two_corners_of_a_fixed_base():
     model = block_on_base("rigid")
     model.gravity((0.0, -G))
@@ -87,7 +87,7 @@ def test_both_condensations_give_the_same_answer_where_both_apply():
     assert force_difference <= 1e-7 * force_scale
 
 
-# -- acceptance 2: the sliding block ----------------------------------------------------
+# -- the sliding block ------------------------------------------------------------------
 @pytest.mark.parametrize("newmark", ["shi", "contact-stabilized"])
 def test_rigid_block_slides_as_the_rigid_solution(newmark):
     slope, phi = 30.0, 20.0
@@ -118,7 +118,7 @@ def test_rigid_block_stick_case_does_not_creep():
     assert np.abs(run.generalized_dofs("block")).max() <= 1e-12
 
 
-# -- acceptance 3: toppling ---------------------------------------------------------------
+# -- toppling ---------------------------------------------------------------------------
 TOPPLING = {  # regime: (slope alpha, friction phi, width b, height h)
     "stable": (20.0, 35.0, 0.5, 0.5),
     "slides": (30.0, 20.0, 0.5, 0.5),
@@ -158,7 +158,7 @@ def test_wyllie_mah_regimes_with_rigid_blocks(regime):
     assert np.abs(lengths_after - lengths_before).max() <= 1e-12 * max(b, h)
 
 
-# -- acceptance 4: walls under gravity ---------------------------------------------------
+# -- walls under gravity ----------------------------------------------------------------
 def rigid_wall(layout, *, phi=30.0, slope=0.0):
     model = layout.to_model()
     rock = dda.Elastic(E=1e10, nu=0.2, density=2000.0)
@@ -273,7 +273,7 @@ def test_body_kind_input_checks():
         run.generalized_dofs("block")
 
 
-# -- acceptance 5: one body of each kind -------------------------------------------------
+# -- one body of each kind --------------------------------------------------------------
 def mixed_model():
     layout = dda.geometry.rectangles(
         [("soil", -2.0, -0.6, 4.0, 0.6)]

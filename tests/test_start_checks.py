@@ -115,7 +115,10 @@ def test_block_in_a_notch_is_not_an_overlap(rock):
     model.body("u", rock, fixed="u_side0")
     model.body("block", rock, kind="rigid")
     model.gravity((0.0, -G))
-    quiet(dda.DynamicAnalysis, model, 1e-2, verbose=False)
+    run = quiet(dda.DynamicAnalysis, model, 1e-2, verbose=False)
+    run.run(3)
+    # accepted, and the block falls freely towards the notch's floor 0.5 below it
+    assert run.generalized_dofs("block")[1] == pytest.approx(-0.5 * G * run.time**2, rel=1e-6)
 
 
 def tilted_block(block_on_base):

@@ -1,4 +1,4 @@
-"""Static analysis: block on block and the pull ramp (issue 4, acceptance 1, 2 and 4)."""
+"""Static analysis: block on block and the pull ramp."""
 
 import numpy as np
 import pytest

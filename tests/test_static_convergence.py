@@ -1,8 +1,8 @@
 """Static equilibrium iteration: stiffness contrasts, graded meshes, collapse mechanisms.
 
-Issue "No silent wrong answer", items 2 and 9: a stable model must converge (not be
-reported as a limit), and an accepted increment must say how well it is in equilibrium
-and warn when it responds like a collapse mechanism.
+No silent wrong answer: a stable model must converge (not be reported as a limit), and
+an accepted increment must say how well it is in equilibrium and warn when it responds
+like a collapse mechanism.
 """
 
 import math
