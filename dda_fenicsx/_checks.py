@@ -54,8 +54,8 @@ def describe(value: object) -> str:
     """A short description of ``value`` for a message (UFL reprs are very long)."""
     if is_ufl(value):
         return f"the UFL {type(value).__name__} {value}"
-    if has_ufl_component(value):
-        return "(" + ", ".join(str(v) for v in value) + ") with UFL expressions"  # type: ignore[union-attr]
+    if has_ufl_component(value) and isinstance(value, Iterable):
+        return "(" + ", ".join(str(v) for v in value) + ") with UFL expressions"
     return f"{type(value).__name__} {value!r}"
 
 

@@ -203,7 +203,7 @@ class GeneralizedCoordinates:
         for body in self.reduced:
             columns = slice(body.offset, body.offset + body.count)
             rows = self._nodal_dofs(body)
-            T_b = self.T[rows][:, columns].toarray()
+            T_b = self._map()[rows][:, columns].toarray()
             nodal[rows] = T_b @ np.linalg.solve(T_b.T @ T_b, generalized_force[columns])
         return nodal
 
@@ -248,7 +248,7 @@ class GeneralizedCoordinates:
             rows = nodal[prescribed[nodal]]
             if not len(rows):
                 continue
-            T_b = self.T[rows][:, body.offset : body.offset + body.count].toarray()
+            T_b = self._map()[rows][:, body.offset : body.offset + body.count].toarray()
             rank = np.linalg.matrix_rank(T_b, tol=1e-9 * max(np.abs(T_b).max(), 1.0))
             if rank < body.count:
                 raise ValueError(

@@ -167,11 +167,8 @@ class PlasticCells:
         # UFL: row block e of P is |e| D E_e (the cell's area times its average-strain stress)
         Q = fem.functionspace(mesh, ("DG", 0, (3,)))
         u, q = ufl.TrialFunction(function_space), ufl.TestFunction(Q)
-        form = sum(
-            (average_stress_form(u, q, b.material, model.measure(b.tag)) for b in bodies),
-            start=0,
-        )
-        self._average_stress = fem.form(form)
+        forms = [average_stress_form(u, q, b.material, model.measure(b.tag)) for b in bodies]
+        self._average_stress = fem.form(sum(forms[1:], start=forms[0]))
         cell_dof = Q.dofmap.list[self.cells, 0].astype(np.int64)
         self._rows = (3 * cell_dof[:, None] + np.arange(3)).ravel()
         Q0 = fem.functionspace(mesh, ("DG", 0))

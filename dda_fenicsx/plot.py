@@ -2,165 +2,69 @@
 
 What a picture shows is computed by public helpers that the drawing uses, so that it can
 be checked without looking at pixels: :func:`magnification` (the displacement factor),
-:func:`result_picture` (everything :func:`plot_result` draws) and :func:`animation_frames`
-(everything :func:`animate` draws).
+:func:`result_picture` (everything :func:`plot_result` draws) and
+:func:`animation_frames` (everything :func:`animate` draws). The animation, the
+magnification rule, the nodal values and the rendering helpers live in their own modules
+(:mod:`dda_fenicsx.animation`, :mod:`dda_fenicsx.magnification`, :mod:`dda_fenicsx.nodal`,
+:mod:`dda_fenicsx.rendering`) and are importable from here as well.
 """
 
 from __future__ import annotations
 
-import ctypes.util
-import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
-ROUND_OFF = 1e-9
-"""Largest displacement, relative to the model size, that is taken as round-off."""
-
-MAX_SCALE = 1e5
-"""Largest displacement magnification chosen by default."""
-
-STATE_COLOURS = {0: "#7f7f7f", 1: "#1f77b4", 2: "#d62728"}
-"""Colour of each contact pair state (0 open: grey, 1 stick: blue, 2 slip: red)."""
-
-STATE_NAMES = {0: "open", 1: "stick", 2: "slip"}
-"""Name of each contact pair state."""
-
-ZONE_COLOURS = {0: "#9ecae1", 1: "#fdae6b", 2: "#d94801"}
-"""Colour of each plastic zone code (0 elastic, 1 yielded earlier, 2 yielding now)."""
-
-ZONE_NAMES = {0: "elastic", 1: "yielded earlier", 2: "yielding now"}
-"""Name of each plastic zone code."""
-
-BODY_COLOURS = (
-    "#66c2a5",
-    "#fc8d62",
-    "#8da0cb",
-    "#e78ac3",
-    "#a6d854",
-    "#e5c494",
-    "#bcbd22",
-    "#17becf",
+from dda_fenicsx.animation import Animation, Frame, animate, animation_frames
+from dda_fenicsx.magnification import MAX_SCALE, ROUND_OFF, fold_limit, magnification
+from dda_fenicsx.nodal import _pair_displacement, vertex_values
+from dda_fenicsx.rendering import (
+    BODY_COLOURS,
+    FORCE_COLOUR,
+    STATE_COLOURS,
+    STATE_NAMES,
+    ZONE_COLOURS,
+    ZONE_NAMES,
+    _add_contact_points,
+    _add_legend,
+    _frame,
+    _offscreen_pyvista,
+    _rgb,
+    _save,
+    offscreen_window,
 )
-"""Categorical colours of bodies coloured by body (rigid bodies), used in turn."""
 
-FORCE_COLOUR = "#000000"
-"""Colour of the contact-force arrows."""
+__all__ = [
+    "BODY_COLOURS",
+    "FORCE_COLOUR",
+    "MAX_SCALE",
+    "ROUND_OFF",
+    "STATE_COLOURS",
+    "STATE_NAMES",
+    "ZONE_COLOURS",
+    "ZONE_NAMES",
+    "Animation",
+    "Frame",
+    "Picture",
+    "animate",
+    "animation_frames",
+    "fold_limit",
+    "magnification",
+    "offscreen_window",
+    "plot_deformed",
+    "plot_result",
+    "point_body_force",
+    "result_picture",
+    "vertex_values",
+]
 
 _STRESS_COMPONENTS = ("von_mises", "xx", "yy", "xy")
 _PLASTIC_COMPONENTS = ("plastic_zone", "equivalent_plastic_strain")
 
 
-def magnification(
-    reference: np.ndarray,
-    displacement: np.ndarray,
-    triangles: np.ndarray | None = None,
-    *,
-    measured: np.ndarray | None = None,
-    fraction: float = 0.05,
-    max_scale: float = MAX_SCALE,
-    round_off: float = ROUND_OFF,
-    keep_area: float = 0.5,
-) -> float:
-    """The displacement factor of a picture: magnify what is too small to see, nothing else.
-
-    * 1 (true scale) when the largest displacement is round-off: at most ``round_off``
-      times the model size (the largest extent of ``reference``);
-    * otherwise the factor that draws the largest displacement of the ``measured`` nodes
-      as ``fraction`` of the model size, but at most ``max_scale``, and at most the factor
-      at which a triangle of ``triangles`` would shrink below ``keep_area`` of its area
-      (a magnified localized displacement, such as the flow at a footing corner, would
-      otherwise fold elements over);
-    * never less than 1: a displacement that is already visible is drawn at true scale.
-
-    Args:
-        reference: (N, 2 or 3) node positions of the undeformed picture.
-        displacement: (N, 2) displacement of the nodes.
-        triangles: (C, 3) node indices of the cells checked for folding (None: no check).
-        measured: Boolean mask (N,) of the nodes whose displacement sets the factor, e.g.
-            the nodes outside cells flowing plastically (None or none set: all nodes).
-        fraction: Drawn size of the largest measured displacement, relative to the model.
-        max_scale: Largest factor.
-        round_off: Relative displacement below which the picture is drawn at true scale.
-        keep_area: Smallest drawn area of a cell, relative to its true area.
-
-    Returns:
-        The factor (>= 1).
-    """
-    reference = np.asarray(reference, dtype=float)[:, :2]
-    displacement = np.asarray(displacement, dtype=float)[:, :2]
-    if not len(reference):
-        return 1.0
-    size = float(np.ptp(reference, axis=0).max()) or 1.0
-    length = np.linalg.norm(displacement, axis=1)
-    largest = float(length.max())
-    if largest <= round_off * size:
-        return 1.0
-    if measured is not None and np.any(measured):
-        largest_measured = float(length[np.asarray(measured, dtype=bool)].max())
-        if largest_measured > round_off * size:
-            largest = largest_measured
-    scale = min(fraction * size / largest, max_scale)
-    if triangles is not None and len(triangles):
-        scale = min(scale, fold_limit(reference, displacement, triangles, keep_area=keep_area))
-    return max(1.0, float(scale))
-
-
-def fold_limit(
-    reference: np.ndarray,
-    displacement: np.ndarray,
-    triangles: np.ndarray,
-    *,
-    keep_area: float = 0.5,
-) -> float:
-    """The largest factor s that keeps every triangle from shrinking below ``keep_area``.
-
-    The triangles are drawn at ``reference + s * displacement``; ``inf`` if no factor
-    shrinks one that much.
-
-    Args:
-        reference: (N, 2 or 3) node positions.
-        displacement: (N, 2) node displacements.
-        triangles: (C, 3) node indices.
-        keep_area: Smallest area kept, relative to the reference area.
-
-    Returns:
-        The factor.
-    """
-    x = np.asarray(reference, dtype=float)[:, :2]
-    u = np.asarray(displacement, dtype=float)[:, :2]
-    t = np.asarray(triangles)[:, :3]
-    e1, e2 = x[t[:, 1]] - x[t[:, 0]], x[t[:, 2]] - x[t[:, 0]]
-    d1, d2 = u[t[:, 1]] - u[t[:, 0]], u[t[:, 2]] - u[t[:, 0]]
-
-    def cross(a, b):
-        return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-
-    a0 = cross(e1, e2)
-    valid = np.abs(a0) > 0
-    a0 = np.where(valid, a0, 1.0)
-    # area(s) / area(0) = 1 + q1 s + q2 s^2; find the first s > 0 where it is keep_area
-    q1 = (cross(e1, d2) + cross(d1, e2)) / a0
-    q2 = cross(d1, d2) / a0
-    q0 = 1.0 - keep_area
-    roots = np.full(len(t), np.inf)
-    tiny = np.abs(q2) <= 1e-300
-    linear = tiny & (q1 < 0)
-    roots[linear] = -q0 / q1[linear]
-    quadratic = ~tiny
-    disc = q1**2 - 4.0 * q2 * q0
-    real = quadratic & (disc >= 0)
-    sq = np.sqrt(np.where(real, disc, 0.0))
-    for sign in (-1.0, 1.0):
-        r = np.where(real, (-q1 + sign * sq) / np.where(quadratic, 2.0 * q2, 1.0), np.inf)
-        roots = np.where(real & (r > 0) & (r < roots), r, roots)
-    roots[~valid] = np.inf
-    return float(roots.min()) if len(roots) else float("inf")
-
-
-@dataclass
+@dataclass(eq=False)
 class Picture:
     """Everything :func:`plot_result` draws, as numbers (returned by :func:`result_picture`).
 
@@ -188,19 +92,19 @@ class Picture:
 
     scale: float
     size: float
-    points: np.ndarray
-    cells: np.ndarray
-    cell_types: np.ndarray
-    triangles: np.ndarray
-    cell_body: np.ndarray
-    scalar_cells: np.ndarray
-    cell_values: np.ndarray
-    cell_colours: np.ndarray
+    points: npt.NDArray
+    cells: npt.NDArray
+    cell_types: npt.NDArray
+    triangles: npt.NDArray
+    cell_body: npt.NDArray
+    scalar_cells: npt.NDArray
+    cell_values: npt.NDArray
+    cell_colours: npt.NDArray
     label: str
     legend: list[tuple[str, str]]
-    contact_points: np.ndarray
-    contact_states: np.ndarray
-    force_vectors: np.ndarray | None
+    contact_points: npt.NDArray
+    contact_states: npt.NDArray
+    force_vectors: npt.NDArray | None
     text: str
 
 
@@ -345,7 +249,7 @@ def result_picture(
     )
 
 
-def point_body_force(contacts) -> np.ndarray:
+def point_body_force(contacts) -> npt.NDArray[np.float64]:
     """Contact force (fx, fy) on each pair's point body: ``p n - tau t``, (P, 2).
 
     Args:
@@ -363,7 +267,7 @@ def _body_kinds(result) -> dict[int, str]:
     return dict(getattr(result, "body_kinds", None) or {})
 
 
-def _bodies(result, triangles: np.ndarray, sigma: np.ndarray):
+def _bodies(result, triangles: npt.NDArray, sigma: npt.NDArray):
     """Body of each cell, which cells are coloured by body, and a legend text per body.
 
     With ``result.cell_body`` (and ``body_kinds``, ``body_names``) the model's bodies are
@@ -395,11 +299,6 @@ def _bodies(result, triangles: np.ndarray, sigma: np.ndarray):
         by_body[mine] = bool(zero[mine].all())
     labels = {int(b): f"body {b + 1} (zero stress)" for b in np.unique(cell_body)}
     return cell_body, by_body, labels
-
-
-def _rgb(colour: str) -> np.ndarray:
-    """RGB in [0, 1] of a ``#rrggbb`` colour."""
-    return np.array([int(colour[i : i + 2], 16) / 255.0 for i in (1, 3, 5)])
 
 
 def plot_result(
@@ -534,237 +433,7 @@ def plot_deformed(
     return _save(plotter, filename)
 
 
-@dataclass
-class Frame:
-    """One frame of :func:`animate`, as numbers.
-
-    Attributes:
-        points: (N, 3) drawn mesh nodes (current configuration, rotated).
-        values: (N,) colour value of each node (speed, or displacement magnitude).
-        contact_points: (P, 3) drawn pair positions (current configuration, rotated).
-        contact_states: (P,) pair state codes.
-        text: The title line.
-    """
-
-    points: np.ndarray
-    values: np.ndarray
-    contact_points: np.ndarray
-    contact_states: np.ndarray
-    text: str
-
-
-@dataclass
-class Animation:
-    """Everything :func:`animate` draws (returned by :func:`animation_frames`).
-
-    Attributes:
-        frames: The frames, in order.
-        label: Colour-bar label.
-        clim: The one colour range of every frame (0, largest value over all frames).
-        centre: Camera centre (x, y), the same for every frame.
-        extent: Largest extent of the drawn configurations over all frames.
-    """
-
-    frames: list[Frame]
-    label: str
-    clim: tuple[float, float]
-    centre: np.ndarray
-    extent: float
-
-
-def animation_frames(
-    results, *, frames: int = 40, title: str = "", rotation: float = 0.0
-) -> Animation:
-    """What :func:`animate` draws (same arguments).
-
-    Args:
-        results: See :func:`animate`.
-        frames: See :func:`animate`.
-        title: See :func:`animate`.
-        rotation: See :func:`animate`.
-
-    Returns:
-        The frames and their common colour range and view.
-
-    Raises:
-        ValueError: If ``results`` is empty.
-    """
-    if not results:
-        raise ValueError("no results to animate")
-    chosen = [results[int(i)] for i in np.linspace(0, len(results) - 1, min(frames, len(results)))]
-    angle = np.radians(rotation)
-    turn = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
-
-    def drawn(xy: np.ndarray) -> np.ndarray:
-        points = np.zeros((len(xy), 3))
-        points[:, :2] = np.asarray(xy)[:, :2] @ turn.T
-        return points
-
-    velocity = all(r.velocity is not None for r in chosen)
-    label = "|v| (m/s)" if velocity else "|u| (m)"
-    built = []
-    for result in chosen:
-        coordinates = result.coordinates
-        if coordinates is None:  # reference geometry kept: draw it displaced
-            mesh = result.displacement.function_space.mesh
-            coordinates = mesh.geometry.x.copy()
-            coordinates[:, :2] += vertex_values(result.displacement)
-        field = result.velocity if velocity else result.displacement
-        when = (
-            f"t = {result.time:.3f} s"
-            if result.time is not None
-            else f"load factor {result.load_factor:.3g}"
-        )
-        contacts = result.contacts
-        built.append(
-            Frame(
-                points=drawn(coordinates),
-                values=np.linalg.norm(vertex_values(field), axis=1),
-                # pair positions are in the current configuration, like the coordinates
-                contact_points=drawn(contacts.position) if len(contacts) else np.zeros((0, 3)),
-                contact_states=np.asarray(contacts.state),
-                text=f"{title}  {when}".strip(),
-            )
-        )
-    everything = np.vstack([f.points[:, :2] for f in built])
-    low, high = everything.min(axis=0), everything.max(axis=0)
-    top = max(float(f.values.max()) for f in built)
-    return Animation(
-        frames=built,
-        label=label,
-        clim=(0.0, top if top > 0 else 1.0),
-        centre=0.5 * (low + high),
-        extent=float(max(high - low)),
-    )
-
-
-def _add_contact_points(plotter, points: np.ndarray, states: np.ndarray, size: int) -> None:
-    """Draw contact points as spheres in the categorical colour of their pair state."""
-    for code, colour in STATE_COLOURS.items():
-        mask = states == code
-        if mask.any():
-            plotter.add_points(
-                points[mask], color=colour, point_size=size, render_points_as_spheres=True
-            )
-
-
-def animate(
-    results,
-    filename: str | Path,
-    *,
-    frames: int = 40,
-    title: str = "",
-    duration_ms: int = 100,
-    rotation: float = 0.0,
-) -> Path:
-    """Write an animated GIF of the bodies' motion over a sequence of results.
-
-    Each frame draws the bodies in their configuration at that result (true scale),
-    coloured by velocity magnitude when the results carry a velocity, else by the
-    displacement magnitude, on one colour range for all frames; contact pairs are marked
-    by state, moved and rotated like the bodies.
-
-    Args:
-        results: Increment or step results, in order (e.g. ``run.results``).
-        filename: Output ``.gif`` path (a single frame may be written as ``.png``); parent
-            folders are created.
-        frames: Number of frames, taken evenly from ``results``.
-        title: Text drawn at the top; the time (or load factor) is appended.
-        duration_ms: Display time of each frame.
-        rotation: Draw the model rotated by this angle (degrees, counter-clockwise), e.g.
-            minus the slope angle when gravity was tilted to model an incline.
-
-    Returns:
-        The path written.
-    """
-    from dolfinx import plot
-    from PIL import Image
-
-    animation = animation_frames(results, frames=frames, title=title, rotation=rotation)
-    pyvista = _offscreen_pyvista()
-    cells, cell_types, _ = plot.vtk_mesh(results[0].displacement.function_space.mesh)
-    centre = animation.centre
-    present = set()
-    for frame in animation.frames:
-        present.update(int(s) for s in frame.contact_states)
-    images = []
-    for frame in animation.frames:
-        grid = pyvista.UnstructuredGrid(cells, cell_types, frame.points)
-        grid.point_data[animation.label] = frame.values
-        plotter = pyvista.Plotter(off_screen=True, window_size=(800, 500))
-        plotter.add_mesh(
-            grid,
-            scalars=animation.label,
-            cmap="viridis",
-            clim=animation.clim,
-            show_edges=False,
-            scalar_bar_args={"vertical": True, "position_x": 0.86},
-        )
-        plotter.add_mesh(grid.extract_feature_edges(), color="black", line_width=1)
-        _add_contact_points(plotter, frame.contact_points, frame.contact_states, 6)
-        if present:
-            _add_legend(
-                plotter,
-                [
-                    (f"{STATE_NAMES[c]} ({int(np.sum(frame.contact_states == c))})", colour)
-                    for c, colour in STATE_COLOURS.items()
-                ],
-                size=(0.15, 0.12),
-            )
-        plotter.add_text(frame.text, font_size=10, position="upper_edge")
-        plotter.view_xy()
-        plotter.set_focus((centre[0], centre[1], 0.0))
-        plotter.set_position((centre[0], centre[1], 1.0))
-        plotter.camera.parallel_projection = True
-        plotter.camera.parallel_scale = 0.6 * animation.extent
-        images.append(Image.fromarray(plotter.screenshot(return_img=True)))
-        plotter.close()
-    path = Path(filename)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    images[0].save(path, save_all=True, append_images=images[1:], duration=duration_ms, loop=0)
-    return path
-
-
-def _frame(plotter, xy: np.ndarray, *, left: float, right: float) -> None:
-    """Parallel view of the points ``xy`` between ``left`` and ``right`` (window fractions)."""
-    width, height = plotter.window_size
-    aspect = width / height
-    low, high = xy.min(axis=0), xy.max(axis=0)
-    centre, extent = 0.5 * (low + high), np.maximum(high - low, 1e-12)
-    bottom, top = 0.04, 0.92
-    visible = max(extent[0] / ((right - left) * aspect), extent[1] / (top - bottom))
-    focal = (
-        centre[0] - (0.5 * (left + right) - 0.5) * visible * aspect,
-        centre[1] - (0.5 * (bottom + top) - 0.5) * visible,
-    )
-    plotter.camera.parallel_projection = True
-    plotter.set_focus((focal[0], focal[1], 0.0))
-    plotter.set_position((focal[0], focal[1], plotter.camera.distance))
-    plotter.camera.parallel_scale = 0.5 * visible
-
-
-def _add_legend(plotter, entries: list[tuple[str, str]], size=None) -> None:
-    """A legend box on white, text in black, a coloured circle per entry."""
-    if size is None:
-        size = (0.3, min(0.05 * len(entries), 0.45))
-    legend = plotter.add_legend(
-        labels=[[text, colour, "circle"] for text, colour in entries],
-        bcolor="white",
-        size=size,
-        loc="upper left",
-    )
-    return legend
-
-
-def _save(plotter, filename: str | Path) -> Path:
-    path = Path(filename)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    plotter.screenshot(str(path))
-    plotter.close()
-    return path
-
-
-def _vtk_triangles(cells: np.ndarray) -> np.ndarray | None:
+def _vtk_triangles(cells: npt.NDArray) -> npt.NDArray[np.float64] | None:
     """The first three nodes (the vertices) of each cell of a uniform VTK cell array."""
     cells = np.asarray(cells)
     if not len(cells):
@@ -775,66 +444,13 @@ def _vtk_triangles(cells: np.ndarray) -> np.ndarray | None:
     return cells.reshape(-1, per_cell)[:, 1:4]
 
 
-def vertex_values(u) -> np.ndarray:
-    """The values of a vector field at the mesh geometry nodes, (num_nodes, 2).
-
-    Args:
-        u: A vector-valued Lagrange ``dolfinx.fem.Function`` (degree 1 or 2) on the mesh.
-
-    Returns:
-        Its values at the vertices, in the order of ``mesh.geometry.x``.
-    """
-    from dda_fenicsx._compat import geometry_dofmap
-
-    mesh = u.function_space.mesh
-    values = np.zeros((mesh.geometry.x.shape[0], 2))
-    dofs = u.function_space.dofmap.list[:, :3]
-    nodes = geometry_dofmap(mesh)[:, :3]
-    array = u.x.array.reshape(-1, 2)
-    values[nodes.ravel()] = array[dofs.ravel()]
-    return values
-
-
-def _pair_displacement(result, contacts) -> np.ndarray:
-    """Total displacement at the contact pairs' points (nearest geometry node)."""
-    from scipy.spatial import cKDTree
-
-    mesh = result.displacement.function_space.mesh
-    coordinates = mesh.geometry.x if result.coordinates is None else result.coordinates
-    tree = cKDTree(coordinates[:, :2])
-    _, nearest = tree.query(contacts.position)
-    return vertex_values(result.displacement)[nearest]
-
-
-def offscreen_window() -> str | None:
-    """Choose VTK's offscreen render window when there is no display.
-
-    Without a display, VTK's wheels first try an X window, print "bad X server
-    connection" and then fall back to EGL or OSMesa. When no display is set (no
-    ``DISPLAY`` nor ``WAYLAND_DISPLAY``) and the user has not chosen one, this sets
-    ``VTK_DEFAULT_OPENGL_WINDOW`` to ``vtkEGLRenderWindow`` (if libEGL is found) or
-    ``vtkOSOpenGLRenderWindow`` (if libOSMesa is found), which VTK reads when it creates
-    a render window, so the X attempt and its warning do not happen.
-
-    Returns:
-        The window class in force (None: VTK's default).
-    """
-    chosen = os.environ.get("VTK_DEFAULT_OPENGL_WINDOW")
-    if chosen or not sys.platform.startswith("linux"):
-        return chosen
-    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
-        return None
-    for library, window in (("EGL", "vtkEGLRenderWindow"), ("OSMesa", "vtkOSOpenGLRenderWindow")):
-        if ctypes.util.find_library(library):
-            os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = window
-            return window
-    return None
-
-
-def _offscreen_pyvista():
-    """Import pyvista for offscreen rendering (no display needed, no X warning)."""
-    offscreen_window()
-    import pyvista
-
-    pyvista.OFF_SCREEN = True
-    return pyvista
+# Re-exported for code that imported them from here (the private helpers included).
+_REEXPORTED = (
+    _add_contact_points,
+    _add_legend,
+    _frame,
+    _offscreen_pyvista,
+    _pair_displacement,
+    _rgb,
+    _save,
+)

@@ -1,4 +1,4 @@
-"""Pictures tell the truth: scale, legend, bodies, animation frames, no X warning (issue 8)."""
+"""Pictures tell the truth: scale, legend, bodies, animation frames, no X warning."""
 
 import dataclasses
 import os

@@ -1,4 +1,4 @@
-"""Results files: written as the run goes, readable after an interruption (issue 4)."""
+"""Results files: written as the run goes, readable after an interruption."""
 
 import xml.etree.ElementTree as ET
 
@@ -10,6 +10,7 @@ from conftest import HEIGHT, friction_strength
 
 import dda_fenicsx as dda
 from dda_fenicsx.plot import plot_result, vertex_values
+from dda_fenicsx.results import ResultsWriter
 
 
 class Interrupted(Exception):
@@ -23,6 +24,19 @@ def xdmf_steps(path, name: str) -> list[tuple[float, str]]:
         if grid.get("Name") == name and grid.get("GridType") == "Uniform":
             item = grid.find("Attribute/DataItem").text.strip()
             steps.append((float(grid.find("Time").get("Value")), item.split(":", 1)[1]))
+    return steps
+
+
+def bp_steps(path, name: str) -> list[tuple[float, np.ndarray, np.ndarray]]:
+    """(time value, values of ``name``, geometry) of every step of a VTX (BP) file."""
+    adios2 = pytest.importorskip("adios2", reason="reading BP files needs the adios2 package")
+    steps = []
+    with adios2.FileReader(str(path)) as reader:
+        for index in range(reader.num_steps()):
+            time = float(np.ravel(reader.read("step", step_selection=[index, 1]))[0])
+            values = reader.read(name, step_selection=[index, 1])
+            geometry = reader.read("geometry", step_selection=[index, 1])
+            steps.append((time, values, geometry))
     return steps
 
 
@@ -42,23 +56,19 @@ def test_interrupted_run_keeps_every_finished_increment(block_on_base, tmp_path)
                 raise Interrupted  # the user stops the run (or it crashes) here
 
     # mesh fields: one time step per finished increment, values as in the results
-    datasets = {
-        name: xdmf_steps(tmp_path / "pull.xdmf", name) for name in ("displacement", "stress")
-    }
-    for steps in datasets.values():  # at the load factors of the increments
-        assert [t for t, _ in steps] == pytest.approx([0.2, 0.4, 0.6], rel=1e-15)
-    with h5py.File(tmp_path / "pull.h5", "r") as h5:
-        for index, result in enumerate(kept):
-            stored = h5[datasets["displacement"][index][1]][:, :2]
-            np.testing.assert_allclose(stored, vertex_values(result.displacement), atol=1e-15)
-            # a 3 x 3 cell tensor with zz = 0; compare each in-plane component as a set
-            stored = h5[datasets["stress"][index][1]][:].reshape(-1, 3, 3)
-            computed = result.stress.x.array.reshape(-1, 2, 2)
-            for i, j in ((0, 0), (0, 1), (1, 1)):
-                np.testing.assert_allclose(
-                    np.sort(stored[:, i, j]), np.sort(computed[:, i, j]), rtol=1e-12, atol=1e-9
-                )
-            assert np.all(stored[:, 2, :] == 0) and np.all(stored[:, :, 2] == 0)
+    displacement = bp_steps(tmp_path / "pull.bp", "displacement")
+    stress = bp_steps(tmp_path / "pull_stress.bp", "stress")
+    for steps in (displacement, stress):  # at the load factors of the increments
+        assert [t for t, _, _ in steps] == pytest.approx([0.2, 0.4, 0.6], rel=1e-15)
+    for index, result in enumerate(kept):
+        # the displacement in its own space (no interpolation), on the mesh written
+        stored = displacement[index][1][:, :2]
+        np.testing.assert_allclose(stored.ravel(), result.displacement.x.array, atol=1e-15)
+        # a 3 x 3 cell tensor with zz = 0, cell by cell as computed
+        stored = stress[index][1].reshape(-1, 3, 3)
+        computed = result.stress.x.array.reshape(-1, 2, 2)
+        np.testing.assert_allclose(stored[:, :2, :2], computed, rtol=1e-12, atol=1e-9)
+        assert np.all(stored[:, 2, :] == 0) and np.all(stored[:, :, 2] == 0)
 
     # contact pairs: a point cloud per increment in a ParaView collection
     reader = pyvista.get_reader(str(tmp_path / "pull_contacts.pvd"))
@@ -100,8 +110,8 @@ def test_time_values_are_load_factors_and_stay_increasing(block_on_base, tmp_pat
     results = run.run([0.3, 0.6, 1.0, 0.5, 0.5])
     # loading: the load factors; then the load path length (+0.5 unloading, a repeat: +1e-6)
     expected = [0.3, 0.6, 1.0, 1.5, 1.5 + 1.5e-6]
-    for name in ("displacement", "stress"):
-        times = [t for t, _ in xdmf_steps(tmp_path / "load.xdmf", name)]
+    for path, name in (("load.bp", "displacement"), ("load_stress.bp", "stress")):
+        times = [t for t, _, _ in bp_steps(tmp_path / path, name)]
         assert times == pytest.approx(expected, rel=1e-12)
         assert np.all(np.diff(times) > 0)
     assert pvd_times(tmp_path / "load_contacts.pvd") == pytest.approx(expected, rel=1e-12)
@@ -124,6 +134,68 @@ def test_dynamic_time_values_are_the_simulated_times(block_on_base, tmp_path):
     results = run.run(duration=3e-3)
     times = [r.time for r in results]
     assert times == pytest.approx([1e-3, 2e-3, 3e-3])
-    for name in ("displacement", "velocity", "stress"):
-        assert [t for t, _ in xdmf_steps(tmp_path / "dyn.xdmf", name)] == times
+    for path, name in (("dyn.bp", "displacement"), ("dyn.bp", "velocity")):
+        steps = bp_steps(tmp_path / path, name)
+        assert [t for t, _, _ in steps] == times
+        for (_, stored, _), result in zip(steps, results, strict=True):
+            computed = getattr(result, name).x.array
+            np.testing.assert_allclose(stored[:, :2].ravel(), computed, atol=1e-15)
+    assert [t for t, _, _ in bp_steps(tmp_path / "dyn_stress.bp", "stress")] == times
     assert pvd_times(tmp_path / "dyn_contacts.pvd") == times
+
+
+def test_mesh_is_written_in_each_increments_configuration(block_on_base, tmp_path):
+    """Geometry update: every step's mesh is the result's configuration; the mesh is restored."""
+    model = block_on_base(dda.Joint(friction_angle=30.0))
+    model.traction("block_left", (friction_strength() / HEIGHT, 0.0))
+    run = dda.StaticAnalysis(model, update_geometry=True, verbose=False)
+    results = run.run([0.5, 1.0])
+    current = model.mesh.geometry.x.copy()
+    with ResultsWriter(tmp_path / "moved", model.mesh) as writer:
+        for result in results:
+            writer.write(result)
+    np.testing.assert_array_equal(model.mesh.geometry.x, current)  # the analysis' mesh
+    steps = bp_steps(tmp_path / "moved.bp", "displacement")
+    for (_, _, geometry), result in zip(steps, results, strict=True):
+        np.testing.assert_allclose(geometry[:, :2], result.coordinates[:, :2], atol=1e-14)
+    assert not np.allclose(steps[0][2], steps[1][2], atol=1e-12, rtol=0)  # it moved
+
+
+def test_xdmf_option_writes_vertex_values_with_an_atomic_index(block_on_base, tmp_path):
+    model = block_on_base(dda.Joint(friction_angle=30.0))
+    results = dda.StaticAnalysis(model, verbose=False).run([0.5, 1.0])
+    with ResultsWriter(tmp_path / "legacy", model.mesh, xdmf=True, contacts=False) as writer:
+        for result in results:
+            writer.write(result)
+    assert writer.mesh_file == tmp_path / "legacy.xdmf" and writer.collection is None
+    assert not (tmp_path / "legacy_contacts.pvd").exists()
+    steps = xdmf_steps(tmp_path / "legacy.xdmf", "displacement")
+    assert [t for t, _ in steps] == pytest.approx([0.5, 1.0], rel=1e-15)
+    with h5py.File(tmp_path / "legacy.h5", "r") as h5:
+        for (_, dataset), result in zip(steps, results, strict=True):
+            np.testing.assert_allclose(
+                h5[dataset][:, :2], vertex_values(result.displacement), atol=1e-15
+            )
+    assert not list(tmp_path.glob("*partial*"))  # no temporary file left
+
+
+def test_p2_displacement_is_written_without_interpolation(tmp_path):
+    from mpi4py import MPI
+
+    from dolfinx import fem, mesh
+
+    msh = mesh.create_unit_square(MPI.COMM_WORLD, 2, 2)
+    u = fem.Function(fem.functionspace(msh, ("Lagrange", 2, (2,))), name="displacement")
+    u.interpolate(lambda x: np.vstack([x[0] ** 2, x[0] * x[1]]))
+    stress = fem.Function(fem.functionspace(msh, ("DG", 1, (2, 2))), name="stress")
+    stress.x.array[:] = np.arange(len(stress.x.array))
+    contacts = dda.ContactResults(*(np.zeros((0, 2)),) * 2, *(np.zeros(0),) * 11)
+    result = dda.IncrementResult(1, 1.0, u, stress, contacts, np.zeros(0), 0, 0, 0.0, 1, 0.0)
+    with ResultsWriter(tmp_path / "p2", msh) as writer:
+        writer.write(result)
+    ((_, stored, geometry),) = bp_steps(tmp_path / "p2.bp", "displacement")
+    assert stored.shape[0] == len(u.x.array) // 2  # one value per P2 node
+    np.testing.assert_allclose(stored[:, 0], geometry[:, 0] ** 2, atol=1e-14)  # exact
+    np.testing.assert_allclose(stored[:, 1], geometry[:, 0] * geometry[:, 1], atol=1e-14)
+    ((_, cells, _),) = bp_steps(tmp_path / "p2_stress.bp", "stress")
+    assert cells.reshape(-1, 9).shape[0] == len(stress.x.array) // 4  # DG1, not averaged

@@ -66,7 +66,14 @@ _POINTER = "current"
 _FIELDS = "fields.bp"
 _STATE = "state.npz"
 _METADATA = "__metadata__"
-_OPTIONS = ("dt", "scheme", "alpha", "beta", "search_distance", "penetration_tolerance")
+_OPTIONS: tuple[str, ...] = (
+    "dt",
+    "scheme",
+    "alpha",
+    "beta",
+    "search_distance",
+    "penetration_tolerance",
+)
 _OPTIONS += ("max_halvings", "tolerance", "max_iterations", "update_geometry", "condensation")
 
 
@@ -97,7 +104,7 @@ def write_checkpoint(path: str | os.PathLike, analysis: IncrementalAnalysis) -> 
         metadata["options"] = {n: getattr(analysis, n) for n in _OPTIONS if hasattr(analysis, n)}
         arrays[_METADATA] = np.array(json.dumps({**metadata, "layout": layout}))
         with open(staging / _STATE, "wb") as stream:
-            np.savez(stream, **arrays)
+            np.savez(stream, allow_pickle=True, **arrays)  # numpy's default, named
         _sync_tree(staging)
     except BaseException:  # an error or an interrupt: the current checkpoint stays
         shutil.rmtree(staging, ignore_errors=True)
@@ -262,10 +269,11 @@ def _encode(state: AnalysisState) -> tuple[dict[str, npt.NDArray], dict[str, str
             arrays[f"{name}.keys"] = np.array(keys) if keys else np.zeros(0, np.int64)
             ragged = bool(values) and all(isinstance(v, np.ndarray) for v in values)
             layout[name] = "dict of arrays" if ragged else "dict"
+            stored: list[Any] | npt.NDArray[Any] = values
             if ragged:
                 arrays[f"{name}.offsets"] = np.cumsum([0] + [v.size for v in values])
-                values = np.concatenate([v.ravel() for v in values])
-            arrays[f"{name}.values"] = np.array(values) if len(values) else np.zeros(0)
+                stored = np.concatenate([v.ravel() for v in values])
+            arrays[f"{name}.values"] = np.array(stored) if len(stored) else np.zeros(0)
         else:
             raise TypeError(f"checkpoints cannot store AnalysisState.{name}: {value!r}")
     return arrays, layout
@@ -290,8 +298,12 @@ def _decode(arrays: dict[str, npt.NDArray], layout: dict[str, str]) -> AnalysisS
             parts = [item.name for item in fields(PlasticState)]
             values[name] = PlasticState(**{part: arrays[f"{name}.{part}"] for part in parts})
         else:
-            keys = arrays[f"{name}.keys"]
-            keys = [tuple(row) for row in keys.tolist()] if keys.ndim == 2 else keys.tolist()
+            stored_keys = arrays[f"{name}.keys"]
+            keys = (
+                [tuple(row) for row in stored_keys.tolist()]
+                if stored_keys.ndim == 2
+                else stored_keys.tolist()
+            )
             stored = arrays[f"{name}.values"]
             entries = stored.tolist()
             if kind == "dict of arrays":
@@ -338,7 +350,7 @@ def _adios4dolfinx(comm: MPI.Comm) -> types.ModuleType:
     serial.is_built_with_mpi = True
     serial.ADIOS = lambda comm=None, *args: bindings.ADIOS(*args)  # serial: no communicator
     shim = types.ModuleType("adios2")
-    shim.bindings = serial
+    shim.__dict__["bindings"] = serial
     sys.modules["adios2"] = shim
     try:
         import adios4dolfinx

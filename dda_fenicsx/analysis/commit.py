@@ -8,6 +8,7 @@ commits it), and the increment's :class:`~dda_fenicsx.IncrementResult` is built.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 from dolfinx import fem
 
 from dda_fenicsx.contact import (
@@ -18,9 +19,10 @@ from dda_fenicsx.plasticity import PlasticResults
 from dda_fenicsx.results import ContactResults, IncrementResult
 
 from .outcomes import Assembly, Solution
+from .parts import AnalysisParts
 
 
-class Commit:
+class Commit(AnalysisParts):
     """The update of the state by an accepted increment (a part of IncrementalAnalysis)."""
 
     def _publish(self, result: IncrementResult, line: str | None) -> None:
@@ -76,13 +78,13 @@ class Commit:
         self,
         load_factor: float,
         assembly: Assembly,
-        increment: np.ndarray,
+        increment: npt.NDArray[np.float64],
         solution: Solution,
-        bonded_now: np.ndarray,
+        bonded_now: npt.NDArray[np.bool_],
         *,
         equilibrium: bool = False,
-        deformation: np.ndarray | None = None,
-    ) -> tuple[ContactResults, np.ndarray, PlasticResults | None]:
+        deformation: npt.NDArray[np.float64] | None = None,
+    ) -> tuple[ContactResults, npt.NDArray[np.float64], PlasticResults | None]:
         """Accept the increment: update stress, plastic state, geometry and pairs (step 5).
 
         The arrays are on the generalized dofs: ``increment`` is the increment's
@@ -193,7 +195,9 @@ class Commit:
         )
 
     @staticmethod
-    def _point_motion(pairs: ContactPairs, motion: np.ndarray) -> np.ndarray:
+    def _point_motion(
+        pairs: ContactPairs, motion: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]:
         """The nodal motion of the pairs' points."""
         blocks = pairs.point_dof
         return np.column_stack([motion[2 * blocks], motion[2 * blocks + 1]])

@@ -8,9 +8,12 @@ from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse
 
 from dda_fenicsx._checks import finite_number, positive_number
+
+from .parts import DynamicParts
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,6 +83,8 @@ class RayleighDamping:
             return 0.0, 2.0 * self.ratio / omega
         if self.kind == "mass":
             return 2.0 * self.ratio * omega, 0.0
+        if self.upper_frequency is None:  # refused by __post_init__
+            raise ValueError("kind='rayleigh' needs upper_frequency (Hz), > frequency")
         upper = 2.0 * math.pi * self.upper_frequency
         return (
             2.0 * self.ratio * omega * upper / (omega + upper),
@@ -87,10 +92,10 @@ class RayleighDamping:
         )
 
 
-class Damping:
+class Damping(DynamicParts):
     """The damping matrix of a dynamic analysis (a part of DynamicAnalysis)."""
 
-    def _damped_dofs(self, damping) -> list[tuple[RayleighDamping, np.ndarray]]:
+    def _damped_dofs(self, damping) -> list[tuple[RayleighDamping, npt.NDArray[np.bool_]]]:
         """Each damping with the mask of the generalized dofs of the bodies it damps."""
         if damping is None:
             return []

@@ -1,4 +1,4 @@
-"""Newmark dynamics, step by step through large motion (METHOD.md section 5).
+"""Newmark dynamics, step by step through large motion (docs/method.md, section 5).
 
 Each time step is one increment of the method: a fresh contact search in the
 current configuration, the bodies' UFL operators, one LCP, and the update of
@@ -71,9 +71,10 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from dda_fenicsx.errors import AnalysisError
 from dda_fenicsx.model import Model
@@ -186,7 +187,9 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
     ) -> None:
         from dda_fenicsx import _checks
 
-        dt = _checks.positive_real("the time step dt", dt, hint="seconds")
+        checked_dt = _checks.positive_real("the time step dt", dt, hint="seconds")
+        assert checked_dt is not None  # allow_none=False: a float or ValueError
+        dt = checked_dt
         max_halvings = _checks.count("max_halvings", max_halvings, 0)
         progress_every = _checks.count("progress_every", progress_every, 0, hint="0: never")
         penetration_tolerance = _checks.positive_real(
@@ -258,13 +261,15 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         extent = float(np.ptp(x, axis=0).max())
         along_x = np.zeros(self.num_nodal_dofs)
         along_x[0::2] = 1.0  # a unit translation in x: its kinetic energy is m / 2
+        if self.mass is None:  # refused above: every body has a density > 0
+            raise ValueError("a dynamic analysis needs the mass of every body")
         total_mass = float(along_x @ (self.mass @ along_x))
         gravity = float(np.linalg.norm(model.gravity_vector))
         self._gravity_scale = total_mass * gravity * extent
 
     @classmethod
     def restart(
-        cls, path: str | os.PathLike, model: Model, dt: float | None = None, **options: object
+        cls, path: str | os.PathLike[str], model: Model, dt: float | None = None, **options: Any
     ) -> DynamicAnalysis:
         """Continue a dynamic analysis from its checkpoint (:meth:`checkpoint`).
 
@@ -306,12 +311,12 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         return self.state.time
 
     @property
-    def velocity(self) -> np.ndarray:
+    def velocity(self) -> npt.NDArray[np.float64]:
         """The generalized velocity after the last accepted step."""
         return self.state.velocity
 
     @property
-    def acceleration(self) -> np.ndarray:
+    def acceleration(self) -> npt.NDArray[np.float64]:
         """The generalized acceleration after the last accepted step."""
         return self.state.acceleration
 
@@ -341,8 +346,9 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         if n_steps is not None:
             n_steps = _checks.count("n_steps", n_steps, 1, hint="the number of steps of dt")
         else:
-            duration = _checks.positive_real("duration", duration, hint="seconds")
-            n_steps = max(1, round(duration / self.dt))
+            seconds = _checks.positive_real("duration", duration, hint="seconds")
+            assert seconds is not None  # allow_none=False: a float or ValueError
+            n_steps = max(1, round(seconds / self.dt))
         return self._steps(int(n_steps))
 
     def _steps(self, n_steps: int) -> Iterator[IncrementResult]:
@@ -382,6 +388,9 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         load_factor = float(self._factor(t_new))
         if not math.isfinite(load_factor):
             raise ValueError(f"the load factor at t = {t_new:.6g} s is not finite")
+        start_external = self.state.external_force  # F_ext(t), kept by every step
+        if start_external is None:  # set by __init__, and by every accepted step
+            raise AnalysisError("the dynamic state has no external force at its start time")
         assembly = self._assemble(load_factor, t_new)
         pairs, elements, external = assembly.pairs, assembly.elements, assembly.external
         K, internal = assembly.stiffness, assembly.internal
@@ -413,7 +422,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
                 start_velocity = predicted / dt
                 impact = self._velocity_jump(M, self.velocity, start_velocity)
                 A = K + (abar / dt**2) * M + (2.0 / dt) * C  # mean damping force C Delta U / dt
-                contact_free_inertia = self.state.external_force - internal  # M a_t without R_t
+                contact_free_inertia = start_external - internal  # M a_t without R_t
                 force = (
                     external
                     - internal
@@ -539,7 +548,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
                 + C @ increment / dt
                 + internal
                 + 0.5 * (K @ increment - plastic_force)
-                - 0.5 * (self.state.external_force + external)
+                - 0.5 * (start_external + external)
                 - mean_contact_force
             )
             self.energy["support_work"] += float(mean_reaction[self.fixed] @ increment[self.fixed])
@@ -556,11 +565,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
                 previous = self.state.reaction
             else:  # the reaction of the start state: f_int - F_ext - C_R R + M a + C v at t
                 previous = (
-                    internal
-                    - self.state.external_force
-                    - start_contact
-                    + start_inertia
-                    + C @ self.velocity
+                    internal - start_external - start_contact + start_inertia + C @ self.velocity
                 )
             self.energy["support_work"] += float(
                 0.5 * (reaction + previous)[self.fixed] @ increment[self.fixed]

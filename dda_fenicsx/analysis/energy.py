@@ -8,6 +8,9 @@ frictional and impact dissipation, and the balance error (see
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
+
+from .parts import DynamicParts
 
 ENERGY_KEYS = (
     "kinetic",
@@ -24,14 +27,16 @@ ENERGY_KEYS = (
 )
 
 
-class EnergyBookkeeping:
+class EnergyBookkeeping(DynamicParts):
     """The energy bookkeeping of a dynamic analysis (a part of DynamicAnalysis)."""
 
-    def _no_impact(self) -> np.ndarray:
+    def _no_impact(self) -> npt.NDArray[np.float64]:
         """Impact bookkeeping of a step without impact: (dissipation, support work)."""
         return np.zeros(2)
 
-    def _velocity_jump(self, M, before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    def _velocity_jump(
+        self, M, before: npt.NDArray[np.float64], after: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]:
         """Energy of a velocity jump by an impulse: (impact dissipation, support work).
 
         With delta = after - before, the kinetic energy changes by
@@ -45,7 +50,7 @@ class EnergyBookkeeping:
         on_supports = float(mean[fixed] @ impulse[fixed])
         return np.array([-(float(mean @ impulse) - on_supports), on_supports])
 
-    def _book_impact(self, impact: np.ndarray) -> None:
+    def _book_impact(self, impact: npt.NDArray[np.float64]) -> None:
         self.energy["impact_dissipation"] += float(impact[0])
         self.energy["support_work"] += float(impact[1])
 

@@ -10,6 +10,7 @@ extrapolation and the round-off floor of the out-of-balance.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse
 from dolfinx import fem
 
@@ -21,6 +22,7 @@ from dda_fenicsx.contact import (
     ContactPairs,
 )
 
+from .parts import StaticParts, body_material
 from .supports import rigid_modes
 
 PSEUDO_INERTIA = 1e-4
@@ -53,7 +55,7 @@ PLATEAU_RATIO = 0.9
 in a row with unchanged joint strengths, has stopped decreasing (no static equilibrium)."""
 
 
-class EquilibriumIteration:
+class EquilibriumIteration(StaticParts):
     """The pseudo-inertia equilibrium iteration of a static analysis (a part of StaticAnalysis)."""
 
     def _scale_pseudo_inertia(
@@ -73,7 +75,7 @@ class EquilibriumIteration:
             names: The bodies that get pseudo-inertia.
         """
         index_of_tag, count, group_of_body = self._contact_groups(pairs)
-        modulus = np.array([body.material.E for body in self.model.bodies.values()])
+        modulus = np.array([body_material(body).E for body in self.model.bodies.values()])
         smallest = np.full(count, np.inf)
         np.minimum.at(smallest, group_of_body, modulus)
         reference = smallest[group_of_body]
@@ -82,7 +84,9 @@ class EquilibriumIteration:
             E_ref = reference[index_of_tag[body.tag]]
             coefficient.x.array[body.cells] = PSEUDO_INERTIA * E_ref / self._body_area[name]
 
-    def _fe_rigid_modes(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    def _fe_rigid_modes(
+        self,
+    ) -> list[tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]]]:
         """Orthonormal bases of the rigid motions of the floating FE bodies (current geometry).
 
         Returns:
@@ -143,7 +147,7 @@ class EquilibriumIteration:
         A = (K + mask @ pseudo_mass @ mask).tocsr()
         return RigidModeSolver(A[free][:, free].tocsr(), bodies, **self._solver)
 
-    def _deformation(self, increment: np.ndarray) -> np.ndarray:
+    def _deformation(self, increment: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """The increment less the rigid motion of each floating FE body: K dU = K (dU - Q Q^T dU).
 
         A body's stiffness annihilates its rigid motions, so this changes K dU only by

@@ -8,16 +8,23 @@ dofs (docs/method.md, section 2).
 
 from __future__ import annotations
 
+import functools
+import operator
+
 import numpy as np
+import numpy.typing as npt
 import ufl
 from dolfinx import fem
 
 from dda_fenicsx._compat import matrix_to_scipy
 from dda_fenicsx.elements import mass_form, stiffness_form, strain
 from dda_fenicsx.loads import ExternalLoads
+from dda_fenicsx.materials import Elastic
+
+from .parts import AnalysisParts, body_material
 
 
-class BodyForms:
+class BodyForms(AnalysisParts):
     """The UFL forms, loads and supports of an analysis (a part of IncrementalAnalysis)."""
 
     def _build_forms(self) -> None:
@@ -28,37 +35,45 @@ class BodyForms:
         self.stress = fem.Function(self.stress_space, name="stress")
         self.displacement = fem.Function(V, name="displacement")
         """The accumulated displacement of the committed state (on the reference mesh)."""
-        stiffness = 0
         groups = self._material_groups()
-        for material, tags, _ in groups:
-            dx = ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags)
-            stiffness += stiffness_form(u, v, material, dx)
+        stiffness_terms = [
+            stiffness_form(
+                u,
+                v,
+                material,
+                ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags),
+            )
+            for material, tags, _ in groups
+        ]
         # the user's own bilinear terms (Model.add_form), e.g. an elastic foundation
         user = model.user_stiffness_form(u, v)
         if user is not None:
-            stiffness += user
+            stiffness_terms.append(user)
+        stiffness = functools.reduce(operator.add, stiffness_terms)
         # Loads are dead loads, assembled on the reference configuration (so mass and
         # applied forces are conserved while the geometry is updated): ExternalLoads
         self.external_loads = ExternalLoads(model, V)
         """The model's loads as nodal forces (:class:`~dda_fenicsx.loads.ExternalLoads`)."""
         self._stiffness = fem.form(stiffness)
-        mass = sum(
-            (
-                mass_form(
-                    u,
-                    v,
-                    material,
-                    ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags),
-                )
-                for material, tags, _ in groups
-                if material.density > 0.0
-            ),
-            start=0,
-        )
-        # the consistent mass, on the reference configuration (mass is conserved)
+        mass_terms = [
+            mass_form(
+                u,
+                v,
+                material,
+                ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags),
+            )
+            for material, tags, _ in groups
+            if material.density > 0.0
+        ]
+        # the consistent mass, on the reference configuration (mass is conserved); None
+        # when no body has a density
         self.mass = (
-            matrix_to_scipy(fem.assemble_matrix(fem.form(mass))).tocsr().copy()
-            if isinstance(mass, ufl.Form)
+            matrix_to_scipy(
+                fem.assemble_matrix(fem.form(functools.reduce(operator.add, mass_terms)))
+            )
+            .tocsr()
+            .copy()
+            if mass_terms
             else None
         )
         internal = ufl.inner(self.stress, strain(v)) * model.measure()
@@ -77,17 +92,18 @@ class BodyForms:
 
     def _material_groups(
         self, kinds: tuple[str, ...] = ("fe", "rigid", "dda")
-    ) -> list[tuple[object, tuple[int, ...], np.ndarray]]:
+    ) -> list[tuple[Elastic, tuple[int, ...], npt.NDArray[np.int32]]]:
         """The bodies of the given kinds grouped by material: (material, cell tags, cells).
 
         One UFL form per material (``dx(tags)``) instead of one per body keeps the
         set-up of models with hundreds of blocks fast.
         """
-        groups: dict[int, tuple[object, list[int], list[np.ndarray]]] = {}
+        groups: dict[int, tuple[Elastic, list[int], list[npt.NDArray[np.int32]]]] = {}
         for body in self.model.bodies.values():
             if body.kind not in kinds:
                 continue
-            material, tags, cells = groups.setdefault(id(body.material), (body.material, [], []))
+            material = body_material(body)
+            material, tags, cells = groups.setdefault(id(material), (material, [], []))
             tags.append(body.tag)
             cells.append(body.cells)
         return [
@@ -99,13 +115,18 @@ class BodyForms:
         model = self.model
         fixed, values, scaled = [], [], []
         for condition in model.displacements:
+            if model.facet_tags is None:  # a support names a tagged boundary part
+                raise ValueError(
+                    "the model has supports but no facet tags: give the mesh's facet tags "
+                    "(e.g. from gmsh physical curves) to tag the supported boundaries"
+                )
             facets = model.facet_tags.find(condition.boundary)
-            for component, value in enumerate(condition.value):
-                if value is None:
+            for component, component_value in enumerate(condition.value):
+                if component_value is None:
                     continue
                 dofs = fem.locate_dofs_topological(self.V.sub(component), 1, facets)
                 fixed.append(dofs)
-                values.append(np.full(len(dofs), value))
+                values.append(np.full(len(dofs), component_value))
                 scaled.append(np.full(len(dofs), condition.scaled))
         if fixed:
             fixed_dofs = np.concatenate(fixed).astype(np.int64)
@@ -128,7 +149,7 @@ class BodyForms:
         mask[self.fixed] = False
         self.free = np.flatnonzero(mask)
 
-    def _loads(self, load_factor: float, time: float | None = None) -> np.ndarray:
+    def _loads(self, load_factor: float, time: float | None = None) -> npt.NDArray[np.float64]:
         """External generalized forces T^T F at ``load_factor`` and ``time``.
 
         ``time`` is the time of a dynamic analysis; a static analysis passes none, and
@@ -137,7 +158,7 @@ class BodyForms:
         nodal = self.external_loads.vector(load_factor, load_factor if time is None else time)
         return self.generalized.reduce_vector(nodal)
 
-    def _prescribed_increment(self, load_factor: float) -> np.ndarray:
+    def _prescribed_increment(self, load_factor: float) -> npt.NDArray[np.float64]:
         current = self.state.generalized_displacement[self.fixed]
         target = np.where(
             self.prescribed_scaled, load_factor * self.prescribed_value, self.prescribed_value

@@ -10,9 +10,12 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import numpy.typing as npt
 
 from dda_fenicsx.contact import ContactPairs
 from dda_fenicsx.errors import AnalysisError
+
+from .parts import DynamicParts
 
 _IMPACT_ROUNDS = 8
 """Largest number of active-set rounds of the end-of-step impact projection."""
@@ -37,7 +40,7 @@ def frictionless(pairs: ContactPairs) -> ContactPairs:
     )
 
 
-def _select_pairs(pairs: ContactPairs, mask: np.ndarray) -> ContactPairs:
+def _select_pairs(pairs: ContactPairs, mask: npt.NDArray[np.bool_]) -> ContactPairs:
     """The pairs where ``mask`` is True (every per-pair array restricted)."""
     return dataclasses.replace(
         pairs,
@@ -45,10 +48,10 @@ def _select_pairs(pairs: ContactPairs, mask: np.ndarray) -> ContactPairs:
     )
 
 
-class ContactStabilized:
+class ContactStabilized(DynamicParts):
     """The predictor and impact projections of a dynamic analysis (a part of DynamicAnalysis)."""
 
-    def _project(self, system, elements, M, guess, increment, dt, where) -> np.ndarray:
+    def _project(self, system, elements, M, guess, increment, dt, where) -> npt.NDArray[np.float64]:
         """Project a displacement increment onto the admissible set in the mass norm.
 
         Returns the increment closest to ``guess`` in the norm of M among those that satisfy

@@ -15,6 +15,7 @@ import numpy as np
 from dda_fenicsx.materials import MohrCoulomb
 
 from .outcomes import IncrementFailure, LimitReached
+from .parts import StaticParts
 
 MECHANISM_STIFFNESS = 1e-2
 """A plastic increment whose secant stiffness falls below this fraction of the first
@@ -38,7 +39,7 @@ ZERO_BRACKET = 1e-6
 one has found no equilibrium even at load factor ~0 (:meth:`StaticAnalysis.steps`)."""
 
 
-class LimitSearch:
+class LimitSearch(StaticParts):
     """The limit report and mechanism check of a static analysis (a part of StaticAnalysis)."""
 
     def _report_limit(
@@ -201,10 +202,12 @@ class LimitSearch:
         """
         from dda_fenicsx._compat import geometry_dofmap
 
-        cells = [b.cells for b in self.model.bodies.values() if isinstance(b.material, MohrCoulomb)]
-        if not cells:
+        plastic_cells = [
+            b.cells for b in self.model.bodies.values() if isinstance(b.material, MohrCoulomb)
+        ]
+        if not plastic_cells:
             return True
-        cells = np.concatenate(cells)
+        cells = np.concatenate(plastic_cells)
         triangles = geometry_dofmap(self.model.mesh)[cells][:, :3]
         x = self.model.mesh.geometry.x[:, :2]
         # the triangles around each vertex, grouped by vertex (a stable sort)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse
 
 from dda_fenicsx.condensation import CondensedSystem
@@ -29,11 +30,13 @@ class LCPFailure(AnalysisError):
         system: The condensed system whose LCP failed (set by the analysis).
     """
 
-    def __init__(self, message: str, status: LCPStatus, ray: np.ndarray | None = None) -> None:
+    def __init__(
+        self, message: str, status: LCPStatus, ray: npt.NDArray[np.float64] | None = None
+    ) -> None:
         super().__init__(message)
         self.status = status
         self.ray = ray
-        self.system = None
+        self.system: CondensedSystem | None = None
 
 
 @dataclass(frozen=True)
@@ -70,7 +73,7 @@ class IncrementFailure:
     """
 
     pairs: ContactPairs
-    delta: np.ndarray
+    delta: npt.NDArray[np.float64]
     history: list[float]
     flowing: int
     cause: str | None
@@ -101,8 +104,8 @@ class Assembly:
     pairs: ContactPairs
     elements: ContactForceElements
     stiffness: scipy.sparse.csr_matrix
-    external: np.ndarray
-    internal: np.ndarray
+    external: npt.NDArray[np.float64]
+    internal: npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,9 +123,9 @@ class Solution:
     """
 
     system: CondensedSystem
-    correction: np.ndarray
-    forces: np.ndarray
-    flows: np.ndarray
-    multipliers: np.ndarray
+    correction: npt.NDArray[np.float64]
+    forces: npt.NDArray[np.float64]
+    flows: npt.NDArray[np.float64]
+    multipliers: npt.NDArray[np.float64]
     lcp: LCPResult | None
     pivots: int = 0

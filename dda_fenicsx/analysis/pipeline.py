@@ -31,9 +31,10 @@ import os
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse
 from dolfinx import fem
 
@@ -42,6 +43,7 @@ from dda_fenicsx.condensation import (
     CONDENSATIONS,
     CondensedSystem,
     RedundantContactError,
+    RigidModeSolver,
     SparseCholesky,
     apply_J,
     condense,
@@ -49,6 +51,7 @@ from dda_fenicsx.condensation import (
 )
 from dda_fenicsx.contact import (
     BoundaryTopology,
+    ContactForceElements,
     ContactPairs,
     contact_force_elements,
     search_pairs,
@@ -218,7 +221,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         return self.state.increment
 
     @property
-    def contact_force(self) -> np.ndarray:
+    def contact_force(self) -> npt.NDArray[np.float64]:
         """Generalized forces C_R R of the contacts at the last accepted increment."""
         return self.state.contact_force
 
@@ -282,11 +285,11 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         """Put the state into the work objects (displacement, stress, plastic cells)."""
         self.displacement.x.array[:] = self.state.displacement
         self.stress.x.array[:] = self.state.stress
-        if self.plastic is not None:
+        if self.plastic is not None and self.state.plastic is not None:
             self.plastic.state = self.state.plastic
 
     @contextlib.contextmanager
-    def _configuration(self, coordinates: np.ndarray) -> Iterator[None]:
+    def _configuration(self, coordinates: npt.NDArray[np.float64]) -> Iterator[None]:
         """Move the model's mesh to ``coordinates`` for the duration of the block."""
         x = self.model.mesh.geometry.x
         before = x.copy()
@@ -296,7 +299,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         finally:
             x[:] = before
 
-    def _transaction(self, attempt: Callable[[], IncrementResult | object]):
+    def _transaction[Outcome](self, attempt: Callable[[], Outcome]) -> Outcome:
         """Run one increment's ``attempt`` on a trial state; commit it if accepted.
 
         The attempt works on a copy of the committed state (``self.state`` is the trial
@@ -329,7 +332,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
             self._write(result, line)
         return outcome
 
-    def generalized_dofs(self, body: str | int) -> np.ndarray:
+    def generalized_dofs(self, body: str | int) -> npt.NDArray[np.float64]:
         """Return the accumulated generalized displacement of a rigid body or DDA block.
 
         Args:
@@ -414,7 +417,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
             raise ValueError("the loads contain NaN or inf: check gravity, tractions and density")
         return Assembly(pairs, elements, K, external, internal)
 
-    def _contact_elements(self, pairs: ContactPairs):
+    def _contact_elements(self, pairs: ContactPairs) -> ContactForceElements:
         """The contact force elements of the pairs on the generalized dofs (G T, T^T C_R)."""
         nodal = contact_force_elements(pairs, self.num_nodal_dofs)
         return replace(
@@ -424,7 +427,14 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         )
 
     def _solve_lcp(
-        self, system, elements, force_free, increment, basis, where: str, acting=None
+        self,
+        system: CondensedSystem,
+        elements: ContactForceElements,
+        force_free: npt.NDArray[np.float64],
+        increment: npt.NDArray[np.float64],
+        basis: LCPBasis | None,
+        where: str,
+        acting: npt.NDArray[np.float64] | None = None,
     ) -> Solution:
         """Solve the increment's LCP (eq. 18) for a right-hand side, and recover (eq. 17).
 
@@ -470,7 +480,14 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         correction = system.displacement(displacement_load, change, multipliers)
         return Solution(system, correction, R, delta, multipliers, solution, solution.pivots)
 
-    def _condense(self, A, elements, planes, factor=None, pairs=None) -> CondensedSystem:
+    def _condense(
+        self,
+        A: scipy.sparse.spmatrix,
+        elements: ContactForceElements,
+        planes: npt.NDArray[np.integer],
+        factor: SparseCholesky | RigidModeSolver | None = None,
+        pairs: ContactPairs | None = None,
+    ) -> CondensedSystem:
         """Condense an increment with the given candidate yield planes.
 
         The paper's condensation (eq. 17-18) is used unless ``condensation="force"``, or,
@@ -519,7 +536,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         )
 
     @property
-    def _solver(self) -> dict:
+    def _solver(self) -> dict[str, Any]:
         """The factorization's options, as keyword arguments of the condensations."""
         return {
             "petsc_options": self.petsc_options,
@@ -530,7 +547,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         self.factorization = system.solver_type
         return system
 
-    def _surely_redundant(self, elements, pair_bodies: np.ndarray | None) -> bool:
+    def _surely_redundant(self, elements, pair_bodies: npt.NDArray[np.int64] | None) -> bool:
         """True if S is singular by counting: more rigid constraint rows than rigid dofs.
 
         The rows of pairs between rigid bodies and DDA blocks with rigid joints get no
@@ -546,7 +563,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         rigid_dofs = np.isin(self.generalized.body_of_dof[self.free], reduced).sum()
         return 2 * int(rigid_pairs.sum()) > int(rigid_dofs)
 
-    def _block_structure(self, pair_bodies: np.ndarray | None) -> dict:
+    def _block_structure(self, pair_bodies: npt.NDArray[np.int64] | None) -> dict[str, Any]:
         """The bodies of the free dofs and of the pairs, for a sparse Delassus operator."""
         if pair_bodies is None:
             return {}

@@ -1,4 +1,4 @@
-"""Analysis drivers: static analysis over load increments (METHOD.md section 5).
+"""Analysis drivers: static analysis over load increments (docs/method.md, section 5).
 
 Each increment (paper, steps 1-5):
 
@@ -14,7 +14,7 @@ Each increment (paper, steps 1-5):
 5. updates stress, geometry, contact forces and pair states.
 
 Static equilibrium with bodies held only by their contacts (a singular K)
-follows METHOD.md section 5: the increment is solved with
+follows docs/method.md, section 5: the increment is solved with
 A = K + c M_1 (M_1 the unit-density mass of the bodies whose supports leave a
 rigid mode free, c = 1e-4 E_ref / area per body, E_ref the smallest Young's
 modulus among the body and the bodies it touches, so a stiff block on a soft
@@ -42,30 +42,31 @@ collapse mechanism is warned about.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse
 import ufl
 from dolfinx import fem
 
 from dda_fenicsx._compat import matrix_to_scipy
-from dda_fenicsx.contact import (
-    ContactPairs,
-)
-from dda_fenicsx.lcp import LCPStatus
+from dda_fenicsx.condensation import CondensedSystem
+from dda_fenicsx.contact import ContactForceElements, ContactPairs
+from dda_fenicsx.lcp import LCPBasis, LCPStatus
 from dda_fenicsx.model import Model
 from dda_fenicsx.results import IncrementResult
 
 from .equilibrium import PLATEAU_RATIO, RETRY_INERTIA, ROUND_OFF_FLOOR, EquilibriumIteration
 from .limit import MAX_HALVINGS, ZERO_BRACKET, LimitSearch
-from .outcomes import IncrementFailure, LCPFailure, LimitReached
+from .outcomes import IncrementFailure, LCPFailure, LimitReached, Solution
 from .pipeline import IncrementalAnalysis
 from .state import AnalysisState
 
@@ -118,9 +119,11 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
     ) -> None:
         from dda_fenicsx import _checks
 
-        tolerance = _checks.positive_real(
+        checked_tolerance = _checks.positive_real(
             "tolerance", tolerance, hint="the relative out-of-balance force, e.g. 1e-11"
         )
+        assert checked_tolerance is not None  # allow_none=False: a float or ValueError
+        tolerance = checked_tolerance
         max_iterations = _checks.count(
             "max_iterations", max_iterations, 1, hint="equilibrium iterations per increment"
         )
@@ -172,14 +175,14 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             for body in model.bodies.values()
             if body.name in floating and body.kind == "fe" and body.tag not in held
         ]
-        self._rigid_basis: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._rigid_basis = []
         self._mechanism_warned = False
-        self._acting: np.ndarray | None = None
+        self._acting: npt.NDArray[np.float64] | None = None
         # on the reference geometry (a collapse distorts the mesh)
         self._crossed_mesh = self._crossed_diagonal_mesh() if self.plastic is not None else True
 
     @classmethod
-    def restart(cls, path: str | os.PathLike, model: Model, **options: object) -> StaticAnalysis:
+    def restart(cls, path: str | os.PathLike[str], model: Model, **options: Any) -> StaticAnalysis:
         """Continue a static analysis from its checkpoint (:meth:`checkpoint`).
 
         The restarted run reproduces the uninterrupted one (to round-off: bit for bit on
@@ -257,7 +260,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             load_factor = float(value)
             if not math.isfinite(load_factor):
                 raise ValueError(f"load factor {value!r} is not finite")
-            outcome = self._transaction(lambda value=load_factor: self._solve_increment(value))
+            outcome = self._transaction(functools.partial(self._solve_increment, load_factor))
             if isinstance(outcome, IncrementResult):
                 yield outcome
                 continue
@@ -273,7 +276,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
                     unresolved = True  # the bound of the search, or no float in between
                     break
                 halvings += 1
-                attempt = self._transaction(lambda value=trial: self._solve_increment(value))
+                attempt = self._transaction(functools.partial(self._solve_increment, trial))
                 if isinstance(attempt, IncrementResult):
                     yield attempt
                 else:
@@ -393,7 +396,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
                 # perfect plasticity: a ray at growing load is the collapse mechanism; its
                 # plastic part shows the flowing planes
                 lost, cause = True, "Lemke ended on a secondary ray (a collapse mechanism)"
-                if failure.ray is not None:
+                if failure.ray is not None and failure.system is not None:
                     system = failure.system
                     delta, multipliers = np.zeros(0), failure.ray[system.contact_unknowns :]
                 break
@@ -516,7 +519,16 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             self._check_mechanism(previous_load_factor, load_factor, external, increment, plastic)
         return result
 
-    def _solve_lcp(self, system, elements, force_free, increment, basis, where: str, acting=None):
+    def _solve_lcp(
+        self,
+        system: CondensedSystem,
+        elements: ContactForceElements,
+        force_free: npt.NDArray[np.float64],
+        increment: npt.NDArray[np.float64],
+        basis: LCPBasis | None,
+        where: str,
+        acting: npt.NDArray[np.float64] | None = None,
+    ) -> Solution:
         """The LCP of an equilibrium iteration, with the previous iteration's R acting.
 
         Formed with the contact forces R_0 of the previous iteration as acting (see

@@ -12,6 +12,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse
 
 from dda_fenicsx.contact import (
@@ -19,8 +20,12 @@ from dda_fenicsx.contact import (
     search_pairs,
 )
 
+from .parts import AnalysisParts
 
-def rigid_modes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+
+def rigid_modes(
+    points: npt.NDArray[np.float64],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """The three rigid motions of a set of nodes: translations and rotation about their mean.
 
     Args:
@@ -40,7 +45,7 @@ def rigid_modes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x, modes
 
 
-class SupportChecks:
+class SupportChecks(AnalysisParts):
     """The support and start checks of an analysis (a part of IncrementalAnalysis)."""
 
     def _floating_bodies(self) -> list:
@@ -106,9 +111,9 @@ class SupportChecks:
         x = self.V.tabulate_dof_coordinates()[:num_blocks, :2]
         fixed = np.zeros(self.num_nodal_dofs, dtype=bool)
         fixed[self._nodal_fixed] = True
-        fixed = fixed.reshape(-1, 2)
+        fixed_xy = fixed.reshape(-1, 2)
 
-        def per_group(weights: np.ndarray) -> np.ndarray:
+        def per_group(weights: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
             return np.bincount(group, weights=weights, minlength=count + 1)[:count]
 
         nodes = np.maximum(per_group(np.ones(num_blocks)), 1.0)
@@ -119,7 +124,7 @@ class SupportChecks:
         xi, eta = (relative / np.append(size, 1.0)[group][:, None]).T
         # Gram matrix of the rigid motions (u, v, theta L) at the fixed dofs:
         # a fixed x dof is the row (1, 0, -eta), a fixed y dof (0, 1, xi)
-        fx, fy = fixed[:, 0].astype(float), fixed[:, 1].astype(float)
+        fx, fy = fixed_xy[:, 0].astype(float), fixed_xy[:, 1].astype(float)
         gram = np.zeros((count, 3, 3))
         gram[:, 0, 0] = per_group(fx)
         gram[:, 1, 1] = per_group(fy)
@@ -169,7 +174,9 @@ class SupportChecks:
             )
         return groups
 
-    def _contact_groups(self, pairs: ContactPairs) -> tuple[np.ndarray, int, np.ndarray]:
+    def _contact_groups(
+        self, pairs: ContactPairs
+    ) -> tuple[npt.NDArray[np.int64], int, npt.NDArray[np.int32]]:
         """The bodies connected through contact pairs (the components of the contact graph).
 
         Returns:

@@ -30,6 +30,8 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 if TYPE_CHECKING:
+    from petsc4py.PETSc import KSP
+
     from dda_fenicsx.condensation.rigid_modes import RigidModeSolver
 
 SCIPY_SUPERLU = "superlu (scipy)"
@@ -100,6 +102,9 @@ class FactorizationReport:
     :attr:`SparseCholesky.solver_type` of ``self.factor``.
     """
 
+    factor: SparseCholesky | RigidModeSolver
+    """The factorization (set by the class that mixes this in)."""
+
     @property
     def backend(self) -> str:
         """The solver package that factorized A: e.g. ``"mumps"``, ``"superlu"``."""
@@ -159,7 +164,7 @@ class SparseCholesky:
         if petsc_options_prefix == "":
             raise ValueError("petsc_options_prefix must not be empty: pass None or e.g. 'dda_'")
         self.shape = A.shape
-        self._ksp = None
+        self._ksp: KSP | None = None
         options = {key.lstrip("-"): value for key, value in (petsc_options or {}).items()}
         PETSc = None if backend == "superlu" else _import_petsc()
         if backend == "mumps" and (PETSc is None or not PETSc.Sys.hasExternalPackage("mumps")):
@@ -306,8 +311,9 @@ class SparseCholesky:
         return result
 
     def __del__(self) -> None:
-        if getattr(self, "_ksp", None) is not None:
-            self._ksp.destroy()
+        ksp = getattr(self, "_ksp", None)
+        if ksp is not None:
+            ksp.destroy()
             self._matrix.destroy()
 
 

@@ -59,6 +59,16 @@ class ForceCondensedSystem(CondensedSystem):
     condensation: ClassVar[str] = "force"
     unknowns_per_pair: ClassVar[int] = 4  # p + T l, tau_1, tau_2 and lam
 
+    @property
+    def _delassus(self) -> scipy.sparse.csr_matrix:
+        """W, which :func:`condense_force_based` sets (ValueError if it is missing)."""
+        if self.delassus is None:
+            raise ValueError(
+                "the force-based system has no Delassus operator W: build it with "
+                "condense_force_based"
+            )
+        return self.delassus
+
     def lcp_vector(
         self,
         free_gap: npt.NDArray[np.float64],
@@ -71,11 +81,11 @@ class ForceCondensedSystem(CondensedSystem):
         :meth:`CondensedSystem.lcp_vector`) and b = e - W J R_0.
         """
         if acting is not None:
-            free_gap = free_gap - self.delassus @ apply_J(acting)
+            free_gap = free_gap - self._delassus @ apply_J(acting)
         tension = self.elements.K_fc[2::3]
         shift = np.zeros(free_gap.size)
         shift[0::2] = -tension  # the gap with only p = -T l acting
-        loaded = free_gap + self.delassus @ shift
+        loaded = free_gap + self._delassus @ shift
         cohesion = self.elements.K_fc[0::3]
         q = np.empty(self.contact_unknowns)
         q[0::4] = loaded[0::2]
@@ -100,7 +110,7 @@ class ForceCondensedSystem(CondensedSystem):
         R = np.empty(2 * count)
         R[0::2] = z[:, 0] - self.elements.K_fc[2::3]
         R[1::2] = z[:, 1] - z[:, 2]
-        gap = free_gap + self.delassus @ apply_J(R if acting is None else R - acting)
+        gap = free_gap + self._delassus @ apply_J(R if acting is None else R - acting)
         delta = np.empty((count, 3))
         delta[:, 0] = np.maximum(gap[1::2], 0.0)
         delta[:, 1] = np.maximum(-gap[1::2], 0.0)

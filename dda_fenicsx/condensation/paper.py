@@ -156,8 +156,10 @@ class CondensedSystem(FactorizationReport):
         contact = self.elements.K_fc + self.elements.M_c @ K_R_b
         if self.plastic is None:
             return contact
+        if free_margin is None:
+            raise ValueError("with candidate yield planes, q needs free_margin (see free_margin)")
         W_inverse_b = apply_J(self.K_R @ free_gap)  # W^-1 e = J K_R e (m has Y A^-1 C_R R_0)
-        plastic = free_margin + self.yield_influence @ W_inverse_b
+        plastic = free_margin + _plastic_operator(self.yield_influence) @ W_inverse_b
         return np.concatenate([contact, plastic])
 
     def recover(
@@ -194,7 +196,7 @@ class CondensedSystem(FactorizationReport):
         """
         target = self.elements.H @ delta - free_gap
         if multipliers is not None and multipliers.size:
-            target = target - self.gap_influence @ multipliers
+            target = target - _plastic_operator(self.gap_influence) @ multipliers
         if acting is not None:
             return acting + self.K_R @ target
         return self.K_R @ target
@@ -208,8 +210,22 @@ class CondensedSystem(FactorizationReport):
         """Return Delta U_free = A^{-1} (F + C_R R + C_p Delta lambda), given A^{-1} F (16a)."""
         result = displacement_free_load + self.influence @ apply_J(R)
         if multipliers is not None and multipliers.size:
-            result = result + self.plastic_influence @ multipliers
+            result = result + _plastic_operator(self.plastic_influence) @ multipliers
         return result
+
+
+def _plastic_operator(operator: npt.NDArray[np.float64] | None) -> npt.NDArray[np.float64]:
+    """An operator of the candidate yield planes, which :func:`condense` sets with them.
+
+    Raises:
+        ValueError: If the system was condensed without yield planes.
+    """
+    if operator is None:
+        raise ValueError(
+            "the system was condensed without candidate yield planes: it has no plastic "
+            "operators (pass plastic= to condense)"
+        )
+    return operator
 
 
 def condense(

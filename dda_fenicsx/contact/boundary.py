@@ -69,7 +69,7 @@ class BoundaryGeometry:
         )
 
     def node_facets(
-        self, node: npt.NDArray[np.int64]
+        self, node: npt.NDArray[np.integer]
     ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
         """The boundary facets starting and ending at geometry nodes."""
         facet_nodes = self.topology.facet_nodes
@@ -80,7 +80,7 @@ class BoundaryGeometry:
         return start[node], finish[node]
 
     def node_normals(
-        self, node: npt.NDArray[np.int64]
+        self, node: npt.NDArray[np.integer]
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
         """Averaged outward normal at geometry nodes, and whether the boundary is smooth there.
 
@@ -94,7 +94,7 @@ class BoundaryGeometry:
         return averaged, smooth
 
     def facing_side(
-        self, node: npt.NDArray[np.int64], points: npt.NDArray[np.int64]
+        self, node: npt.NDArray[np.integer], points: npt.NDArray[np.integer]
     ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
         """For points on segment end nodes: whether a side at the node faces a side of the point.
 

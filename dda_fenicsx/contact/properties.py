@@ -98,7 +98,8 @@ def pair_properties(
         joint = model.joint_between(*sides)
         if joint is None:
             joint = model.default_joint or Joint()
-            bodies = tuple(sorted(sides[:2]))
+            low, high = sorted(sides[:2])
+            bodies = (low, high)
             if model.default_joint is None and bodies not in warned:
                 warned.add(bodies)
                 warnings.warn(

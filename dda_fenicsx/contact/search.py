@@ -10,6 +10,7 @@ boundary point inside another body far from its boundary, is reported as invalid
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 import numpy.typing as npt
@@ -148,8 +149,8 @@ def _near(tree: cKDTree, points: npt.NDArray[np.float64], radius: float) -> npt.
 def _choose_point_body(
     bodies: tuple[int, int],
     near: tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]],
-    points_of: dict[int, npt.NDArray[np.integer]],
-    facets_of: dict[int, npt.NDArray[np.integer]],
+    points_of: Mapping[int, npt.NDArray[np.integer]],
+    facets_of: Mapping[int, npt.NDArray[np.integer]],
     geometry: BoundaryGeometry,
 ) -> tuple[int, int]:
     """Return (point body, segment body): the finer boundary near the other gives points.

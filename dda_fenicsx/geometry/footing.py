@@ -159,7 +159,7 @@ def _cross_quadrilaterals(surface: int) -> None:
     arrangement whose volumetric constraints are dependent, so it does not lock).
     """
     types, _, node_tags = gmsh.model.mesh.getElements(2, surface)
-    quads = [
+    quad_blocks = [
         np.asarray(nodes, dtype=np.int64).reshape(-1, 4)
         for kind, nodes in zip(types, node_tags, strict=True)
         if kind == 3
@@ -171,7 +171,7 @@ def _cross_quadrilaterals(surface: int) -> None:
     ]
     if triangles and sum(len(t) for t in triangles):
         raise RuntimeError("gmsh left triangles in the quadrilateral mesh of the footing layer")
-    quads = np.vstack(quads)
+    quads = np.vstack(quad_blocks)
     tags, coordinates, _ = gmsh.model.mesh.getNodes()
     position = np.zeros((int(tags.max()) + 1, 3))
     position[tags.astype(np.int64)] = np.asarray(coordinates).reshape(-1, 3)

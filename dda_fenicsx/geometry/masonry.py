@@ -173,7 +173,7 @@ def voussoir_arch(
         raise ValueError(f"base_height must be >= 0, got {base_height!r}")
     start = math.radians(90.0 - span / 2.0)
     joints = start + math.radians(span) * np.arange(n + 1) / n
-    specs = []
+    specs: list[tuple[str, object]] = []  # (body name, its vertices), see _polygon_bodies
     if height > 0.0 and span == 180.0:
         reach = r + t + overhang
         specs.append(("base", [(-reach, -height), (reach, -height), (reach, 0.0), (-reach, 0.0)]))

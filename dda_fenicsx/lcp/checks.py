@@ -7,6 +7,8 @@ non-positive tolerance raise ``ValueError``, each naming the argument.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 import scipy.sparse
@@ -18,7 +20,7 @@ class _ComplexInputError(TypeError, ValueError):
     """Complex M, q or d: a TypeError (and, as before for a complex sparse M, a ValueError)."""
 
 
-def _refuse_complex(name: str, value: object) -> None:
+def _refuse_complex(name: str, value: Any) -> None:
     """Raise :class:`_ComplexInputError` for complex data (never drop its imaginary part)."""
     dtype = getattr(value, "dtype", None)
     if (dtype is not None and dtype.kind == "c") or (dtype is None and np.iscomplexobj(value)):
@@ -40,7 +42,7 @@ def _as_finite(name: str, value: object, ndim: int) -> npt.NDArray[np.float64]:
     return array
 
 
-def _check_sparse_matrix(M: object) -> scipy.sparse.csc_array:
+def _check_sparse_matrix(M: Any) -> scipy.sparse.csc_array:
     """The checks of :func:`_as_finite` for a scipy.sparse M; returns it as float CSC."""
     if M.ndim != 2:
         raise ValueError(f"M must be a square matrix (2-D), got shape {M.shape}")
@@ -66,29 +68,33 @@ def _check_inputs(
     A dense M that is neither C- nor Fortran-contiguous is copied to C order; a sparse
     M becomes a float CSC array without duplicate entries.
     """
+    matrix: npt.NDArray[np.float64] | scipy.sparse.csc_array
     if scipy.sparse.issparse(M):
-        M = _check_sparse_matrix(M)
+        matrix = _check_sparse_matrix(M)
     else:
-        M = _as_finite("M", M, 2)
-    if M.shape[0] != M.shape[1]:
-        raise ValueError(f"M must be square, got shape {M.shape}")
-    if not scipy.sparse.issparse(M) and not (M.flags.c_contiguous or M.flags.f_contiguous):
-        M = np.ascontiguousarray(M)
-    n = M.shape[0]
-    q = _as_finite("q", q, 1)
-    if q.shape != (n,):
-        raise ValueError(f"shape mismatch: M is {M.shape} but q has shape {q.shape}")
+        matrix = _as_finite("M", M, 2)
+        if not (matrix.flags.c_contiguous or matrix.flags.f_contiguous):
+            matrix = np.ascontiguousarray(matrix)
+    if matrix.shape[0] != matrix.shape[1]:
+        raise ValueError(f"M must be square, got shape {matrix.shape}")
+    n = matrix.shape[0]
+    vector = _as_finite("q", q, 1)
+    if vector.shape != (n,):
+        raise ValueError(f"shape mismatch: M is {matrix.shape} but q has shape {vector.shape}")
+    covering = None
     if d is not None:
-        d = _as_finite("d", d, 1)
-        if d.shape != (n,):
-            raise ValueError(f"shape mismatch: M is {M.shape} but d has shape {d.shape}")
-        if not np.all(d > 0):
+        covering = _as_finite("d", d, 1)
+        if covering.shape != (n,):
+            raise ValueError(
+                f"shape mismatch: M is {matrix.shape} but d has shape {covering.shape}"
+            )
+        if not np.all(covering > 0):
             raise ValueError("covering vector d must be positive (d > 0 entrywise)")
     if basis is not None:
         if not isinstance(basis, LCPBasis):
             raise TypeError(f"basis must be an LCPBasis or None, got {type(basis).__name__}")
         if basis.n != n:
-            raise ValueError(f"basis is for an LCP of size {basis.n}, but M is {M.shape}")
+            raise ValueError(f"basis is for an LCP of size {basis.n}, but M is {matrix.shape}")
     if tol is not None and not (np.isfinite(tol) and tol > 0):
         raise ValueError(f"tol must be positive and finite, got {tol!r}")
-    return M, q, d
+    return matrix, vector, covering

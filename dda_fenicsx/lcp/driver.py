@@ -9,6 +9,8 @@ follows the cold path, polishes and repairs its end and reports an
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 import scipy.sparse
@@ -41,7 +43,7 @@ def _result(
     pivots: int,
     start: str,
     cap: int,
-    **extra: object,
+    **extra: Any,
 ) -> LCPResult:
     if status is LCPStatus.SOLVED and not point.ok:
         status = LCPStatus.NUMERICAL_FAILURE
@@ -146,13 +148,12 @@ def _solve(
 ) -> LCPResult:
     """The body of :func:`lemke` for checked, non-empty data."""
     n = q.size
-    if scipy.sparse.issparse(M):
-        if n < SPARSE_CROSSOVER:
-            prob = _ScaledLCP.build(M.toarray(), q, d)
-        else:
-            prob = _SparseScaledLCP.build(M, q, d)
-    else:
+    if isinstance(M, np.ndarray):
         prob = _ScaledLCP.build(M, q, d)
+    elif n < SPARSE_CROSSOVER:  # a sparse M (scipy.sparse.csc_array)
+        prob = _ScaledLCP.build(M.toarray(), q, d)
+    else:
+        prob = _SparseScaledLCP.build(M, q, d)
 
     pivots = 0
     start = "cold"
@@ -173,7 +174,7 @@ def _solve(
             prob, tol, cap - pivots, _FINE_PERTURBATION
         )
         pivots += used
-    if not why_not:
+    if not why_not and point is not None:  # a solution (why_not "") has its point
         return _result(point, LCPStatus.SOLVED, active, pivots, start, cap)
     if end.kind is LCPStatus.SOLVED:
         if point is None:

@@ -167,9 +167,9 @@ def _from_complementary(
         factor = prob.factor(prob.complementary_codes(active), prob.ds)
     except _SingularBasis as exc:
         return None, active, 0, f"given basis unusable: {exc}"
-    point = _polish(prob, active, tol, factor)
-    if point.ok:
-        return point, active, 0, "direct"
+    polished = _polish(prob, active, tol, factor)
+    if polished.ok:
+        return polished, active, 0, "direct"
     tab = prob.tableau_class.from_complementary(prob, active, factor, perturbation)
     tab.pivot_rtol = pivot_rtol
     end = _follow_path(tab, budget)

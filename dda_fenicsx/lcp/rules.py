@@ -16,7 +16,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -30,6 +30,29 @@ _TIE_RTOL = 1e-11  # ratio-test ties: relative part of the tolerance
 _TIE_ATOL = 1e-13  # ratio-test ties: absolute part, times max(1, max |basic value|)
 _Z0_RTOL = 1e-9  # z0 leaves when a step takes it below this x its first value
 _LEX_RTOL = 1e-11  # lexicographic comparison of B^-1 rows, relative to their max |entry|
+
+
+class _TableauClass(Protocol):
+    """A class that holds a basis on Lemke's path: its two constructors.
+
+    :class:`~dda_fenicsx.lcp.dense._Tableau` (dense) or
+    :class:`~dda_fenicsx.lcp.sparse._RevisedTableau` (sparse); each takes the problem
+    (and basis factors) of its own kind, the one whose :attr:`tableau_class` it is.
+    """
+
+    def cold(self, prob: Any, perturbation: float | None = None) -> _PathRules:
+        """The start basis: all w basic."""
+        ...
+
+    def from_complementary(
+        self,
+        prob: Any,
+        active: npt.NDArray[np.bool_],
+        factor: Any,
+        perturbation: float | None = None,
+    ) -> _PathRules:
+        """A complementary basis, factorized by ``factor``."""
+        ...
 
 
 class _PathRules:

@@ -22,12 +22,17 @@ formed from M and the scalings, ``M~`` is never stored); the sparse path subclas
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from dda_fenicsx.lcp.blas import _matmul
 from dda_fenicsx.lcp.dense import _BasisFactor, _Tableau
+
+if TYPE_CHECKING:
+    from dda_fenicsx.lcp.rules import _TableauClass
+    from dda_fenicsx.lcp.sparse import _SparseBasisFactor
 
 _RUIZ_SWEEPS = 8  # at most this many equilibration sweeps
 _COVER_SPREAD = 1024.0  # default cover: d = e if max R / min R <= this, else R^-1 e
@@ -172,11 +177,13 @@ class _ScaledLCP:
         self.Ms_norm_inf = float((row * row_sums).max(initial=0.0))
 
     @property
-    def tableau_class(self) -> type:
+    def tableau_class(self) -> _TableauClass:
         """The class that follows Lemke's path on this problem (condensed tableau)."""
         return _Tableau
 
-    def factor(self, basic: npt.NDArray[np.intp], cover: npt.NDArray[np.float64]) -> _BasisFactor:
+    def factor(
+        self, basic: npt.NDArray[np.intp], cover: npt.NDArray[np.float64]
+    ) -> _BasisFactor | _SparseBasisFactor:
         """LU factors of the basis with variable codes ``basic`` (column of z0: -cover)."""
         return _BasisFactor(self, basic, cover)
 

@@ -35,6 +35,8 @@ No dense n x n array is formed.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
@@ -46,6 +48,9 @@ from dda_fenicsx.lcp.rules import _TIE_ATOL, _PathRules
 from dda_fenicsx.lcp.scaling import _ruiz_scaling, _ScaledLCP
 from dda_fenicsx.lcp.types import _SingularBasis
 
+if TYPE_CHECKING:
+    from dda_fenicsx.lcp.rules import _TableauClass
+
 _SPARSE_REFACTOR_EVERY = 32  # revised method: pivots (eta factors) between two sparse LUs
 _SPLU_ORDERING = "COLAMD"  # column ordering of scipy's splu for the basis factors
 _PERTURBATION = 1e-7  # revised method: relative shift of a degenerate start (0: never)
@@ -55,7 +60,7 @@ _DEGENERATE_FRACTION = 0.1  # a start is degenerate when this fraction of n basi
 _DEGENERATE_MIN = 32  # ... and at least this many, are zero
 
 
-def _dense_rows(matrix: object) -> npt.NDArray[np.float64]:
+def _dense_rows(matrix: Any) -> npt.NDArray[np.float64]:
     """A sparse reduction (e.g. ``.max(axis=1)``) as a flat dense vector."""
     if scipy.sparse.issparse(matrix):
         matrix = matrix.toarray()
@@ -64,6 +69,11 @@ def _dense_rows(matrix: object) -> npt.NDArray[np.float64]:
 
 class _SparseScaledLCP(_ScaledLCP):
     """An LCP with a scipy.sparse M; ``M~ = R M C`` is stored (CSC), as is ``|M|``."""
+
+    abs_M: scipy.sparse.csr_array
+    """``|M|`` (CSR), set by :meth:`build`."""
+    Ms: scipy.sparse.csc_array
+    """``M~ = R M C`` (CSC, sorted indices), set by :meth:`build`."""
 
     @classmethod
     def build(
@@ -94,7 +104,7 @@ class _SparseScaledLCP(_ScaledLCP):
         return prob
 
     @property
-    def tableau_class(self) -> type:
+    def tableau_class(self) -> _TableauClass:
         """The class that follows Lemke's path on this problem (revised method)."""
         return _RevisedTableau
 
@@ -221,6 +231,8 @@ class _RevisedTableau(_PathRules):
     ``B_0^-T (v - E^T d)`` with ``L^T d = (H - E) v``.
     """
 
+    prob: _SparseScaledLCP
+
     def __init__(
         self,
         prob: _SparseScaledLCP,
@@ -311,7 +323,8 @@ class _RevisedTableau(_PathRules):
         self.since_refactor = 0
         self.since_check = 0
         self.rhs_scale = max(1.0, float(np.abs(self.rhs).max(initial=0.0)))
-        self._cached = (-1, None)  # (entering code, its column) for the current basis
+        # (entering code, its column) for the current basis
+        self._cached: tuple[int, npt.NDArray[np.float64] | None] = (-1, None)
 
     def _eta_solve(self, rhs: npt.NDArray[np.float64], trans: bool) -> npt.NDArray[np.float64]:
         """``L^-1 rhs`` (or ``L^-T rhs``) for the k etas in use."""
@@ -341,7 +354,7 @@ class _RevisedTableau(_PathRules):
     def column(self, entering: int) -> npt.NDArray[np.float64]:
         """Dictionary column ``-B^-1 A_s`` (one FTRAN, cached until the basis changes)."""
         code, cached = self._cached
-        if code == entering:
+        if code == entering and cached is not None:
             return cached
         n = self.n
         if entering < n:

@@ -39,13 +39,16 @@ class _LinearLoad:
     basis: list[npt.NDArray[np.float64]]
     function: Callable | None = None
 
-    def at(self, time: float, components: Sequence[float] | None = None) -> npt.NDArray:
+    def at(self, time: float, components: Sequence[float] | None = None) -> npt.NDArray[np.float64]:
         """sum_i c_i basis_i, with c = ``components`` or the function's value at ``time``."""
         if components is None:
             assert self.function is not None
             value = self.function(time)
             components = _constant(self.kind, f"{self.where} at t = {time:.6g}", value, self.shape)
-        return sum((c * b for c, b in zip(components, self.basis, strict=True)), start=0.0)
+        total = np.zeros_like(self.basis[0])  # the sum from 0.0 (basis: 1 or 2 vectors)
+        for c, b in zip(components, self.basis, strict=True):
+            total = total + c * b
+        return total
 
 
 @dataclass(eq=False)
@@ -209,16 +212,16 @@ class ExternalLoads:
         for load in self._linear:
             (scaled if load.scaled else dead)[:] += load.at(time)
         if self._varying:
-            self.time.value = time
+            self.time.value = np.asarray(time)  # the setter takes an array (np.asarray)
             with self.model.configuration(self.model.reference_coordinates):
-                for load in self._varying:
-                    vector = fem.assemble_vector(load.form).array
+                for varying in self._varying:
+                    vector = fem.assemble_vector(varying.form).array
                     if not np.all(np.isfinite(vector)):
                         raise ValueError(
-                            f"the {load.label} is NaN or inf at t = {time:.6g}: check its "
+                            f"the {varying.label} is NaN or inf at t = {time:.6g}: check its "
                             "expression, its Constants and its function of time"
                         )
-                    (scaled if load.scaled else dead)[:] += vector
+                    (scaled if varying.scaled else dead)[:] += vector
         return dead, scaled
 
     def parts(self, time: float = 0.0) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:

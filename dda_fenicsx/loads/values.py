@@ -238,8 +238,28 @@ class LoadDefinitions:
 
     Every load is a dead load: assembled on the model's reference configuration by
     :class:`dda_fenicsx.loads.ExternalLoads`, multiplied by the load factor if ``scaled``.
-    The methods use the model's names (``boundary_tag``, ``body_tag``), mesh and load lists.
+    The methods use the model's names (``boundary_tag``, ``body_tag``), mesh and load lists:
+    declared here (annotations only, for the type checker), defined by the model.
     """
+
+    mesh: dmesh.Mesh
+    tractions: list[Traction]
+    body_forces: list[BodyForce]
+    pressures: list[Pressure]
+
+    if TYPE_CHECKING:
+
+        def body_tag(self, name: Name) -> int:
+            """The cell tag of a body given by name or tag (:meth:`dda_fenicsx.Model.body_tag`)."""
+            ...
+
+        def body_name(self, tag: int) -> str:
+            """The name of the body with cell tag ``tag``."""
+            ...
+
+        def boundary_tag(self, name: Name) -> int:
+            """The facet tag of a boundary part given by name or tag."""
+            ...
 
     def gravity(self, vector: Sequence[float] = (0.0, -9.81), *, scaled: bool = False) -> None:
         """Set the gravitational acceleration (m/s^2) acting on every body's density.
