@@ -10,8 +10,8 @@ from dda_fenicsx.analysis.dynamic import (
     DynamicAnalysis,
     RayleighDamping,
     frictionless,
-    settle_on_incline,
 )
+from dda_fenicsx.analysis.incline import settle_on_incline
 
 __all__ = [
     "ENERGY_KEYS",

@@ -140,6 +140,12 @@ class GeneralizedCoordinates:
         )
         self._T_transpose = self.T.T.tocsr()
 
+    def _map(self) -> scipy.sparse.csr_matrix:
+        """T, built (the reduced bodies' map exists once :meth:`update` ran)."""
+        if self.T is None:
+            raise RuntimeError("GeneralizedCoordinates.update() must run before T is used")
+        return self.T
+
     def expand(self, q: np.ndarray) -> np.ndarray:
         """Return the nodal values U = T q (the linear map: small rotation)."""
         return q if self.identity else self.T @ q

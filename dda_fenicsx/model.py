@@ -408,9 +408,9 @@ class Model(LoadDefinitions):
 
     def fix(self, boundary: Name, components: Sequence[int] = (0, 1)) -> None:
         """Hold a boundary part fixed (zero displacement) in the given components."""
-        value = tuple(0.0 if c in components else None for c in (0, 1))
+        ux, uy = (0.0 if c in components else None for c in (0, 1))
         self.displacements.append(
-            PrescribedDisplacement(self.boundary_tag(boundary), value, scaled=False)
+            PrescribedDisplacement(self.boundary_tag(boundary), (ux, uy), scaled=False)
         )
 
     def prescribe(
@@ -425,14 +425,11 @@ class Model(LoadDefinitions):
             scaled: If True (default) the displacement is ``load_factor * value``, so
                 each increment prescribes ``(load_factor - previous) * value``.
         """
+        ux, uy = finite_vector(
+            "prescribed displacement", value, allow_none=True, components="(ux, uy)"
+        )
         self.displacements.append(
-            PrescribedDisplacement(
-                self.boundary_tag(boundary),
-                finite_vector(
-                    "prescribed displacement", value, allow_none=True, components="(ux, uy)"
-                ),
-                scaled,
-            )
+            PrescribedDisplacement(self.boundary_tag(boundary), (ux, uy), scaled)
         )
 
     def _check_cells(self) -> None:

@@ -3,9 +3,9 @@
 :class:`IncrementResult` holds the state of the system after an increment (DOLFINx
 functions of displacement, stress and velocity, the configuration reached, the solver's
 diagnostics) and :class:`ContactResults` its contact pairs. The files ParaView opens are
-written by :class:`dda_fenicsx.writers.ResultsWriter` (importable from here too); the pair
+written by :class:`dda_fenicsx.io.writers.ResultsWriter` (importable from here too); the pair
 states and the contact stresses as DOLFINx objects (facet tags, a function on the contact
-boundary) come from :mod:`dda_fenicsx.contact_fields`.
+boundary) come from :mod:`dda_fenicsx.io.contact_fields`.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ class ContactResults:
         segment_body: Body tag of each pair's segment.
         segment_facet: Mesh facet (local index in the mesh's facet numbering, dimension
             tdim - 1) of each pair's segment, or None when the analysis did not record it
-            (then :mod:`dda_fenicsx.contact_fields` cannot place the pairs on facets).
+            (then :mod:`dda_fenicsx.io.contact_fields` cannot place the pairs on facets).
         point_dof: Displacement dof block of each pair's point, or None.
     """
 
@@ -194,4 +194,4 @@ def comparison_line(
 
 
 # The writer lives in its own module; it is importable from here as before.
-from dda_fenicsx.writers import ResultsWriter  # noqa: E402
+from dda_fenicsx.io.writers import ResultsWriter  # noqa: E402

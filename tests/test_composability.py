@@ -27,7 +27,7 @@ def _vertical_reaction(result) -> float:
 
 
 def test_a_ufl_traction_varying_in_space_and_time(model):
-    """t = (0, -a x c) on the block top, c a fem.Constant changed between increments."""
+    """T = (0, -a x c) on the block top, c a fem.Constant changed between increments."""
     x = ufl.SpatialCoordinate(model.mesh)
     a = 2.0e4
     c = fem.Constant(model.mesh, 1.0)
@@ -73,8 +73,11 @@ def test_a_ufl_body_force_equals_gravity(block_on_base):
 
 
 def test_a_user_term_elastic_foundation_holds_a_frictionless_block(block_on_base):
-    """A horizontal body force b on a block on a frictionless joint, held by a foundation
-    k u . v dx on the block, no gravity: the block translates by (b / k, 0), no strain."""
+    """An elastic foundation (a user term) holds a frictionless block: u = (b / k, 0).
+
+    A horizontal body force b on a block on a frictionless joint, held by a foundation
+    k u . v dx on the block, no gravity: the block translates without strain.
+    """
     model = block_on_base(dda.Joint(friction_angle=0.0), mesh_size=0.25)
     model.gravity((0.0, 0.0))
     k, b = 1.0e9, 2.0e4

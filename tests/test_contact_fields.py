@@ -8,7 +8,7 @@ import ufl
 from dolfinx import fem, mesh
 
 from dda_fenicsx.contact import PairState
-from dda_fenicsx.contact_fields import contact_boundary, contact_stress, pair_state_tags
+from dda_fenicsx.io.contact_fields import contact_boundary, contact_stress, pair_state_tags
 from dda_fenicsx.results import ContactResults
 
 

@@ -6,7 +6,7 @@ over an explicit :class:`AnalysisState`.
 
 from dda_fenicsx.errors import AnalysisError
 
-from .dynamic import ENERGY_KEYS, DynamicAnalysis, RayleighDamping, settle_on_incline
+from .dynamic import ENERGY_KEYS, DynamicAnalysis, RayleighDamping
 from .equilibrium import (
     EXTRAPOLATION_ALIGNMENT,
     PLATEAU_RATIO,
@@ -14,6 +14,7 @@ from .equilibrium import (
     RETRY_INERTIA,
     ROUND_OFF_FLOOR,
 )
+from .incline import settle_on_incline
 from .limit import MAX_HALVINGS, MECHANISM_JUMP, MECHANISM_STIFFNESS, ZERO_BRACKET
 from .outcomes import IncrementFailure, LCPFailure, LimitReached, StepFailure
 from .pipeline import IncrementalAnalysis

@@ -192,6 +192,8 @@ class Commit(AnalysisParts):
             tributary=pairs.tributary,
             point_body=pairs.point_body,
             segment_body=pairs.segment_body,
+            segment_facet=self.topology.facet_index[pairs.segment_facet],
+            point_dof=pairs.point_dof,
         )
 
     @staticmethod

@@ -98,32 +98,6 @@ NEWMARK_SCHEMES: dict[str, tuple[float, float]] = {
 """The entries of a dynamic analysis' energy dictionary (J per unit thickness)."""
 
 
-def settle_on_incline(model: Model, slope: float, *, gravity: float = 9.81):
-    """Model an incline in the slope's frame and settle the bodies on it, at rest.
-
-    The bases stay as meshed (their top along x) and gravity is tilted by the slope angle,
-    g = (g sin(slope), -g cos(slope)). The bodies first settle statically under the normal
-    component alone, so a dynamic analysis started from the returned analysis
-    (``initial=``) begins at rest in equilibrium normal to the slope.
-
-    Args:
-        model: The model, with materials, joints and supports defined.
-        slope: Slope angle in degrees; the downslope direction is +x.
-        gravity: Magnitude of the gravitational acceleration (m/s^2).
-
-    Returns:
-        The settled :class:`~dda_fenicsx.StaticAnalysis`; ``model`` now has the tilted gravity.
-    """
-    from dda_fenicsx.analysis import StaticAnalysis
-
-    angle = math.radians(slope)
-    model.gravity((0.0, -gravity * math.cos(angle)))
-    settled = StaticAnalysis(model, verbose=False)
-    settled.run([1.0])
-    model.gravity((gravity * math.sin(angle), -gravity * math.cos(angle)))
-    return settled
-
-
 class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, IncrementalAnalysis):
     """Newmark dynamics of a multi-body system, with a contact search every step.
 
@@ -144,7 +118,9 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             configuration, displacement, stress, plastic state, contact forces and pair
             states (e.g. a :class:`~dda_fenicsx.StaticAnalysis` that settled the bodies under
             their weight). Default: the model's reference configuration, unstressed.
-        output: Optional output stem (XDMF with displacement, velocity, stress; PVD of pairs).
+        output: Optional output stem: ADIOS2 time series of displacement, velocity and stress
+            (``<stem>.bp``, ``<stem>_stress.bp``) and a PVD of the pairs, written as the run
+            goes (every ``output_every`` steps), readable after a kill.
         progress_every: Print a progress line every this many steps (if ``verbose``).
         verbose: Print progress and step-halving messages.
         condensation: ``"auto"`` (default), ``"paper"`` or ``"force"`` (see

@@ -35,13 +35,13 @@ if TYPE_CHECKING:
     from dda_fenicsx.condensation import CondensedSystem, RigidModeSolver, SparseCholesky
     from dda_fenicsx.contact import BoundaryTopology, ContactForceElements, ContactPairs
     from dda_fenicsx.generalized import GeneralizedCoordinates
+    from dda_fenicsx.io.writers import ResultsWriter
     from dda_fenicsx.lcp import LCPBasis
     from dda_fenicsx.loads import ExternalLoads
     from dda_fenicsx.materials import Elastic
     from dda_fenicsx.model import Body, Model
     from dda_fenicsx.plasticity import PlasticCells
     from dda_fenicsx.results import IncrementResult
-    from dda_fenicsx.writers import ResultsWriter
 
     from .damping import RayleighDamping
     from .outcomes import LimitReached, Solution

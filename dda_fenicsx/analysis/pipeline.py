@@ -31,7 +31,7 @@ import os
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, Self
 
 import numpy as np
 import numpy.typing as npt
@@ -65,12 +65,14 @@ from dda_fenicsx.results import IncrementResult, ResultsWriter
 
 from .commit import Commit
 from .forms import BodyForms
+from .options import checked_petsc_options, results_store
 from .outcomes import Assembly, LCPFailure, Solution
 from .state import AnalysisState
 from .supports import SupportChecks
+from .warm_start import WarmStart
 
 
-class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
+class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
     """What static and dynamic analyses share: set-up, one LCP per increment, updates.
 
     Not used directly: see :class:`StaticAnalysis` and
@@ -80,8 +82,11 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         model: The model (materials, joints, loads and supports defined).
         search_distance: Pairs with a gap up to this distance enter an increment; default:
             the median boundary facet length.
-        output: Optional output stem, e.g. ``"results/pull"``: writes ``pull.xdmf``
-            (displacement, stress) and ``pull_contacts.pvd`` as the run goes.
+        output: Optional output stem, e.g. ``"results/pull"``: writes ``pull.bp``
+            (displacement, velocity), ``pull_stress.bp`` (stress, plastic fields) and
+            ``pull_contacts.pvd`` as the run goes, each step at its configuration and at
+            its time or load factor (ParaView; see :class:`~dda_fenicsx.io.ResultsWriter`).
+            A killed run stays readable up to its last completed step.
         verbose: Print progress lines.
         update_geometry: Move the mesh with the displacements (default, the method's large
             motion); False keeps the reference geometry (a geometrically linear analysis,
@@ -122,7 +127,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         keep_results: bool | int = True,
     ) -> None:
         model.check()
-        self.petsc_options = _checked_petsc_options(petsc_options, petsc_options_prefix)
+        self.petsc_options = checked_petsc_options(petsc_options, petsc_options_prefix)
         self.petsc_options_prefix = petsc_options_prefix
         self.factorization: str | None = None
         """The solver that factorized the last increment's operator (e.g. "mumps")."""
@@ -167,7 +172,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         self.reference_coordinates.flags.writeable = False
         self._build_forms()
         self._build_supports()
-        self.results: list[IncrementResult] | collections.deque[IncrementResult] = _results_store(
+        self.results: list[IncrementResult] | collections.deque[IncrementResult] = results_store(
             keep_results
         )
         """The accepted results kept (see ``keep_results``)."""
@@ -253,6 +258,17 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
         state.external_force = state.reaction = None
         state.work_scale = state.support_work_booked = 0.0
         return state
+
+    def close(self) -> None:
+        """Close the output files (steps written so far stay readable without it)."""
+        if self._writer is not None:
+            self._writer.close()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exception: object) -> None:
+        self.close()
 
     def checkpoint(self, path: str | os.PathLike) -> Path:
         """Write the committed state to a checkpoint (mesh, functions and every other state).
@@ -355,43 +371,6 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
             f"body {name!r} is a finite-element body: its dofs are the nodal displacements "
             "(analysis.displacement)"
         )
-
-    def _warm_basis(self, pairs: ContactPairs, system: CondensedSystem) -> LCPBasis | None:
-        """The stored basis of the pairs (by pair key) and yield planes (by id), or None.
-
-        A pair's stored entries are used only if they belong to the same condensation
-        (3 unknowns per pair in the paper's, 4 in the force-based one).
-        """
-        stored, stored_planes = self.state.basis, self.state.plastic_basis
-        if not stored and not stored_planes:
-            return None
-        width = system.unknowns_per_pair
-        active = np.zeros((len(pairs), width), dtype=bool)
-        for k, key in enumerate(map(tuple, pairs.key.tolist())):
-            previous = stored.get(key)
-            if previous is not None and previous.size == width:
-                active[k] = previous
-        planes = system.planes
-        plastic = np.array([stored_planes.get(int(p), False) for p in planes], dtype=bool)
-        return LCPBasis(np.concatenate([active.ravel(), plastic]))
-
-    def _store_basis(
-        self, pairs: ContactPairs, system: CondensedSystem, basis: LCPBasis | None
-    ) -> None:
-        """Keep the LCP basis per pair key and plane id, to warm-start the next solve."""
-        if basis is None:
-            self.state.basis, self.state.plastic_basis = {}, {}
-            return
-        planes = system.planes
-        width = system.unknowns_per_pair
-        count = width * len(pairs)
-        contact = basis.active[:count].reshape(-1, width)
-        self.state.basis = {
-            tuple(key): contact[k].copy() for k, key in enumerate(pairs.key.tolist())
-        }
-        self.state.plastic_basis = {
-            int(p): bool(a) for p, a in zip(planes, basis.active[count:], strict=True) if a
-        }
 
     def _assemble(self, load_factor: float, time: float | None = None) -> Assembly:
         """Search the pairs and assemble the increment's operators (paper steps 1-2).
@@ -613,34 +592,3 @@ class IncrementalAnalysis(BodyForms, SupportChecks, Commit):
                 self._store_basis(pairs, system, solved.lcp.basis)
             system = self._condense(A, elements, planes, factor=system.factor, pairs=pairs)
             basis = self._warm_basis(pairs, system)
-
-
-def _results_store(keep_results: bool | int) -> list | collections.deque:
-    """The container of the accepted results: all, the last n, or none."""
-    if keep_results is True:
-        return []
-    if keep_results is False:
-        return collections.deque(maxlen=0)
-    if isinstance(keep_results, int | np.integer) and keep_results >= 0:
-        return collections.deque(maxlen=int(keep_results))
-    raise ValueError(
-        "keep_results must be True (keep every result), False (keep none) or a number n >= 0 "
-        f"(keep the last n), got {keep_results!r}"
-    )
-
-
-def _checked_petsc_options(options: dict | None, prefix: str | None) -> dict | None:
-    """Check the factorization options at once (factorizing a 1 x 1 matrix with them)."""
-    if options is None:
-        return None
-    if not isinstance(options, dict):
-        raise TypeError(
-            "petsc_options must be a dict of PETSc options, e.g. "
-            f'{{"pc_factor_mat_solver_type": "superlu"}}, got {type(options).__name__}'
-        )
-    SparseCholesky(
-        scipy.sparse.identity(1, format="csr"),
-        petsc_options=dict(options),
-        petsc_options_prefix=prefix,
-    )
-    return dict(options)

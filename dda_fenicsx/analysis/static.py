@@ -82,8 +82,9 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             (also accepted, when that is higher: the round-off floor of the problem, see
             :meth:`_round_off_floor`; the value reached is ``result.out_of_balance``).
         max_iterations: Equilibrium iterations per increment before giving up.
-        output: Optional output stem, e.g. ``"results/pull"``: writes ``pull.xdmf``
-            (displacement, stress) and ``pull_contacts.pvd`` as the run goes.
+        output: Optional output stem, e.g. ``"results/pull"``: writes ``pull.bp``
+            (displacement), ``pull_stress.bp`` and ``pull_contacts.pvd`` as the run goes
+            (see :class:`IncrementalAnalysis`).
         verbose: Print one progress line per increment.
         update_geometry: Move the mesh with the displacements (default); False for a
             geometrically linear analysis of a single body (e.g. a limit load).

@@ -38,6 +38,7 @@ class BoundaryTopology:
         point_body: (P,) body tag of each point.
         node_of_point: (P,) geometry node of a vertex point, -1 for a midpoint.
         dof_of_node: geometry node -> dof block (vertex dofs).
+        facet_index: (F,) the mesh facet index of each boundary facet (for facet meshtags).
     """
 
     facet_nodes: npt.NDArray[np.integer]
@@ -50,6 +51,7 @@ class BoundaryTopology:
     point_body: npt.NDArray[np.integer]
     node_of_point: npt.NDArray[np.integer]
     dof_of_node: npt.NDArray[np.integer]
+    facet_index: npt.NDArray[np.integer]
 
     @classmethod
     def build(cls, model: Model) -> BoundaryTopology:
@@ -122,6 +124,7 @@ class BoundaryTopology:
             node_of_point = np.concatenate([node_of_point, np.full(len(facets), -1)])
         point_body = facet_body[point_facets[:, 0]]
         return cls(
+            facet_index=np.asarray(facets, dtype=np.int32),
             facet_nodes=nodes,
             facet_dofs=facet_dofs,
             facet_body=facet_body,

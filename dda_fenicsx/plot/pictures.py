@@ -1,13 +1,4 @@
-"""Offscreen pyvista pictures of results (PNG, no display needed).
-
-What a picture shows is computed by public helpers that the drawing uses, so that it can
-be checked without looking at pixels: :func:`magnification` (the displacement factor),
-:func:`result_picture` (everything :func:`plot_result` draws) and
-:func:`animation_frames` (everything :func:`animate` draws). The animation, the
-magnification rule, the nodal values and the rendering helpers live in their own modules
-(:mod:`dda_fenicsx.animation`, :mod:`dda_fenicsx.magnification`, :mod:`dda_fenicsx.nodal`,
-:mod:`dda_fenicsx.rendering`) and are importable from here as well.
-"""
+"""Pictures of results: plot_result, plot_deformed and what they draw (result_picture)."""
 
 from __future__ import annotations
 
@@ -17,10 +8,9 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from dda_fenicsx.animation import Animation, Frame, animate, animation_frames
-from dda_fenicsx.magnification import MAX_SCALE, ROUND_OFF, fold_limit, magnification
-from dda_fenicsx.nodal import _pair_displacement, vertex_values
-from dda_fenicsx.rendering import (
+from dda_fenicsx.plot.magnification import magnification
+from dda_fenicsx.plot.nodal import _pair_displacement, vertex_values
+from dda_fenicsx.plot.rendering import (
     BODY_COLOURS,
     FORCE_COLOUR,
     STATE_COLOURS,
@@ -33,32 +23,9 @@ from dda_fenicsx.rendering import (
     _offscreen_pyvista,
     _rgb,
     _save,
-    offscreen_window,
 )
 
-__all__ = [
-    "BODY_COLOURS",
-    "FORCE_COLOUR",
-    "MAX_SCALE",
-    "ROUND_OFF",
-    "STATE_COLOURS",
-    "STATE_NAMES",
-    "ZONE_COLOURS",
-    "ZONE_NAMES",
-    "Animation",
-    "Frame",
-    "Picture",
-    "animate",
-    "animation_frames",
-    "fold_limit",
-    "magnification",
-    "offscreen_window",
-    "plot_deformed",
-    "plot_result",
-    "point_body_force",
-    "result_picture",
-    "vertex_values",
-]
+__all__ = ["Picture", "plot_deformed", "plot_result", "point_body_force", "result_picture"]
 
 _STRESS_COMPONENTS = ("von_mises", "xx", "yy", "xy")
 _PLASTIC_COMPONENTS = ("plastic_zone", "equivalent_plastic_strain")

@@ -10,7 +10,7 @@ any moment and whose cost per step does not grow with the run's length:
   space (DG0 or DG1) and, with Mohr-Coulomb bodies, the plastic state (DG0; in
   ``<stem>_plastic.bp`` when the stress is not DG0, since one VTX file holds one element);
 * ``<stem>_contacts.pvd`` and ``<stem>_contacts/``: the contact pairs
-  (:class:`dda_fenicsx.contact_series.ContactPointSeries`);
+  (:class:`dda_fenicsx.io.contact_series.ContactPointSeries`);
 * optionally ``<stem>.xdmf`` + ``<stem>.h5`` (``xdmf=True``): displacement and velocity
   interpolated to P1, cell-wise stress, on the reference mesh, as earlier versions wrote.
   Its index is replaced atomically, but its cost per step grows with the run's length
@@ -35,7 +35,7 @@ from dolfinx import fem
 from dolfinx import io as dio
 from dolfinx import mesh as dmesh
 
-from dda_fenicsx.contact_series import ContactPointSeries
+from dda_fenicsx.io.contact_series import ContactPointSeries
 
 if TYPE_CHECKING:
     from dda_fenicsx.plasticity import PlasticResults
@@ -239,7 +239,8 @@ class ResultsWriter:
                 time = parameter
             else:  # the parameter no longer orders the increments: follow the path length
                 self._path_length = True
-                step = abs(parameter - self._parameter)
+                previous = parameter if self._parameter is None else self._parameter
+                step = abs(parameter - previous)
                 time = last + max(step, 1e-6 * max(1.0, abs(last)))
         self._parameter = parameter
         return time
@@ -266,7 +267,7 @@ class ResultsWriter:
             result.displacement.function_space, name="displacement"
         )
         groups: dict[str, list[str]] = {"fields": ["displacement"]}
-        if "velocity" in fields:
+        if "velocity" in fields and result.velocity is not None:
             velocity = fem.Function(result.velocity.function_space, name="velocity")
             self._outputs["velocity"] = velocity
             same = (
@@ -294,7 +295,7 @@ class ResultsWriter:
                 mesh_policy=dio.VTXMeshPolicy.update,
             )
 
-    def _stress_tensor(self, stress: fem.Function) -> npt.NDArray[np.float64]:
+    def _stress_tensor(self, stress: fem.Function) -> npt.NDArray[np.floating]:
         """The in-plane stress as a 3 x 3 tensor (zz = 0) in its own DG space, as dofs."""
         if self._stress_space is None:
             mesh = stress.function_space.mesh
@@ -312,7 +313,7 @@ class ResultsWriter:
         self._stress_work.interpolate(self._stress_expression)
         return self._stress_work.x.array
 
-    def _plastic_fields(self, plastic: PlasticResults) -> dict[str, npt.NDArray[np.float64]]:
+    def _plastic_fields(self, plastic: PlasticResults) -> dict[str, npt.NDArray[np.floating]]:
         """Cell fields of the plastic state (zero outside the Mohr-Coulomb bodies).
 
         ``plastic_strain`` (3 x 3 tensor, eps_xy = gamma_xy / 2, eps_zz = 0),
@@ -376,4 +377,4 @@ class ResultsWriter:
             return
         temporary = self.stem.with_suffix(".xdmf-partial")
         temporary.write_bytes(self._xdmf_work.read_bytes())
-        os.replace(temporary, self.mesh_file)
+        os.replace(temporary, self.stem.with_suffix(".xdmf"))

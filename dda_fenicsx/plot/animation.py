@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from dda_fenicsx.nodal import vertex_values
-from dda_fenicsx.rendering import (
+from dda_fenicsx.plot.nodal import vertex_values
+from dda_fenicsx.plot.rendering import (
     STATE_COLOURS,
     STATE_NAMES,
     _add_contact_points,
@@ -164,7 +164,7 @@ def animate(
     pyvista = _offscreen_pyvista()
     cells, cell_types, _ = plot.vtk_mesh(results[0].displacement.function_space.mesh)
     centre = animation.centre
-    present = set()
+    present: set[int] = set()
     for frame in animation.frames:
         present.update(int(s) for s in frame.contact_states)
     images = []

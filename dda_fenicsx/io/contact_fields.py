@@ -171,7 +171,7 @@ def contact_stress(
     with p_k, tau_k the pair forces (``normal_force``, ``shear_force``, per unit thickness)
     and L_f the facet length in the mesh's current geometry (to measure the facets in a
     result's configuration, call this inside
-    ``dda_fenicsx.writers.configuration(mesh, result.coordinates)``). The integral of the
+    ``dda_fenicsx.io.writers.configuration(mesh, result.coordinates)``). The integral of the
     DG0 field over the boundary is thus the total pair force. ``degree=1`` gives its lumped
     projection onto P1 (the vertex value is the length-weighted mean of the adjacent
     facets' values, zero-valued facets included). Facets without pairs are zero.

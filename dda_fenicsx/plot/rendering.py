@@ -1,7 +1,7 @@
 """Offscreen pyvista rendering: the VTK window, colours, legends, camera framing, saving.
 
 The helpers every picture and animation of :mod:`dda_fenicsx.plot` and
-:mod:`dda_fenicsx.animation` draws with; no display is needed (:func:`offscreen_window`).
+:mod:`dda_fenicsx.plot.animation` draws with; no display is needed (:func:`offscreen_window`).
 """
 
 from __future__ import annotations
