@@ -20,7 +20,7 @@ else
   EXTRAS := dolfinx,test,checkpoint
 endif
 
-.PHONY: demo test lint install bench clean
+.PHONY: demo test test-fast lint install bench clean
 
 $(VPY):
 	@py="$$(bash .ci/find-python)" || exit 1; \
@@ -43,6 +43,10 @@ lint: $(STAMP)
 test: lint
 	$(VPY) -m pytest $(PYTEST_ARGS)
 
+# the tests without the slow ones (demos, README examples, kill tests): for development
+test-fast: lint
+	$(VPY) -m pytest -m "not slow" $(PYTEST_ARGS)
+
 demo: $(STAMP)
 	cd demos && MPLBACKEND=Agg ../$(VPY) $(notdir $(DEMO))
 
@@ -54,6 +58,7 @@ bench: $(STAMP)
 	$(VPY) benchmarks/bench_plasticity.py
 	$(VPY) benchmarks/bench_blocks.py
 	$(VPY) benchmarks/bench_rocking.py
+	$(VPY) benchmarks/bench_output.py
 	$(VPY) benchmarks/fuzz_lcp.py --quick
 
 clean:

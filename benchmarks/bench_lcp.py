@@ -313,7 +313,7 @@ def run_quadprog(M: np.ndarray, q: np.ndarray) -> str:
 
 
 def brick_wall_lcp(n_rows: int, n_columns: int):
-    """The test suite's rigid-block wall LCP (tests/test_lcp.py), as (M, q, base, weight)."""
+    """The test suite's rigid-block wall LCP (tests/unit/test_lcp.py), as (M, q, base, weight)."""
     import importlib.util
 
     path = Path(__file__).resolve().parents[1] / "tests" / "test_lcp.py"

@@ -25,7 +25,7 @@
 # as Prandtl's solution does.
 #
 # The inscribed hexagon is a lower bound of the circle (0.87 c to c), and the
-# finite elements overestimate: tests/test_demos.py accepts 0.85 to 1.03 of
+# finite elements overestimate: tests/demos/test_demos.py accepts 0.85 to 1.03 of
 # 5.14 c.
 # `benchmarks/bench_plasticity.py` runs the mesh refinement with 6 and 24
 # planes, and phi = 20 deg.

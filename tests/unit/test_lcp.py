@@ -18,7 +18,7 @@ import scipy.sparse as sp
 from dda_fenicsx import lcp
 from dda_fenicsx.lcp import LCPBasis, LCPError, LCPResult, LCPStatus, lemke, read_siconos
 
-SICONOS_DIR = Path(__file__).resolve().parent / "data" / "siconos"
+SICONOS_DIR = Path(__file__).resolve().parents[1] / "data" / "siconos"
 
 
 # ---------------------------------------------------------------------------------------
@@ -103,7 +103,7 @@ def murty(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 def contact_problem(n: int) -> tuple[np.ndarray, np.ndarray]:
     """The benchmark's frictional contact LCP (punch on an elastic strip, Stewart-Trinkle)."""
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_lcp.py"
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_lcp.py"
     spec = importlib.util.spec_from_file_location("bench_lcp", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

@@ -8,7 +8,9 @@ from pathlib import Path
 
 import pytest
 
-DEMOS = Path(__file__).resolve().parents[1] / "demos"
+pytestmark = pytest.mark.slow
+
+DEMOS = Path(__file__).resolve().parents[2] / "demos"
 
 # demo file -> largest relative error accepted against its analytical reference
 CASES = {

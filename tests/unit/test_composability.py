@@ -44,7 +44,8 @@ def test_a_ufl_traction_varying_in_space_and_time(model):
         result = run.run([run.load_factor + 1.0])[-1]
         expected = weight + value * resultant
         error = abs(_vertical_reaction(result) - expected) / expected
-        print(f"c = {value}: reaction {_vertical_reaction(result):.6e}, hand {expected:.6e}")
+        print(f"c = {value}: reaction {_vertical_reaction(result):.6e}, hand {expected:.6e}, ")
+        print(f"relative error {error:.1e}")
         assert error < 1e-9
 
 

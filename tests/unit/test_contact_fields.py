@@ -131,3 +131,23 @@ def test_contact_fields_need_the_segment_facets(square):
         contact_stress(contacts, square, degree=2)
     with pytest.raises(TypeError, match="Mesh or a dda_fenicsx.Model"):
         pair_state_tags(object(), contacts)
+
+
+def test_an_analysis_gives_contact_fields_that_carry_the_weight(block_on_base):
+    """A resting block: its contact stress integrates to its weight, its facets stick."""
+    import dda_fenicsx as dda
+
+    model = block_on_base(dda.Joint(friction_angle=30.0), mesh_size=0.25)
+    result = dda.StaticAnalysis(model, verbose=False).run([1.0])[-1]
+    boundary = contact_boundary(model)
+    stress = contact_stress(result.contacts, boundary)
+    normal = fem.assemble_scalar(fem.form(stress[0] * ufl.dx(domain=boundary.submesh)))
+    weight = float(result.contacts.normal_force.sum())
+    block_weight = 2600.0 * 9.81 * 1.0 * 0.5  # rho g (width x height) of the fixture's block
+    print(f"contact stress resultant {normal:.6e}, block weight {block_weight:.6e}")
+    assert abs(normal - weight) <= 1e-9 * weight
+    assert abs(normal - block_weight) <= 1e-9 * block_weight
+    tags = pair_state_tags(model, result.contacts)
+    assert len(tags.indices) > 0
+    assert set(np.unique(tags.values)) == {int(PairState.STICK)}
+    assert np.isin(tags.indices, boundary.facets).all()

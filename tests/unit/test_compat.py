@@ -10,7 +10,7 @@ import pytest
 
 from dda_fenicsx import _compat
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.parametrize("version", ["0.10.0", "0.11.0.post0", "0.12.0.dev0", "1.0"])

@@ -146,6 +146,7 @@ def bp_steps(path, name: str = "displacement") -> list[tuple[float, float, float
     return steps
 
 
+@pytest.mark.slow
 def test_bp_and_contact_files_survive_sigkill(tmp_path):
     pyvista = pytest.importorskip("pyvista")
     rng = random.Random(20261215)

@@ -14,7 +14,7 @@ from conftest import HEIGHT, PHI, WEIGHT, WIDTH, friction_strength
 import dda_fenicsx as dda
 from dda_fenicsx._compat import gmsh_io
 
-MESHES = Path(__file__).resolve().parents[1] / "meshes"
+MESHES = Path(__file__).resolve().parents[2] / "meshes"
 
 
 def _rest(model, rock, plane_joint=None):

@@ -230,6 +230,7 @@ def test_candidate_set_gives_the_same_answer_with_a_smaller_lcp():
     assert (a.plastic.zone == 2).any()
 
 
+@pytest.mark.slow
 def test_limit_load_under_load_control_is_reported():
     run = dda.StaticAnalysis(small_footing(traction=C), verbose=False)
     accepted = list(run.steps(np.arange(1.0, 8.0, 1.0), limit_tolerance=0.05))
