@@ -467,7 +467,8 @@ class Model(LoadDefinitions):
 
         ``mesh.geometry.x[:] = coordinates`` for the ``with`` block, then the previous
         coordinates again (also if the block raises), e.g. to assemble on the reference:
-        ``with model.configuration(model.reference_coordinates): ...``.
+        ``with model.configuration(model.reference_coordinates): ...``
+        (:func:`mesh_configuration`).
 
         Args:
             coordinates: The node coordinates, of the shape of ``mesh.geometry.x`` (or of
@@ -476,21 +477,8 @@ class Model(LoadDefinitions):
         Raises:
             ValueError: If the shape does not match or a coordinate is NaN or inf.
         """
-        x = self.mesh.geometry.x
-        coordinates = np.asarray(coordinates, dtype=x.dtype)
-        if coordinates.shape not in (x.shape, (x.shape[0], 2)):
-            raise ValueError(
-                f"coordinates must have the shape {x.shape} of mesh.geometry.x (or "
-                f"({x.shape[0]}, 2)), got {coordinates.shape}"
-            )
-        if not np.all(np.isfinite(coordinates)):
-            raise ValueError("coordinates contain NaN or inf")
-        previous = x.copy()
-        try:
-            x[:, : coordinates.shape[1]] = coordinates
+        with mesh_configuration(self.mesh, coordinates):
             yield
-        finally:
-            x[:] = previous
 
     # -- derived ------------------------------------------------------------
     @property
@@ -566,3 +554,36 @@ class Model(LoadDefinitions):
                 "joint; define them with model.joint(a, b, dda.Joint(...))",
                 stacklevel=2,
             )
+
+
+@contextmanager
+def mesh_configuration(mesh: dmesh.Mesh, coordinates: npt.ArrayLike) -> Iterator[None]:
+    """Give ``mesh`` the node coordinates ``coordinates`` in the block; restore them after.
+
+    The one place that moves a mesh: the analyses move the model's mesh to a state's
+    configuration only while an increment runs, the writers to a result's while they
+    write; the previous coordinates come back also if the block raises.
+
+    Args:
+        mesh: The mesh.
+        coordinates: The node coordinates, of the shape of ``mesh.geometry.x`` (or of its
+            first two columns).
+
+    Raises:
+        ValueError: If the shape does not match or a coordinate is NaN or inf.
+    """
+    x = mesh.geometry.x
+    coordinates = np.asarray(coordinates, dtype=x.dtype)
+    if coordinates.shape not in (x.shape, (x.shape[0], 2)):
+        raise ValueError(
+            f"coordinates must have the shape {x.shape} of mesh.geometry.x (or "
+            f"({x.shape[0]}, 2)), got {coordinates.shape}"
+        )
+    if not np.all(np.isfinite(coordinates)):
+        raise ValueError("coordinates contain NaN or inf")
+    previous = x.copy()
+    try:
+        x[:, : coordinates.shape[1]] = coordinates
+        yield
+    finally:
+        x[:] = previous

@@ -1,4 +1,8 @@
-"""Shared fixtures: the block-on-base models of the static benchmarks."""
+"""Shared fixtures (the block-on-base models of the static benchmarks) and the test order.
+
+The demo tests (tests/demos/test_demos.py) run last; their demos start in the background as
+soon as the tests are collected, so that they run beside the other tests.
+"""
 
 import numpy as np
 import pytest
@@ -36,3 +40,28 @@ def block_on_base(rock):
 def friction_strength() -> float:
     """W tan(phi) of the block of the fixtures."""
     return WEIGHT * np.tan(np.radians(PHI))
+
+
+def _is_demo_test(item) -> bool:
+    return item.path.name == "test_demos.py"
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """Run the demo tests last (their demos run in the background meanwhile)."""
+    items.sort(key=_is_demo_test)  # stable: the other tests keep their order
+
+
+def pytest_collection_finish(session):
+    """Start the demos that the selected demo tests need, in the background."""
+    demo_items = [item for item in session.items if _is_demo_test(item)]
+    if demo_items and not session.config.option.collectonly:
+        workers = 2 if len(demo_items) == len(session.items) else 1
+        demo_items[0].module.start_demos(demo_items, workers)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Stop the background demos (waiting for the ones running)."""
+    for item in getattr(session, "items", []):
+        if _is_demo_test(item):
+            item.module.stop_demos()
+            return

@@ -501,19 +501,13 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             else np.zeros(self.num_dofs)
         )
         self._bookkeeping(
+            assembly,
+            solved,
             increment,
             velocity,
             start_velocity,
-            K,
             C,
-            internal,
-            external,
             mean_contact_force,
-            pairs,
-            elements,
-            R,
-            system.planes,
-            multipliers,
             plastic_force,
             dt,
         )

@@ -9,7 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+import scipy.sparse
 
+from dda_fenicsx.errors import AnalysisError
+
+from .outcomes import Assembly, Solution
 from .parts import DynamicParts
 
 ENERGY_KEYS = (
@@ -56,23 +60,22 @@ class EnergyBookkeeping(DynamicParts):
 
     def _bookkeeping(
         self,
-        increment,
-        velocity,
-        start_velocity,
-        K,
-        C,
-        internal,
-        external,
-        mean_contact_force,
-        pairs,
-        elements,
-        R,
-        planes,
-        multipliers,
-        plastic_force,
-        dt,
+        assembly: Assembly,
+        solved: Solution,
+        increment: npt.NDArray[np.float64],
+        velocity: npt.NDArray[np.float64],
+        start_velocity: npt.NDArray[np.float64],
+        C: scipy.sparse.csr_matrix,
+        mean_contact_force: npt.NDArray[np.float64],
+        plastic_force: npt.NDArray[np.float64],
+        dt: float,
     ) -> None:
         """Trapezoidal energy increments of the step (exact for linear elastic bodies).
+
+        ``assembly`` holds the step's pairs, contact force elements, K, f_int(sigma_t) and
+        F; ``solved`` its LCP's contact forces R, candidate planes and plastic
+        multipliers; ``mean_contact_force`` the generalized contact force over the step,
+        ``plastic_force`` C_p Delta lambda, ``C`` the damping matrix.
 
         The internal work of the step is (f_int(sigma_t) + f_int(sigma_t+dt)) / 2 . Delta U
         with f_int(sigma_t+dt) = f_int(sigma_t) + K Delta U - C_p Delta lambda. Its part
@@ -81,6 +84,9 @@ class EnergyBookkeeping(DynamicParts):
         (Delta U . C Delta U / dt with the contact-stabilized scheme, whose damping force
         is C Delta U / dt).
         """
+        pairs, elements, K = assembly.pairs, assembly.elements, assembly.stiffness
+        internal, external = assembly.internal, assembly.external
+        R, planes, multipliers = solved.forces, solved.system.planes, solved.multipliers
         energy = self.energy
         work = internal @ increment + 0.5 * increment @ (K @ increment)
         if self.plastic is not None and planes.size:
@@ -96,7 +102,10 @@ class EnergyBookkeeping(DynamicParts):
         if self._damping:
             mean_velocity = increment / dt if self.stabilized else 0.5 * (start_velocity + velocity)
             energy["viscous_dissipation"] += float(increment @ (C @ mean_velocity))
-        external_work = float(0.5 * (self.state.external_force + external) @ increment)
+        previous_external = self.state.external_force
+        if previous_external is None:  # set when the dynamic analysis starts
+            raise AnalysisError("the external force at the start of the step is unknown")
+        external_work = float(0.5 * (previous_external + external) @ increment)
         contact_work = float(mean_contact_force @ increment)
         if self.stabilized and len(pairs):
             # the normal force of a rigid pair works only on a pair that closes within the

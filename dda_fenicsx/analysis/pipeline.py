@@ -25,10 +25,9 @@ A = K + c M_1 and its acceptance rule (the equilibrium iteration); the dynamic o
 from __future__ import annotations
 
 import collections
-import contextlib
 import math
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Literal, Self
@@ -167,9 +166,8 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         self.generalized = GeneralizedCoordinates(model, self.V)
         """The map T from generalized to nodal dofs (rigid bodies, DDA blocks)."""
         self.num_dofs = self.generalized.num
-        self.reference_coordinates = model.mesh.geometry.x.copy()
-        """The model's reference configuration (the mesh node coordinates)."""
-        self.reference_coordinates.flags.writeable = False
+        self.reference_coordinates = model.reference_coordinates
+        """The model's reference configuration (the mesh node coordinates, read-only)."""
         self._build_forms()
         self._build_supports()
         self.results: list[IncrementResult] | collections.deque[IncrementResult] = results_store(
@@ -212,7 +210,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
             "body_kinds": {b.tag: b.kind for b in model.bodies.values()},
             "body_names": {b.tag: b.name for b in model.bodies.values()},
         }
-        with self._configuration(self.state.coordinates):
+        with self.model.configuration(self.state.coordinates):
             self._check_initial_contacts()
 
     @property
@@ -304,17 +302,6 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         if self.plastic is not None and self.state.plastic is not None:
             self.plastic.state = self.state.plastic
 
-    @contextlib.contextmanager
-    def _configuration(self, coordinates: npt.NDArray[np.float64]) -> Iterator[None]:
-        """Move the model's mesh to ``coordinates`` for the duration of the block."""
-        x = self.model.mesh.geometry.x
-        before = x.copy()
-        x[:] = coordinates
-        try:
-            yield
-        finally:
-            x[:] = before
-
     def _transaction[Outcome](self, attempt: Callable[[], Outcome]) -> Outcome:
         """Run one increment's ``attempt`` on a trial state; commit it if accepted.
 
@@ -334,7 +321,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         pending, self._pending = self._pending, []
         accepted = False
         try:
-            with self._configuration(self.state.coordinates):
+            with self.model.configuration(self.state.coordinates):
                 self._load_state()
                 outcome = attempt()
             accepted = isinstance(outcome, IncrementResult)

@@ -36,6 +36,7 @@ from dolfinx import io as dio
 from dolfinx import mesh as dmesh
 
 from dda_fenicsx.io.contact_series import ContactPointSeries
+from dda_fenicsx.model import mesh_configuration
 
 if TYPE_CHECKING:
     from dda_fenicsx.plasticity import PlasticResults
@@ -74,19 +75,8 @@ def configuration(
     if coordinates is None:
         yield mesh
         return
-    x = mesh.geometry.x
-    coordinates = np.asarray(coordinates)
-    if coordinates.shape != x.shape:
-        raise ValueError(
-            f"coordinates of shape {coordinates.shape} do not fit the mesh geometry "
-            f"{x.shape}; pass mesh.geometry.x.copy() taken after the increment"
-        )
-    saved = x.copy()
-    x[:] = coordinates
-    try:
+    with mesh_configuration(mesh, coordinates):
         yield mesh
-    finally:
-        x[:] = saved
 
 
 class ResultsWriter:

@@ -56,30 +56,37 @@ DEMO_OF_TEST = {
 }
 
 _RUNS: dict = {}
+_POOL: list = []
 
 
-@pytest.fixture(scope="module", autouse=True)
-def _demo_runs(request):
-    """Start the demos the selected tests need, two at a time, when this module starts.
+def start_demos(items: list, workers: int) -> None:
+    """Start the demos the selected tests need, in the background (tests/conftest.py).
 
-    Each demo runs in its own process; with two workers both cores are busy while the
-    tests wait for their demo (the longest demo first, so the workers end together).
+    Called when the collection is finished: the demo tests run last, and their demos
+    run meanwhile in processes of their own, ``workers`` at a time (one beside the other
+    tests, two when only demo tests run), the longest first.
     """
     from concurrent.futures import ThreadPoolExecutor
 
     needed = set()
-    for item in request.session.items:
-        if item.module is not request.module:
-            continue
+    for item in items:
         callspec = getattr(item, "callspec", None)
         if callspec is not None and "name" in callspec.params:
             needed.add(callspec.params["name"])
         elif item.originalname in DEMO_OF_TEST:
             needed.add(DEMO_OF_TEST[item.originalname])
-    order = sorted(needed, key=lambda name: (name != "demo_sliding_block.py", name))
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        _RUNS.update({name: pool.submit(_run, name) for name in order})
-        yield
+    longest_first = ("demo_rough_footing.py", "demo_mixed_bodies.py", "demo_sliding_block.py")
+    order = sorted(needed, key=lambda name: (name not in longest_first, name))
+    pool = ThreadPoolExecutor(max_workers=workers)
+    _POOL.append(pool)
+    _RUNS.update({name: pool.submit(_run, name) for name in order})
+
+
+def stop_demos() -> None:
+    """Wait for the demos started and forget them (at the end of the session)."""
+    for pool in _POOL:
+        pool.shutdown(wait=True, cancel_futures=True)
+    _POOL.clear()
     _RUNS.clear()
 
 
