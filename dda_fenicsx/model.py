@@ -184,8 +184,7 @@ class Model(LoadDefinitions):
         self.stiffness_terms = []
         self.displacements = []
         self._function_space: fem.FunctionSpace | None = None
-        self._reference_coordinates = self.mesh.geometry.x.copy()
-        self._reference_coordinates.flags.writeable = False
+        self.record_reference()
         self._check_cells()
 
     # -- construction -----------------------------------------------------
@@ -460,6 +459,16 @@ class Model(LoadDefinitions):
     def reference_coordinates(self) -> npt.NDArray[np.float64]:
         """The mesh coordinates at construction (read-only), where the loads are assembled."""
         return self._reference_coordinates
+
+    def record_reference(self) -> None:
+        """Take the mesh's current coordinates as the reference configuration.
+
+        For a mesh whose nodes you moved yourself after building the model (the analyses
+        call it when they start on such a mesh; they never move it themselves outside an
+        increment).
+        """
+        self._reference_coordinates = self.mesh.geometry.x.copy()
+        self._reference_coordinates.flags.writeable = False
 
     @contextmanager
     def configuration(self, coordinates: npt.ArrayLike) -> Iterator[None]:

@@ -166,6 +166,8 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         self.generalized = GeneralizedCoordinates(model, self.V)
         """The map T from generalized to nodal dofs (rigid bodies, DDA blocks)."""
         self.num_dofs = self.generalized.num
+        if not np.array_equal(model.mesh.geometry.x, model.reference_coordinates):
+            model.record_reference()  # the user moved the mesh nodes: that is the reference
         self.reference_coordinates = model.reference_coordinates
         """The model's reference configuration (the mesh node coordinates, read-only)."""
         self._build_forms()
