@@ -199,3 +199,27 @@ def test_p2_displacement_is_written_without_interpolation(tmp_path):
     np.testing.assert_allclose(stored[:, 1], geometry[:, 0] * geometry[:, 1], atol=1e-14)
     ((_, cells, _),) = bp_steps(tmp_path / "p2_stress.bp", "stress")
     assert cells.reshape(-1, 9).shape[0] == len(stress.x.array) // 4  # DG1, not averaged
+
+
+def test_keep_results_bounds_the_results_kept_and_output_every_thins_the_output(
+    block_on_base, tmp_path
+):
+    from dda_fenicsx.dynamics import DynamicAnalysis
+
+    model = block_on_base(dda.Joint(friction_angle=30.0), mesh_size=0.25)
+    last_two = dda.StaticAnalysis(model, verbose=False, keep_results=2)
+    yielded = list(last_two.steps([0.25, 0.5, 0.75, 1.0]))
+    assert [r.load_factor for r in last_two.results] == [0.75, 1.0]
+    assert last_two.results[-1] is yielded[-1] and len(yielded) == 4
+    none = dda.StaticAnalysis(model, verbose=False, keep_results=False)
+    assert len(list(none.steps([0.5, 1.0]))) == 2 and len(none.results) == 0
+    with pytest.raises(ValueError, match="keep_results"):
+        dda.StaticAnalysis(model, verbose=False, keep_results=-1)
+    with DynamicAnalysis(
+        model, 1e-3, verbose=False, output=tmp_path / "drop", output_every=3
+    ) as run:
+        run.run(7)
+    times = [time for time, _, _ in bp_steps(tmp_path / "drop.bp", "displacement")]
+    np.testing.assert_allclose(times, [3e-3, 6e-3], rtol=1e-12)  # steps 3 and 6 of 7
+    with pytest.raises(ValueError, match="output_every"):
+        DynamicAnalysis(model, 1e-3, verbose=False, output_every=0)
