@@ -41,7 +41,9 @@ def test_joint_constants_are_checked():
 def test_overlapping_bodies_at_the_start_are_refused(block_on_base):
     model = block_on_base(dda.Joint(friction_angle=30.0))
     x = model.mesh.geometry.x
-    block_nodes = np.unique(model.mesh.geometry.dofmap[model.bodies["block"].cells].ravel())
+    block_nodes = np.unique(
+        dda._compat.geometry_dofmap(model.mesh)[model.bodies["block"].cells].ravel()
+    )
     x[block_nodes, 1] -= 0.02  # push the block 2 cm into the base
     with pytest.raises(ValueError, match=r"'(block|base)' and '(block|base)' overlap by 0.02"):
         dda.StaticAnalysis(model, verbose=False)
@@ -143,7 +145,7 @@ def fold_a_cell(mesh, cells: np.ndarray, mode: str) -> None:
 
     The node is the one of ``cells`` nearest their centre, and the cell one of its cells.
     """
-    dofmap = mesh.geometry.dofmap[:, :3]
+    dofmap = dda._compat.geometry_dofmap(mesh)[:, :3]
     x = mesh.geometry.x
     nodes = np.unique(dofmap[cells])
     centre = x[nodes, :2].mean(axis=0)

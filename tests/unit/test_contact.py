@@ -39,7 +39,7 @@ def _stiffness_with_pseudo_mass(model):
     )
     block = model.bodies["block"].material
     form += 1e-4 * block.E / (WIDTH * HEIGHT) * ufl.inner(u, v) * model.measure("block")
-    return fem.assemble_matrix(fem.form(form)).to_scipy().tocsr()
+    return dda._compat.matrix_to_scipy(fem.assemble_matrix(fem.form(form))).tocsr()
 
 
 @pytest.mark.parametrize("conforming", [True, False])

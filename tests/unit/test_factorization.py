@@ -125,7 +125,7 @@ def block_increment():
         dda.elements.stiffness_form(u, v, rock, model.measure(name)) + inertia * model.measure(name)
         for name in model.bodies
     )
-    A = fem.assemble_matrix(fem.form(form)).to_scipy().tocsr()
+    A = dda._compat.matrix_to_scipy(fem.assemble_matrix(fem.form(form))).tocsr()
     pairs = search_pairs(model, BoundaryTopology.build(model), 0.05)
     free = dda.StaticAnalysis(model, verbose=False).free
     return A, contact_force_elements(pairs, A.shape[0]), free
