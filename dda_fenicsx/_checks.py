@@ -8,6 +8,7 @@ import warnings
 from collections.abc import Iterable, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 
 def finite_number(name: str, value: object) -> float:
@@ -190,7 +191,9 @@ def warn_if_radians(owner: str, name: str, value: float, stacklevel: int = 4) ->
         )
 
 
-def tangled_cells(x: np.ndarray, cells: np.ndarray) -> np.ndarray:
+def tangled_cells(
+    x: npt.NDArray[np.float64], cells: npt.NDArray[np.integer]
+) -> npt.NDArray[np.bool_]:
     """Flag the triangles of a mesh that are inverted, folded or of zero area.
 
     A triangle is flagged if its area vanishes (relative to its longest edge squared), or
@@ -236,7 +239,7 @@ def tangled_cells(x: np.ndarray, cells: np.ndarray) -> np.ndarray:
         base = xy[p]
         direction = xy[q] - base
 
-        def side(node: np.ndarray) -> np.ndarray:
+        def side(node: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
             offset = xy[node] - base
             return np.sign(direction[:, 0] * offset[:, 1] - direction[:, 1] * offset[:, 0])
 

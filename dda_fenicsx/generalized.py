@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse
 from dolfinx import fem
 
@@ -43,8 +44,8 @@ class _ReducedBody:
     name: str
     tag: int
     kind: str
-    blocks: np.ndarray
-    cells: np.ndarray
+    blocks: npt.NDArray[np.integer]
+    cells: npt.NDArray[np.integer]
     offset: int
     count: int
 
@@ -113,7 +114,7 @@ class GeneralizedCoordinates:
         coordinates = self.space.tabulate_dof_coordinates()[:, :2]
         x = self.mesh.geometry.x[:, :2]
         cells = geometry_dofmap(self.mesh)
-        rows = [self.fe_dofs]
+        rows: list[npt.NDArray[np.integer]] = [self.fe_dofs]
         cols = [np.arange(len(self.fe_dofs))]
         vals = [np.ones(len(self.fe_dofs))]
         for k, body in enumerate(self.reduced):
@@ -146,11 +147,11 @@ class GeneralizedCoordinates:
             raise RuntimeError("GeneralizedCoordinates.update() must run before T is used")
         return self.T
 
-    def expand(self, q: np.ndarray) -> np.ndarray:
+    def expand(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return the nodal values U = T q (the linear map: small rotation)."""
-        return q if self.identity else self.T @ q
+        return q if self.identity else self._map() @ q
 
-    def motion(self, q: np.ndarray) -> np.ndarray:
+    def motion(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return the nodal displacement of an accepted increment q, with exact rotations.
 
         FE dofs move by q. A rigid body's dofs move by ``(u0, v0) + (R(theta) - I)(x - c)``;
@@ -158,7 +159,7 @@ class GeneralizedCoordinates:
         """
         if self.identity:
             return q
-        nodal = self.T @ q
+        nodal = self._map() @ q
         coordinates = self.space.tabulate_dof_coordinates()[:, :2]
         for k, body in enumerate(self.reduced):
             u0, v0, theta = q[body.offset : body.offset + 3]
@@ -183,7 +184,7 @@ class GeneralizedCoordinates:
             return matrix
         return (self._T_transpose @ matrix @ self.T).tocsr()
 
-    def reduce_vector(self, vector: np.ndarray) -> np.ndarray:
+    def reduce_vector(self, vector: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return T^T f for a nodal force vector f."""
         return vector if self.identity else self._T_transpose @ vector
 
@@ -195,7 +196,7 @@ class GeneralizedCoordinates:
         """Return T^T C for an operator C producing nodal forces (e.g. C_R, C_p)."""
         return matrix if self.identity else (self._T_transpose @ matrix).tocsr()
 
-    def distribute(self, generalized_force: np.ndarray) -> np.ndarray:
+    def distribute(self, generalized_force: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return nodal forces statically equivalent to a generalized force vector.
 
         FE dofs keep their values; a non-FE body's generalized force r is spread as
@@ -214,14 +215,17 @@ class GeneralizedCoordinates:
         return nodal
 
     @staticmethod
-    def _nodal_dofs(body: _ReducedBody) -> np.ndarray:
+    def _nodal_dofs(body: _ReducedBody) -> npt.NDArray[np.integer]:
         """The scalar nodal dofs (x, y interleaved) of a reduced body."""
         return np.column_stack([2 * body.blocks, 2 * body.blocks + 1]).ravel()
 
     # -- supports -------------------------------------------------------------
     def supports(
-        self, nodal_dofs: np.ndarray, nodal_values: np.ndarray, nodal_scaled: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        self,
+        nodal_dofs: npt.NDArray[np.integer],
+        nodal_values: npt.NDArray[np.float64],
+        nodal_scaled: npt.NDArray[np.bool_],
+    ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
         """Turn prescribed nodal displacements into prescribed generalized dofs.
 
         A non-FE body's prescribed nodal values must fix all of its generalized dofs
@@ -236,7 +240,7 @@ class GeneralizedCoordinates:
                 prescribe values it cannot follow, or mix scaled and fixed conditions.
         """
         if self.identity:
-            return nodal_dofs, nodal_values, nodal_scaled
+            return nodal_dofs.astype(np.int64, copy=False), nodal_values, nodal_scaled
         index = np.full(self.num_nodal, -1, dtype=np.int64)
         index[self.fe_dofs] = np.arange(len(self.fe_dofs))
         on_fe = index[nodal_dofs] >= 0

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 import ufl
 
 from dda_fenicsx._checks import finite_number, warn_if_radians
@@ -94,7 +95,7 @@ class Elastic:
             dimension
         )
 
-    def matrix(self) -> np.ndarray:
+    def matrix(self) -> npt.NDArray[np.float64]:
         """Return the 3x3 elasticity matrix D with sigma = D eps, Voigt (xx, yy, xy).
 
         The shear entry acts on the engineering shear strain gamma_xy.
@@ -194,7 +195,9 @@ class MohrCoulomb(Elastic):
         object.__setattr__(self, "planes", int(self.planes))
         warn_if_radians("MohrCoulomb", "friction_angle", phi)
 
-    def yield_planes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def yield_planes(
+        self,
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Return the linearized yield surface and flow directions in Voigt form.
 
         With sigma = (sigma_x, sigma_y, tau_xy), plane k reads f_k = a_k . sigma - r_k
@@ -216,7 +219,7 @@ class MohrCoulomb(Elastic):
         sin_phi = math.sin(math.radians(self.friction_angle))
         cos_phi = math.cos(math.radians(self.friction_angle))
 
-        def directions(friction: float) -> np.ndarray:
+        def directions(friction: float) -> npt.NDArray[np.float64]:
             mean = 0.5 * kappa * friction
             return np.column_stack(
                 [0.5 * np.cos(theta) + mean, -0.5 * np.cos(theta) + mean, np.sin(theta)]

@@ -502,7 +502,7 @@ class Model(LoadDefinitions):
         dx = ufl.Measure("dx", domain=self.mesh, subdomain_data=self.cell_tags)
         return dx if body is None else dx(self.body_tag(body))
 
-    def body_nodes(self, name: Name) -> np.ndarray:
+    def body_nodes(self, name: Name) -> npt.NDArray[np.integer]:
         """Geometry node indices (rows of ``mesh.geometry.x``) of a body."""
         from dda_fenicsx._compat import geometry_dofmap
 

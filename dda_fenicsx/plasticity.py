@@ -47,6 +47,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse
 import ufl
 from dolfinx import fem
@@ -75,11 +76,11 @@ class PlasticOperators:
         margin: (m,) -f_k(sigma_t) = r_k - a_k . sigma_t at the start of the increment.
     """
 
-    planes: np.ndarray
+    planes: npt.NDArray[np.integer]
     Y: scipy.sparse.csr_matrix
     C_p: scipy.sparse.csc_matrix
     H_p: scipy.sparse.csr_matrix
-    margin: np.ndarray
+    margin: npt.NDArray[np.float64]
 
     def __len__(self) -> int:
         return int(self.planes.size)
@@ -106,13 +107,13 @@ class PlasticResults:
         lcp_solves: LCP solves of the increment (the candidate set grows between them).
     """
 
-    cells: np.ndarray
-    multipliers: np.ndarray
-    plastic_strain: np.ndarray
-    equivalent_plastic_strain: np.ndarray
-    zone: np.ndarray
-    cell_stress: np.ndarray
-    yield_value: np.ndarray
+    cells: npt.NDArray[np.integer]
+    multipliers: npt.NDArray[np.float64]
+    plastic_strain: npt.NDArray[np.float64]
+    equivalent_plastic_strain: npt.NDArray[np.float64]
+    zone: npt.NDArray[np.int8]
+    cell_stress: npt.NDArray[np.float64]
+    yield_value: npt.NDArray[np.float64]
     candidate_planes: int
     total_planes: int
     lcp_solves: int = 1
@@ -131,12 +132,12 @@ class PlasticState:
         stress_change: (n, 3) the last increment's stress change (candidate planes).
     """
 
-    cell_stress: np.ndarray
-    plastic_strain: np.ndarray
-    equivalent_plastic_strain: np.ndarray
-    yielded: np.ndarray
-    flowing: np.ndarray
-    stress_change: np.ndarray
+    cell_stress: npt.NDArray[np.float64]
+    plastic_strain: npt.NDArray[np.float64]
+    equivalent_plastic_strain: npt.NDArray[np.float64]
+    yielded: npt.NDArray[np.bool_]
+    flowing: npt.NDArray[np.integer]
+    stress_change: npt.NDArray[np.float64]
 
     def copy(self) -> PlasticState:
         """Return a copy sharing no array with this state."""
@@ -197,7 +198,7 @@ class PlasticCells:
         self.plastic_strain = np.zeros((count, 3))
         self.equivalent_plastic_strain = np.zeros(count)
         self.yielded = np.zeros(count, dtype=bool)
-        self._flowing = np.zeros(0, dtype=np.int64)
+        self._flowing: npt.NDArray[np.integer] = np.zeros(0, dtype=np.int64)
         self._stress_change = np.zeros((count, 3))  # of the last accepted increment
         self.use_candidates = True
         self.margin = CANDIDATE_MARGIN
@@ -241,11 +242,11 @@ class PlasticCells:
         self._stress_change = state.stress_change.copy()
 
     # -- yield functions ---------------------------------------------------
-    def yield_values(self, cell_stress: np.ndarray) -> np.ndarray:
+    def yield_values(self, cell_stress: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return f_k = a_k . sigma_e - r_k for every plane of every cell."""
         return np.einsum("kj,kj->k", self.a, cell_stress[self.plane_cell]) - self.r
 
-    def strength_scale(self, cell_stress: np.ndarray) -> np.ndarray:
+    def strength_scale(self, cell_stress: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Per plane the local strength cos(pi/N) R(m), the scale of tolerance and margin.
 
         R(m) = c cos(phi) - m sin(phi), m the cell's mean in-plane stress; a small floor
@@ -255,7 +256,7 @@ class PlasticCells:
         strength = self.r - (self.a[:, 0] + self.a[:, 1]) * mean
         return np.maximum(strength, 0.0) + self._floor
 
-    def near_yield(self, cell_stress: np.ndarray) -> np.ndarray:
+    def near_yield(self, cell_stress: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
         """Boolean mask of the planes near yield at the given cell stresses.
 
         A cell is near yield when its largest f_k is within ``margin`` of its strength
@@ -269,7 +270,7 @@ class PlasticCells:
         near &= values >= critical[self.plane_cell] - self._plane_spread
         return near
 
-    def candidates(self) -> np.ndarray:
+    def candidates(self) -> npt.NDArray[np.integer]:
         """Return the planes that enter the next increment's LCP (sorted global ids).
 
         They are the planes near yield at the current stress and at the stress a repeat
@@ -285,7 +286,7 @@ class PlasticCells:
         return np.flatnonzero(near)
 
     # -- operators -----------------------------------------------------------
-    def operators(self, planes: np.ndarray) -> PlasticOperators:
+    def operators(self, planes: npt.NDArray[np.integer]) -> PlasticOperators:
         """Return Y, C_p, H_p and the margins of the given planes (eq. 16a, 16e)."""
         planes = np.asarray(planes, dtype=np.int64)
         m = planes.size
@@ -323,26 +324,36 @@ class PlasticCells:
         return PlasticOperators(planes, Y, C_p, H_p, margin)
 
     # -- states ----------------------------------------------------------------
-    def plastic_strain_increment(self, planes: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
+    def plastic_strain_increment(
+        self, planes: npt.NDArray[np.integer], multipliers: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]:
         """Return Delta eps^p_e = sum_k b_k Delta lambda_k per cell, (n, 3)."""
         increment = np.zeros((len(self.cells), 3))
         np.add.at(increment, self.plane_cell[planes], self.b[planes] * multipliers[:, None])
         return increment
 
-    def plastic_stress(self, planes: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
+    def plastic_stress(
+        self, planes: npt.NDArray[np.integer], multipliers: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]:
         """Return D Delta eps^p_e per cell, (n, 3): the stress the plastic flow relaxes."""
         return np.einsum("eij,ej->ei", self.D, self.plastic_strain_increment(planes, multipliers))
 
     def stress_after(
-        self, displacement_increment: np.ndarray, planes: np.ndarray, multipliers: np.ndarray
-    ) -> np.ndarray:
+        self,
+        displacement_increment: npt.NDArray[np.float64],
+        planes: npt.NDArray[np.integer],
+        multipliers: npt.NDArray[np.float64],
+    ) -> npt.NDArray[np.float64]:
         """Return the cell-average stress sigma_t + D (E_e Delta U - Delta eps^p_e), (n, 3)."""
         elastic = (self.P @ displacement_increment).reshape(-1, 3) / self.area[:, None]
         return self.cell_stress + elastic - self.plastic_stress(planes, multipliers)
 
     def violations(
-        self, displacement_increment: np.ndarray, planes: np.ndarray, multipliers: np.ndarray
-    ) -> np.ndarray:
+        self,
+        displacement_increment: npt.NDArray[np.float64],
+        planes: npt.NDArray[np.integer],
+        multipliers: npt.NDArray[np.float64],
+    ) -> npt.NDArray[np.integer]:
         """Return the planes to add to the candidate set after a solve (empty: none).
 
         If some plane outside the set is violated by the solution, the planes near yield
@@ -357,16 +368,18 @@ class PlasticCells:
         violated[planes] = False
         return np.flatnonzero(violated)
 
-    def internal_force(self, planes: np.ndarray, multipliers: np.ndarray) -> np.ndarray:
+    def internal_force(
+        self, planes: npt.NDArray[np.integer], multipliers: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]:
         """Return C_p Delta lambda, the nodal forces of the plastic strain increment."""
         plastic = self.plastic_strain_increment(planes, multipliers)
         return self.P.T @ plastic.ravel()
 
     def accept(
         self,
-        displacement_increment: np.ndarray,
-        planes: np.ndarray,
-        multipliers: np.ndarray,
+        displacement_increment: npt.NDArray[np.float64],
+        planes: npt.NDArray[np.integer],
+        multipliers: npt.NDArray[np.float64],
         lcp_solves: int = 1,
     ) -> PlasticResults:
         """Update the plastic state with an accepted increment and return its results.
@@ -420,7 +433,10 @@ class PlasticCells:
         )
 
     def correct_stress(
-        self, stress: fem.Function, planes: np.ndarray, multipliers: np.ndarray
+        self,
+        stress: fem.Function,
+        planes: npt.NDArray[np.integer],
+        multipliers: npt.NDArray[np.float64],
     ) -> None:
         """Subtract D Delta eps^p_e from the stress field in every plastic cell."""
         plastic = self.plastic_stress(planes, multipliers)

@@ -108,7 +108,7 @@ class CondensedSystem(FactorizationReport):
         return self.unknowns_per_pair * int(self.elements.friction.size)
 
     @property
-    def planes(self) -> npt.NDArray[np.int64]:
+    def planes(self) -> npt.NDArray[np.integer]:
         """Global ids of the candidate yield planes (the last entries of z)."""
         return self.plastic.planes if self.plastic is not None else np.zeros(0, dtype=np.int64)
 
