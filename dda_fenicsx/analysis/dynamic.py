@@ -230,8 +230,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         state.external_force = self._loads(state.load_factor, state.time)
         state.shear_force = {}
         state.energy = dict.fromkeys(ENERGY_KEYS, 0.0)
-        self._steps_done = 0
-        self._started = time.perf_counter()
+        self._clock: tuple[float, int] | None = None  # (start time, increment) of the rate
         self._damping = self._damped_dofs(damping)
         # the balance error's reference: the work done so far (state.work_scale), m |g| L
         extent = float(np.ptp(x, axis=0).max())
@@ -278,7 +277,6 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             raise ValueError("a restart continues the checkpoint's state: give no initial=")
         run = cls(model, stored["dt"] if dt is None else dt, **options)
         run._restore(path)
-        run._steps_done = run.state.increment
         return run
 
     @property
@@ -328,6 +326,8 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         return self._steps(int(n_steps))
 
     def _steps(self, n_steps: int) -> Iterator[IncrementResult]:
+        if self._clock is None:
+            self._clock = (time.perf_counter(), self.state.increment)
         for _ in range(n_steps):
             yield from self._advance(self.dt, 0)
 
@@ -566,13 +566,14 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             plastic=plastic,
             condensation=system.condensation,
         )
-        self._steps_done += 1
         line = None
-        if self.progress_every and self._steps_done % self.progress_every == 0:
+        step = self.state.increment
+        if self.progress_every and step % self.progress_every == 0:
             counts = contacts.states()
-            rate = self._steps_done / max(time.perf_counter() - self._started, 1e-12)
+            started, counted_from = self._clock if self._clock is not None else (0.0, 0)
+            rate = (step - counted_from) / max(time.perf_counter() - started, 1e-12)
             line = (
-                f"step {self._steps_done:6d}  t = {t_new:<10.6g} s  dt = {dt:.3g} s  pairs "
+                f"step {step:6d}  t = {t_new:<10.6g} s  dt = {dt:.3g} s  pairs "
                 f"{len(pairs)} (stick {counts['stick']}, slip {counts['slip']}, open "
                 f"{counts['open']})  energy balance error {self.energy['balance_error']:.2e} "
                 f"({self.energy['balance_error_absolute']:.2e} J/m)  {rate:.1f} steps/s"

@@ -182,7 +182,7 @@ class EquilibriumIteration(StaticParts):
             (K, f_int) with those entries zero (the same objects for FE bodies only).
         """
         # a user's term (Model.add_form) can hold a body's rigid motion: kept
-        held = {self.model.body_name(tag) for tag, _ in self.model.stiffness_terms}
+        held = {self.model.body_name(tag) for tag in self._held_by_terms}
         reduced = [body for body in self.generalized.reduced if body.name not in held]
         if not reduced:
             return K, internal

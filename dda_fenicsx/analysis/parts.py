@@ -173,6 +173,7 @@ class StaticParts(AnalysisParts):
     _rigid_basis: list[tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]]]
     _mechanism_warned: bool
     _crossed_mesh: bool
+    _held_by_terms: set[int]
 
 
 class DynamicParts(AnalysisParts):

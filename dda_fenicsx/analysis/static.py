@@ -170,11 +170,12 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         self._all_floating = len(floating) == len(model.bodies)
         # the rigid modes of a floating FE body are split off its solves (its stiffness
         # annihilates them), unless a user's term (Model.add_form) acts on them
-        held = {tag for tag, _ in model.stiffness_terms}
+        self._held_by_terms = {tag for tag, _ in model.stiffness_terms}
+        """Tags of the bodies with a user's term, which may hold their rigid motion."""
         self._floating_fe = [
             body
             for body in model.bodies.values()
-            if body.name in floating and body.kind == "fe" and body.tag not in held
+            if body.name in floating and body.kind == "fe" and body.tag not in self._held_by_terms
         ]
         self._rigid_basis = []
         self._mechanism_warned = False
