@@ -155,3 +155,28 @@ def assemble_rectangular_matrix(form):
     shape = matrix.getSize()
     matrix.destroy()
     return scipy.sparse.csr_matrix((values, indices, indptr), shape=shape)
+
+
+def gmsh_ufl_domain(gmsh_cell: int, gdim: int):
+    """Return the UFL mesh (coordinate element) of a gmsh element type.
+
+    Args:
+        gmsh_cell: The gmsh MSH element type, e.g. 2 for 3-node triangles.
+        gdim: Geometric dimension.
+    """
+    from dolfinx import default_real_type
+
+    return gmsh_io().ufl_mesh(gmsh_cell, gdim, dtype=default_real_type)
+
+
+def gmsh_cell_permutation(domain, num_nodes: int):
+    """Return ``p`` with DOLFINx cell nodes ``= gmsh nodes[p]`` for the cells of ``domain``.
+
+    Args:
+        domain: The UFL mesh of :func:`gmsh_ufl_domain`.
+        num_nodes: Nodes per cell.
+    """
+    from dolfinx import cpp
+
+    cell_type = cpp.mesh.to_type(str(domain.ufl_cell()))
+    return gmsh_io().cell_perm_array(cell_type, num_nodes)

@@ -9,8 +9,8 @@ from dda_fenicsx.analysis.dynamic import (
     NEWMARK_SCHEMES,
     DynamicAnalysis,
     RayleighDamping,
-    frictionless,
 )
+from dda_fenicsx.analysis.impact import frictionless
 from dda_fenicsx.analysis.incline import settle_on_incline
 
 __all__ = [

@@ -13,8 +13,9 @@ by a linear map T_i, nodal values U_i = T_i q_i, about its reference point c
 
 With T the block-diagonal map of all bodies (the identity on FE bodies), the
 increment's operators are reduced as ``T^T A T``, ``T^T F`` and ``G T``. T is
-rebuilt on the current geometry every increment (a rigid body's lever arms turn
-with it). Within an increment the rotation is small (the linear map T); the
+refreshed on the current geometry every increment (a rigid body's lever arms turn
+with it): its sparsity pattern is built once, its values by array operations over all
+reduced bodies at once. Within an increment the rotation is small (the linear map T); the
 geometry update uses the exact rotation ``x' = c + (u0, v0) + R(theta) (x - c)``
 (plus the strain part for a DDA block).
 """
@@ -35,6 +36,56 @@ BODY_KINDS = ("fe", "rigid", "dda")
 
 GENERALIZED_DOFS = {"rigid": 3, "dda": 6}
 """Number of generalized degrees of freedom of a non-FE body."""
+
+# The rows of T of a node at lever arm r = x - c, as coefficients of (1, r_x, r_y), for the
+# dofs (u0, v0, theta, eps_x, eps_y, gamma_xy): t_x = MODES_X @ (1, r_x, r_y), likewise t_y.
+MODES_X = np.array(
+    [[1, 0, 0], [0, 0, 0], [0, 0, -1], [0, 1, 0], [0, 0, 0], [0, 0, 0.5]], dtype=float
+)
+"""x components of the block modes as coefficients of (1, r_x, r_y)."""
+MODES_Y = np.array(
+    [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [0, 0, 1], [0, 0.5, 0]], dtype=float
+)
+"""y components of the block modes as coefficients of (1, r_x, r_y)."""
+
+
+_MODE_PRODUCTS = (
+    np.einsum("ai,bj->abij", MODES_X, MODES_X) + np.einsum("ai,bj->abij", MODES_Y, MODES_Y)
+).reshape(36, 9)
+"""The linear map from a moment matrix Q (9 entries) to the 36 entries of the mode products."""
+
+
+def moment_matrices(sums: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """The symmetric moment matrices Q = sum w (1, r)(1, r)^T from their six entries.
+
+    Args:
+        sums: Per body (bodies, 6): sum of w, w r_x, w r_y, w r_x^2, w r_x r_y, w r_y^2.
+
+    Returns:
+        Q, (bodies, 3, 3).
+    """
+    moments = np.empty((len(sums), 3, 3))
+    for (i, j), column in zip(
+        ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)), sums.T, strict=True
+    ):
+        moments[:, i, j] = moments[:, j, i] = column
+    return moments
+
+
+def mode_products(moments: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """The (bodies, 6, 6) sums ``sum w (t_x t_x^T + t_y t_y^T)`` of the block modes.
+
+    With t_x = MODES_X (1, r), t_y = MODES_Y (1, r) affine in r, the sum is
+    ``MODES_X Q MODES_X^T + MODES_Y Q MODES_Y^T`` for the moment matrices Q.
+    """
+    return (moments.reshape(-1, 9) @ _MODE_PRODUCTS.T).reshape(-1, 6, 6)
+
+
+def summation_matrix(group: npt.NDArray[np.integer], count: int) -> scipy.sparse.csr_matrix:
+    """The (count x len(group)) 0/1 matrix summing the entries of each group."""
+    return scipy.sparse.csr_matrix(
+        (np.ones(len(group)), (group, np.arange(len(group)))), shape=(count, len(group))
+    )
 
 
 @dataclasses.dataclass(eq=False)
@@ -58,6 +109,11 @@ class GeneralizedCoordinates:
     For a model of FE bodies only T is the identity and every method returns its
     argument.
 
+    All reduced bodies are handled at once: their nodes, cells and dof offsets are
+    concatenated arrays, T's sparsity pattern (and that of T^T) is built once and
+    :meth:`update` only refreshes its values from the lever arms ``x - c`` of the
+    nodes, with the centroids c summed cell by cell (``numpy.bincount``).
+
     Args:
         model: The model (bodies with their kinds).
         space: The vector Lagrange space of the displacement.
@@ -71,6 +127,12 @@ class GeneralizedCoordinates:
         reduced: The rigid bodies and DDA blocks, with their place among the dofs.
         body_of_dof: Body tag of every generalized dof.
         centers: Reference points (centroids) of the reduced bodies, current geometry.
+        reduced_offsets: First generalized dof of every reduced body (in :attr:`reduced`
+            order).
+        reduced_cells: The cells of the reduced bodies, concatenated in :attr:`reduced`
+            order.
+        reduced_cell_body: Index (into :attr:`reduced`) of the body of each of
+            :attr:`reduced_cells`.
     """
 
     def __init__(self, model, space: fem.FunctionSpace) -> None:
@@ -98,54 +160,155 @@ class GeneralizedCoordinates:
         self.reduced = reduced
         self.num = offset
         self.identity = not reduced
+        counts = np.array([body.count for body in reduced], dtype=np.int64)
         # body tag of every generalized dof (for the block structure of the operators)
         self.body_of_dof = np.concatenate(
-            [nodal_body[self.fe_dofs]] + [np.full(b.count, b.tag) for b in reduced]
+            [
+                nodal_body[self.fe_dofs],
+                np.repeat(np.array([b.tag for b in reduced], dtype=np.int64), counts),
+            ]
         )
         self.centers = np.zeros((len(reduced), 2))
         self.T: scipy.sparse.csr_matrix | None = None
+        self._T_transpose: scipy.sparse.csr_matrix | None = None
+        self._build_pattern(counts)
         self.update()
 
     # -- the map ------------------------------------------------------------
-    def update(self) -> None:
-        """Rebuild T on the current geometry (call after the mesh has moved)."""
+    def _build_pattern(self, counts: npt.NDArray[np.int64]) -> None:
+        """Concatenate the reduced bodies' nodes and cells; build T's sparsity pattern once.
+
+        The entries of T are laid out as: the FE identity, then for every node of a
+        reduced body the rigid modes ``(ux, u0) = (uy, v0) = 1``, ``(ux, theta) = -dy``,
+        ``(uy, theta) = dx``, then for every node of a DDA block ``(ux, eps_x) = dx``,
+        ``(uy, eps_y) = dy``, ``(ux, gamma_xy) = dy / 2``, ``(uy, gamma_xy) = dx / 2``;
+        :meth:`update` fills the values in this order and permutes them into CSR order.
+        """
+        empty = np.zeros(0, dtype=np.int64)
+        self.reduced_cells, self.reduced_cell_body, self.reduced_offsets = empty, empty, empty
         if self.identity:
             return
-        coordinates = self.space.tabulate_dof_coordinates()[:, :2]
+        reduced = self.reduced
+        sizes = np.array([len(body.blocks) for body in reduced], dtype=np.int64)
+        self._node_body = np.repeat(np.arange(len(reduced)), sizes)
+        """Index (into :attr:`reduced`) of the body of every reduced node."""
+        self._nodes = np.concatenate([body.blocks for body in reduced]).astype(np.int64)
+        """The dof blocks (nodes of the vector space) of the reduced bodies, concatenated."""
+        cell_sizes = np.array([len(body.cells) for body in reduced], dtype=np.int64)
+        self.reduced_cell_body = np.repeat(np.arange(len(reduced)), cell_sizes)
+        self.reduced_cells = np.concatenate([body.cells for body in reduced]).astype(np.int64)
+        self.reduced_offsets = np.array([body.offset for body in reduced], dtype=np.int64)
+        self._counts = counts
+        self._is_dda = np.array([body.kind == "dda" for body in reduced], dtype=bool)
+        self._dda_nodes = np.flatnonzero(self._is_dda[self._node_body])
+        """Positions (in the reduced nodes) of the nodes of DDA blocks."""
+        ux, uy = 2 * self._nodes, 2 * self._nodes + 1
+        column = self.reduced_offsets[self._node_body]
+        d = self._dda_nodes
+        rows = np.concatenate([self.fe_dofs, ux, uy, ux, uy, ux[d], uy[d], ux[d], uy[d]])
+        columns = np.concatenate(
+            [
+                np.arange(len(self.fe_dofs)),
+                column,
+                column + 1,
+                column + 2,
+                column + 2,
+                column[d] + 3,
+                column[d] + 4,
+                column[d] + 5,
+                column[d] + 5,
+            ]
+        )
+        self._row_order = np.lexsort((columns, rows))
+        self._column_order = np.lexsort((rows, columns))
+        self._T_indices = columns[self._row_order].astype(np.int32)
+        self._T_indptr = np.concatenate(
+            [[0], np.cumsum(np.bincount(rows, minlength=self.num_nodal))]
+        ).astype(np.int32)
+        self._Tt_indices = rows[self._column_order].astype(np.int32)
+        self._Tt_indptr = np.concatenate(
+            [[0], np.cumsum(np.bincount(columns, minlength=self.num))]
+        ).astype(np.int32)
+        self._fe_values = np.ones(len(self.fe_dofs))
+        self._node_ones = np.ones(len(self._nodes))
+        self._sum_nodes = summation_matrix(self._node_body, len(reduced))
+        """Sums over the nodes of each reduced body."""
+        self._lever = np.zeros((len(self._nodes), 2))
+        """The lever arms x - c of the reduced nodes on the current geometry."""
+
+    def cell_areas_and_centroids(
+        self,
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Areas and centroids of the reduced bodies' cells on the current geometry.
+
+        The cells are the straight-sided triangles of their vertices (the first three
+        geometry nodes), in the order of the concatenated cells of :attr:`reduced`.
+
+        Returns:
+            (areas (n,), centroids (n, 2)).
+        """
         x = self.mesh.geometry.x[:, :2]
-        cells = geometry_dofmap(self.mesh)
-        rows: list[npt.NDArray[np.integer]] = [self.fe_dofs]
-        cols = [np.arange(len(self.fe_dofs))]
-        vals = [np.ones(len(self.fe_dofs))]
-        for k, body in enumerate(self.reduced):
-            a, b, c = (x[cells[body.cells, i]] for i in range(3))
-            area = 0.5 * np.abs(
-                (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1])
-                - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        vertices = geometry_dofmap(self.mesh)[self.reduced_cells, :3]
+        a, b, c = x[vertices[:, 0]], x[vertices[:, 1]], x[vertices[:, 2]]
+        area = 0.5 * np.abs(
+            (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        )
+        return area, (a + b + c) / 3.0
+
+    def update(self) -> None:
+        """Refresh T on the current geometry (call after the mesh has moved).
+
+        The centroid of every reduced body is its area-weighted mean of cell centroids,
+        ``c = sum_e |e| x_e / sum_e |e|``; T's values are the lever arms of its nodes.
+        """
+        if self.identity:
+            return
+        area, centroid = self.cell_areas_and_centroids()
+        count = len(self.reduced)
+        body_area = np.bincount(self.reduced_cell_body, weights=area, minlength=count)
+        for axis in (0, 1):
+            moment = np.bincount(
+                self.reduced_cell_body, weights=area * centroid[:, axis], minlength=count
             )
-            center = (area[:, None] * (a + b + c) / 3.0).sum(axis=0) / area.sum()
-            self.centers[k] = center
-            dx, dy = (coordinates[body.blocks] - center).T
-            ux, uy = 2 * body.blocks, 2 * body.blocks + 1
-            ones = np.ones(len(body.blocks))
-            entries = [(ux, 0, ones), (uy, 1, ones), (ux, 2, -dy), (uy, 2, dx)]
-            if body.kind == "dda":
-                entries += [(ux, 3, dx), (uy, 4, dy), (ux, 5, 0.5 * dy), (uy, 5, 0.5 * dx)]
-            for row, column, value in entries:
-                rows.append(row)
-                cols.append(np.full(len(row), body.offset + column))
-                vals.append(value)
+            self.centers[:, axis] = moment / body_area
+        coordinates = self.space.tabulate_dof_coordinates()[:, :2]
+        lever = coordinates[self._nodes] - self.centers[self._node_body]
+        self._lever = lever
+        dx, dy = lever[:, 0], lever[:, 1]
+        d = self._dda_nodes
+        values = np.concatenate(
+            [
+                self._fe_values,
+                self._node_ones,
+                self._node_ones,
+                -dy,
+                dx,
+                dx[d],
+                dy[d],
+                0.5 * dy[d],
+                0.5 * dx[d],
+            ]
+        )
         self.T = scipy.sparse.csr_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            (values[self._row_order], self._T_indices, self._T_indptr),
             shape=(self.num_nodal, self.num),
         )
-        self._T_transpose = self.T.T.tocsr()
+        self._T_transpose = scipy.sparse.csr_matrix(
+            (values[self._column_order], self._Tt_indices, self._Tt_indptr),
+            shape=(self.num, self.num_nodal),
+        )
 
     def _map(self) -> scipy.sparse.csr_matrix:
         """T, built (the reduced bodies' map exists once :meth:`update` ran)."""
         if self.T is None:
             raise RuntimeError("GeneralizedCoordinates.update() must run before T is used")
         return self.T
+
+    def _transpose(self) -> scipy.sparse.csr_matrix:
+        """T^T in CSR form (built with T)."""
+        if self._T_transpose is None:
+            raise RuntimeError("GeneralizedCoordinates.update() must run before T is used")
+        return self._T_transpose
 
     def expand(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return the nodal values U = T q (the linear map: small rotation)."""
@@ -160,41 +323,51 @@ class GeneralizedCoordinates:
         if self.identity:
             return q
         nodal = self._map() @ q
+        offset = self.reduced_offsets[self._node_body]
+        u0, v0, theta = q[offset], q[offset + 1], q[offset + 2]
         coordinates = self.space.tabulate_dof_coordinates()[:, :2]
-        for k, body in enumerate(self.reduced):
-            u0, v0, theta = q[body.offset : body.offset + 3]
-            relative = coordinates[body.blocks] - self.centers[k]
-            cos, sin = np.cos(theta), np.sin(theta)
-            moved = np.column_stack(
-                [
-                    u0 + (cos - 1.0) * relative[:, 0] - sin * relative[:, 1],
-                    v0 + sin * relative[:, 0] + (cos - 1.0) * relative[:, 1],
-                ]
-            )
-            if body.kind == "dda":
-                ex, ey, gxy = q[body.offset + 3 : body.offset + 6]
-                moved += relative @ np.array([[ex, 0.5 * gxy], [0.5 * gxy, ey]])
-            nodal[2 * body.blocks] = moved[:, 0]
-            nodal[2 * body.blocks + 1] = moved[:, 1]
+        relative = coordinates[self._nodes] - self.centers[self._node_body]
+        cos, sin = np.cos(theta), np.sin(theta)
+        moved_x = u0 + (cos - 1.0) * relative[:, 0] - sin * relative[:, 1]
+        moved_y = v0 + sin * relative[:, 0] + (cos - 1.0) * relative[:, 1]
+        d = self._dda_nodes
+        if len(d):
+            strain_offset = offset[d]
+            ex, ey = q[strain_offset + 3], q[strain_offset + 4]
+            half_gamma = 0.5 * q[strain_offset + 5]
+            moved_x[d] += relative[d, 0] * ex + relative[d, 1] * half_gamma
+            moved_y[d] += relative[d, 0] * half_gamma + relative[d, 1] * ey
+        nodal[2 * self._nodes] = moved_x
+        nodal[2 * self._nodes + 1] = moved_y
         return nodal
 
     def reduce(self, matrix: scipy.sparse.spmatrix) -> scipy.sparse.csr_matrix:
         """Return T^T A T for a nodal matrix A (stiffness, mass)."""
         if self.identity:
             return matrix
-        return (self._T_transpose @ matrix @ self.T).tocsr()
+        return (self._transpose() @ matrix @ self._map()).tocsr()
 
     def reduce_vector(self, vector: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return T^T f for a nodal force vector f."""
-        return vector if self.identity else self._T_transpose @ vector
+        return vector if self.identity else self._transpose() @ vector
 
     def reduce_columns(self, matrix: scipy.sparse.spmatrix) -> scipy.sparse.csr_matrix:
         """Return B T for an operator B acting on nodal values (e.g. G, or Y)."""
-        return matrix if self.identity else (matrix @ self.T).tocsr()
+        return matrix if self.identity else (matrix @ self._map()).tocsr()
 
     def reduce_rows(self, matrix: scipy.sparse.spmatrix) -> scipy.sparse.csr_matrix:
         """Return T^T C for an operator C producing nodal forces (e.g. C_R, C_p)."""
-        return matrix if self.identity else (self._T_transpose @ matrix).tocsr()
+        return matrix if self.identity else (self._transpose() @ matrix).tocsr()
+
+    def _gram_matrices(self) -> npt.NDArray[np.float64]:
+        """T_b^T T_b of every reduced body as a (bodies, 6, 6) array (rigid: its 3 x 3 part).
+
+        Sums over a body's nodes of ``t_x t_x^T + t_y t_y^T`` with the rows of T,
+        ``t_x = (1, 0, -dy, dx, 0, dy / 2)`` and ``t_y = (0, 1, dx, 0, dy, dx / 2)``.
+        """
+        dx, dy = self._lever[:, 0], self._lever[:, 1]
+        terms = np.column_stack([self._node_ones, dx, dy, dx * dx, dx * dy, dy * dy])
+        return mode_products(moment_matrices(self._sum_nodes @ terms))
 
     def distribute(self, generalized_force: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return nodal forces statically equivalent to a generalized force vector.
@@ -205,14 +378,19 @@ class GeneralizedCoordinates:
         """
         if self.identity:
             return generalized_force
-        nodal = np.zeros(self.num_nodal)
-        nodal[self.fe_dofs] = generalized_force[: len(self.fe_dofs)]
-        for body in self.reduced:
-            columns = slice(body.offset, body.offset + body.count)
-            rows = self._nodal_dofs(body)
-            T_b = self._map()[rows][:, columns].toarray()
-            nodal[rows] = T_b @ np.linalg.solve(T_b.T @ T_b, generalized_force[columns])
-        return nodal
+        gram = self._gram_matrices()
+        coefficients = np.zeros(self.num)
+        coefficients[: len(self.fe_dofs)] = generalized_force[: len(self.fe_dofs)]
+        for is_dda, size in ((False, 3), (True, 6)):
+            bodies = np.flatnonzero(self._is_dda == is_dda)
+            if not len(bodies):
+                continue
+            dofs = self.reduced_offsets[bodies, None] + np.arange(size)
+            solved = np.linalg.solve(
+                gram[bodies, :size, :size], generalized_force[dofs][:, :, None]
+            )
+            coefficients[dofs] = solved[:, :, 0]
+        return self._map() @ coefficients
 
     @staticmethod
     def _nodal_dofs(body: _ReducedBody) -> npt.NDArray[np.integer]:
@@ -253,11 +431,12 @@ class GeneralizedCoordinates:
         value_of[nodal_dofs] = nodal_values
         scaled_of = np.zeros(self.num_nodal, dtype=bool)
         scaled_of[nodal_dofs] = nodal_scaled
-        for body in self.reduced:
+        # only the bodies with a prescribed node (a support) are visited
+        node_prescribed = prescribed[2 * self._nodes] | prescribed[2 * self._nodes + 1]
+        for position in np.unique(self._node_body[node_prescribed]):
+            body = self.reduced[position]
             nodal = self._nodal_dofs(body)
             rows = nodal[prescribed[nodal]]
-            if not len(rows):
-                continue
             T_b = self._map()[rows][:, body.offset : body.offset + body.count].toarray()
             rank = np.linalg.matrix_rank(T_b, tol=1e-9 * max(np.abs(T_b).max(), 1.0))
             if rank < body.count:

@@ -28,7 +28,9 @@ from dolfinx import fem
 from dolfinx import mesh as dmesh
 
 from dda_fenicsx._checks import finite_vector, tangled_cells
-from dda_fenicsx._compat import geometry_dofmap, gmsh_io
+from dda_fenicsx._compat import geometry_dofmap
+from dda_fenicsx.geometry.gmsh_mesh import mesh_from_gmsh_model, mesh_from_msh_file
+from dda_fenicsx.geometry.tags import bodies_share_vertices, cells_by_tag, first_shared_vertices
 from dda_fenicsx.loads.values import BodyForce, LoadDefinitions, Pressure, Traction
 from dda_fenicsx.materials import Elastic, Joint
 
@@ -155,10 +157,11 @@ class Model(LoadDefinitions):
                 f"{int((~tagged).sum())} cells have no cell tag: every cell must belong to a body "
                 "(one physical surface per body in gmsh)"
             )
-        tag_values = sorted(int(v) for v in np.unique(self.cell_tags.values))
+        tag_values = np.unique(self.cell_tags.values).tolist()
+        present = set(tag_values)
         names = dict(self.body_names or {f"body{tag}": tag for tag in tag_values})
         for name, tag in names.items():
-            if int(tag) not in tag_values:
+            if int(tag) not in present:
                 raise ValueError(
                     f"body {name!r} (cell tag {tag}) has no cells in the mesh; "
                     f"cell tags present: {tag_values}"
@@ -173,10 +176,15 @@ class Model(LoadDefinitions):
         else:
             boundary = dict(self.boundary_names or {})
         self.boundary_names = {str(k): int(v) for k, v in boundary.items()}
+        cells = cells_by_tag(self.cell_tags)
         self.bodies = {
-            name: Body(name, tag, None, self.cell_tags.find(tag).astype(np.int32))
-            for name, tag in self.body_names.items()
+            name: Body(name, tag, None, cells[tag]) for name, tag in self.body_names.items()
         }
+        self._body_of_tag: dict[int, str] = {}
+        for name, tag in self.body_names.items():
+            self._body_of_tag.setdefault(tag, name)
+        self._boundary_values = set(self.boundary_names.values())
+        self._faceted = set() if self.facet_tags is None else set(self.facet_tags.values.tolist())
         self.joints = []
         self.tractions = []
         self.body_forces = []
@@ -193,7 +201,8 @@ class Model(LoadDefinitions):
         """Build a model from a live gmsh model or a ``.msh`` file.
 
         One physical surface per body (its name is the body name) and physical
-        curves for boundary parts (their names are boundary names).
+        curves for boundary parts (their names are boundary names). The mesh is read
+        in time linear in its size (:func:`dda_fenicsx.geometry.gmsh_mesh.mesh_from_gmsh_model`).
 
         Args:
             source: ``gmsh.model`` (meshed) or the path of a ``.msh`` file.
@@ -203,14 +212,13 @@ class Model(LoadDefinitions):
         Returns:
             The model, with no materials assigned yet.
         """
-        io = gmsh_io()
         if isinstance(source, str | Path):
             path = Path(source)
             if not path.exists():
                 raise FileNotFoundError(f"no such mesh file: {path}")
-            data = io.read_from_msh(str(path), comm, 0, gdim=2)
+            data = mesh_from_msh_file(path, comm, gdim=2)
         else:
-            data = io.model_to_mesh(source, comm, 0, gdim=2)
+            data = mesh_from_gmsh_model(source, comm, gdim=2)
         groups = data.physical_groups
         bodies = {name: group.tag for name, group in groups.items() if group.dim == 2}
         boundaries = {name: group.tag for name, group in groups.items() if group.dim == 1}
@@ -248,16 +256,14 @@ class Model(LoadDefinitions):
         assert self.body_names is not None
         if isinstance(name, str) and name in self.body_names:
             return self.body_names[name]
-        if isinstance(name, int | np.integer) and int(name) in self.body_names.values():
+        if isinstance(name, int | np.integer) and int(name) in self._body_of_tag:
             return int(name)
         raise ValueError(f"unknown body {name!r}; the model's bodies are {sorted(self.body_names)}")
 
     def body_name(self, tag: int) -> str:
         """Return the name of the body with cell tag ``tag``."""
-        assert self.body_names is not None
-        for name, value in self.body_names.items():
-            if value == tag:
-                return name
+        if tag in self._body_of_tag:
+            return self._body_of_tag[tag]
         raise ValueError(f"no body has cell tag {tag}")
 
     def boundary_tag(self, name: Name) -> int:
@@ -265,14 +271,14 @@ class Model(LoadDefinitions):
         assert self.boundary_names is not None
         if isinstance(name, str) and name in self.boundary_names:
             tag = self.boundary_names[name]
-        elif isinstance(name, int | np.integer) and int(name) in self.boundary_names.values():
+        elif isinstance(name, int | np.integer) and int(name) in self._boundary_values:
             tag = int(name)
         else:
             raise ValueError(
                 f"unknown boundary {name!r}; the model's boundary parts are "
                 f"{sorted(self.boundary_names)}"
             )
-        if self.facet_tags is None or len(self.facet_tags.find(tag)) == 0:
+        if tag not in self._faceted:
             raise ValueError(f"boundary {name!r} (facet tag {tag}) has no facets in the mesh")
         return tag
 
@@ -504,8 +510,6 @@ class Model(LoadDefinitions):
 
     def body_nodes(self, name: Name) -> npt.NDArray[np.integer]:
         """Geometry node indices (rows of ``mesh.geometry.x``) of a body."""
-        from dda_fenicsx._compat import geometry_dofmap
-
         body = self.bodies[self.body_name(self.body_tag(name))]
         return np.unique(geometry_dofmap(self.mesh)[body.cells].ravel())
 
@@ -544,19 +548,14 @@ class Model(LoadDefinitions):
         tdim = self.mesh.topology.dim
         self.mesh.topology.create_connectivity(tdim, 0)
         cell_to_vertex = self.mesh.topology.connectivity(tdim, 0).array.reshape(-1, 3)
-        num_vertices = self.mesh.topology.index_map(0).size_local
-        owner = np.full(num_vertices, -1, dtype=np.int64)
-        for body in self.bodies.values():
-            vertices = np.unique(cell_to_vertex[body.cells])
-            shared = vertices[(owner[vertices] >= 0) & (owner[vertices] != body.tag)]
-            if len(shared):
-                other = self.body_name(int(owner[shared[0]]))
-                raise ValueError(
-                    f"bodies {other!r} and {body.name!r} share {len(shared)} mesh nodes; touching "
-                    "bodies must not share nodes: build each body from its own gmsh points and "
-                    "curves (no fragment / coherence / removeDuplicateNodes)"
-                )
-            owner[vertices] = body.tag
+        if bodies_share_vertices(cell_to_vertex, self.cell_tags):
+            bodies = [(body.name, body.tag, body.cells) for body in self.bodies.values()]
+            other, name, count = first_shared_vertices(cell_to_vertex, bodies)
+            raise ValueError(
+                f"bodies {self.body_name(other)!r} and {name!r} share {count} mesh nodes; "
+                "touching bodies must not share nodes: build each body from its own gmsh points "
+                "and curves (no fragment / coherence / removeDuplicateNodes)"
+            )
         if self.default_joint is None and not self.joints and len(self.bodies) > 1:
             warnings.warn(
                 "no joints defined: contacts between bodies use a frictionless, cohesionless "

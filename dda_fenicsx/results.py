@@ -20,7 +20,11 @@ from dolfinx import fem
 from dda_fenicsx.contact import PairState
 from dda_fenicsx.plasticity import PlasticResults
 
-__all__ = ["ContactResults", "IncrementResult", "ResultsWriter", "comparison_line"]
+__all__ = ["TIMING_KEYS", "ContactResults", "IncrementResult", "ResultsWriter", "comparison_line"]
+
+
+TIMING_KEYS = ("search", "assembly", "factorization", "schur", "lcp", "update", "output")
+"""The phases of :attr:`IncrementResult.timings` (seconds)."""
 
 
 @dataclass(eq=False)
@@ -111,7 +115,9 @@ class IncrementResult:
             C_R R || on the free dofs over the load scale, after the last equilibrium
             iteration (below the analysis' tolerance, or at the round-off floor or the noise
             level the iteration reached).
-        timings: Seconds per phase ('assembly', 'factorization', 'schur', 'lcp', 'update').
+        timings: Seconds per phase (:data:`TIMING_KEYS`): 'search' (the contact search),
+            'assembly' (the operators), 'factorization' and 'schur' (the condensation),
+            'lcp', 'update' (the state update and the result) and 'output' (writing it).
         coordinates: The configuration after the increment: the mesh geometry coordinates
             (the shape of ``mesh.geometry.x``) at its end, or None when the analysis keeps
             the reference geometry (a geometrically linear run). Writers and pictures draw

@@ -17,6 +17,7 @@ from .equilibrium import (
 from .incline import settle_on_incline
 from .limit import MAX_HALVINGS, MECHANISM_JUMP, MECHANISM_STIFFNESS, ZERO_BRACKET
 from .outcomes import IncrementFailure, LCPFailure, LimitReached, StepFailure
+from .pair_table import PairTable
 from .pipeline import IncrementalAnalysis
 from .state import AnalysisState
 from .static import StaticAnalysis
@@ -40,6 +41,7 @@ __all__ = [
     "IncrementalAnalysis",
     "LCPFailure",
     "LimitReached",
+    "PairTable",
     "RayleighDamping",
     "StaticAnalysis",
     "StepFailure",

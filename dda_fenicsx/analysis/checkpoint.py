@@ -51,6 +51,7 @@ from dolfinx import fem  # DOLFINx before adios2: see the module docstring
 from dda_fenicsx._compat import geometry_dofmap
 from dda_fenicsx.plasticity import PlasticState
 
+from .pair_table import PairTable
 from .state import AnalysisState
 
 if TYPE_CHECKING:
@@ -247,8 +248,9 @@ def _sync_tree(root: Path) -> None:
 def _encode(state: AnalysisState) -> tuple[dict[str, npt.NDArray], dict[str, str]]:
     """Flatten every state field to named arrays, with the layout that rebuilds it.
 
-    A dictionary becomes ``name.keys`` ((n, 2) pair keys (point dof, segment body), or (n,)
-    plane ids or names) and ``name.values`` (arrays concatenated, cut at ``name.offsets``).
+    A pair table becomes ``name.keys`` ((n, 2) pair keys (point dof, segment body)) and
+    ``name.values`` (one row per key). A dictionary becomes ``name.keys`` ((n,) plane ids or
+    names) and ``name.values`` (arrays concatenated, cut at ``name.offsets``).
     """
     arrays: dict[str, npt.NDArray] = {}
     layout: dict[str, str] = {}
@@ -264,6 +266,9 @@ def _encode(state: AnalysisState) -> tuple[dict[str, npt.NDArray], dict[str, str
             layout[name] = "plastic"
             for part, array in vars(value).items():
                 arrays[f"{name}.{part}"] = np.asarray(array)
+        elif isinstance(value, PairTable):
+            layout[name] = "pair table"
+            arrays[f"{name}.keys"], arrays[f"{name}.values"] = value.keys_array, value.values_array
         elif isinstance(value, dict):
             keys, values = list(value), list(value.values())
             arrays[f"{name}.keys"] = np.array(keys) if keys else np.zeros(0, np.int64)
@@ -297,6 +302,8 @@ def _decode(arrays: dict[str, npt.NDArray], layout: dict[str, str]) -> AnalysisS
         elif kind == "plastic":
             parts = [item.name for item in fields(PlasticState)]
             values[name] = PlasticState(**{part: arrays[f"{name}.{part}"] for part in parts})
+        elif kind == "pair table":
+            values[name] = PairTable(arrays[f"{name}.keys"], arrays[f"{name}.values"])
         else:
             stored_keys = arrays[f"{name}.keys"]
             keys = (

@@ -7,9 +7,10 @@ commits it), and the increment's :class:`~dda_fenicsx.IncrementResult` is built.
 
 from __future__ import annotations
 
+from time import perf_counter
+
 import numpy as np
 import numpy.typing as npt
-from dolfinx import fem
 
 from dda_fenicsx.contact import (
     ContactPairs,
@@ -32,7 +33,9 @@ class Commit(AnalysisParts):
     def _write(self, result: IncrementResult, line: str | None) -> None:
         """Write the result, keep it, and print its progress line."""
         if self._writer is not None and result.increment % self.output_every == 0:
+            start = perf_counter()
             self._writer.write(result)
+            result.timings["output"] = perf_counter() - start
         self.results.append(result)
         if self.verbose and line:
             print(line, flush=True)
@@ -141,7 +144,7 @@ class Commit(AnalysisParts):
         state.displacement += motion
         self.displacement.x.array[:] = state.displacement
         if equilibrium:  # before the geometry moves: the stresses are on the configuration t
-            accepted = generalized.reduce_vector(fem.assemble_vector(self._internal).array)
+            accepted = self._internal_force()
             self._imbalance = accepted - external
             if len(R):
                 self._imbalance -= elements.C_R @ R
@@ -156,8 +159,7 @@ class Commit(AnalysisParts):
         state.generalized_displacement += increment
         state.contact_force = elements.C_R @ R if len(R) else np.zeros(self.num_dofs)
         contacts = self._contact_results(pairs, elements, increment, R, delta, motion)
-        for k, key in enumerate(map(tuple, pairs.key.tolist())):
-            state.bonded[key] = bool(bonded_now[k])
+        state.bonded = state.bonded.merged(pairs.key, bonded_now)
         return contacts, reaction, plastic_results
 
     def _contact_results(self, pairs, elements, increment, R, delta, motion) -> ContactResults:
@@ -169,12 +171,8 @@ class Commit(AnalysisParts):
             PairState.SLIP
         )
         state[flows[:, 2] > self.state_tolerance] = PairState.OPEN
-        accumulated = np.zeros(len(pairs))
-        slip_so_far = self.state.accumulated_slip
-        for k, key in enumerate(map(tuple, pairs.key.tolist())):
-            total = slip_so_far.get(key, 0.0) + relative[k, 1]
-            slip_so_far[key] = total
-            accumulated[k] = total
+        accumulated = self.state.accumulated_slip.lookup(pairs.key, 0.0) + relative[:, 1]
+        self.state.accumulated_slip = self.state.accumulated_slip.merged(pairs.key, accumulated)
         with np.errstate(divide="ignore", invalid="ignore"):
             length = np.where(pairs.tributary > 0, pairs.tributary, np.nan)
             normal_stress, shear_stress = p / length, tau / length

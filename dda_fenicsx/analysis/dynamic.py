@@ -78,12 +78,13 @@ import numpy.typing as npt
 
 from dda_fenicsx.errors import AnalysisError
 from dda_fenicsx.model import Model
-from dda_fenicsx.results import IncrementResult
+from dda_fenicsx.results import TIMING_KEYS, IncrementResult
 
 from .damping import Damping, RayleighDamping
 from .energy import ENERGY_KEYS, EnergyBookkeeping
-from .impact import ContactStabilized, frictionless
+from .impact import ContactStabilized
 from .outcomes import StepFailure
+from .pair_table import PairTable
 from .pipeline import IncrementalAnalysis
 from .state import AnalysisState
 
@@ -228,7 +229,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         state.time = 0.0
         state.load_factor = float(self._factor(0.0))
         state.external_force = self._loads(state.load_factor, state.time)
-        state.shear_force = {}
+        state.shear_force = PairTable.empty(float)
         state.energy = dict.fromkeys(ENERGY_KEYS, 0.0)
         self._clock: tuple[float, int] | None = None  # (start time, increment) of the rate
         self._damping = self._damped_dofs(damping)
@@ -358,7 +359,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
     # -- one step -------------------------------------------------------------
     def _try_step(self, dt: float) -> IncrementResult | StepFailure:
         """Solve one Newmark step; return its result, or why it must be retried."""
-        timings = dict.fromkeys(("assembly", "factorization", "schur", "lcp", "update"), 0.0)
+        timings = dict.fromkeys(TIMING_KEYS, 0.0)
         start = time.perf_counter()
         t_new = self.time + dt
         load_factor = float(self._factor(t_new))
@@ -370,14 +371,15 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         assembly = self._assemble(load_factor, t_new)
         pairs, elements, external = assembly.pairs, assembly.elements, assembly.external
         K, internal = assembly.stiffness, assembly.internal
-        M = self.generalized.reduce(self.mass)  # T^T M T on this geometry
+        M = self._reduced_mass()  # T^T M T on this geometry
         C = self._damping_matrix(M, K)
         start_contact, start_inertia = self.contact_force.copy(), M @ self.acceleration
         abar = 1.0 / self.alpha
         free = self.free
         increment = np.zeros(self.num_dofs)
         increment[self.fixed] = self._prescribed_increment(load_factor)
-        timings["assembly"] = time.perf_counter() - start
+        timings["search"] = assembly.search_seconds
+        timings["assembly"] = time.perf_counter() - start - assembly.search_seconds
         where = f"step at t = {self.time:.6g} s (dt = {dt:.3g} s)"
         start_velocity = self.velocity
         impact = self._no_impact()
@@ -385,16 +387,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             if self.stabilized:
                 # predictor: u_t + dt v_t projected onto the admissible set (mass norm); the
                 # start velocity is corrected with it, v_c = (u_pred - u_t) / dt
-                predictor_elements = self._contact_elements(frictionless(pairs))
-                projection = self._condense(
-                    M / dt**2, predictor_elements, np.zeros(0, int), pairs=pairs
-                )
-                self._add_timings(timings, projection)
-                start = time.perf_counter()
-                predicted = self._project(
-                    projection, predictor_elements, M, dt * self.velocity, increment, dt, where
-                )
-                timings["lcp"] += time.perf_counter() - start
+                projection, predicted = self._predict(pairs, M, increment, dt, where, timings)
                 start_velocity = predicted / dt
                 impact = self._velocity_jump(M, self.velocity, start_velocity)
                 A = K + (abar / dt**2) * M + (2.0 / dt) * C  # mean damping force C Delta U / dt
@@ -491,9 +484,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         mean_contact_force = (
             contact_force if self.stabilized else 0.5 * (self.contact_force + contact_force)
         )
-        bonded_now = np.array(
-            [self.state.bonded.get(tuple(k), True) for k in pairs.key.tolist()], dtype=bool
-        )
+        bonded_now = self.state.bonded.lookup(pairs.key, True)
         self._debond(pairs, elements, delta, bonded_now)
         plastic_force = (
             self.generalized.reduce_vector(self.plastic.internal_force(system.planes, multipliers))

@@ -14,6 +14,7 @@ import scipy.sparse
 from dda_fenicsx.errors import AnalysisError
 
 from .outcomes import Assembly, Solution
+from .pair_table import PairTable
 from .parts import DynamicParts
 
 ENERGY_KEYS = (
@@ -120,16 +121,12 @@ class EnergyBookkeeping(DynamicParts):
         if len(pairs):
             slip = (elements.G @ increment)[1::2]
             shear = R[1::2] * (0.5 if self.stabilized else 1.0)
-            previous = np.array(
-                [self.state.shear_force.get(tuple(k), 0.0) for k in pairs.key.tolist()]
-            )
+            previous = self.state.shear_force.lookup(pairs.key, 0.0)
             mean = shear if self.stabilized else 0.5 * (previous + shear)
             # friction on the segment body acts along t; its work on the relative slip is
             # -tau slip (C_R = G^T J): dissipation is tau slip
             energy["friction_dissipation"] += float(mean @ slip)
-            self.state.shear_force = {
-                tuple(k): float(s) for k, s in zip(pairs.key.tolist(), shear, strict=True)
-            }
+            self.state.shear_force = PairTable(pairs.key, shear)
 
     def _update_balance(self) -> None:
         """The energy balance error, absolute and relative to a reference that cannot vanish.

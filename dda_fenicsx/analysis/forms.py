@@ -13,10 +13,12 @@ import operator
 
 import numpy as np
 import numpy.typing as npt
+import scipy.sparse
 import ufl
 from dolfinx import fem
 
-from dda_fenicsx._compat import matrix_to_scipy
+from dda_fenicsx._compat import coordinate_degree, matrix_to_scipy
+from dda_fenicsx.block_operators import BlockOperators
 from dda_fenicsx.elements import mass_form, stiffness_form, strain
 from dda_fenicsx.loads import ExternalLoads
 from dda_fenicsx.materials import Elastic
@@ -89,6 +91,86 @@ class BodyForms(AnalysisParts):
             for material, _, cells in self._material_groups(kinds=("fe", "dda"))
         ]
         self._stress_increment = fem.Function(self.stress_space)
+        self._build_block_forms(user)
+
+    def _build_block_forms(self, user: ufl.Form | None) -> None:
+        """The closed-form operators of the rigid bodies and DDA blocks, where they apply.
+
+        They apply when some body is rigid or a DDA block, the geometry is of order 1
+        (straight-sided cells) and no user's term (:meth:`Model.add_form`) acts on a rigid
+        body or DDA block (:class:`~dda_fenicsx.block_operators.BlockOperators`). The FE
+        bodies keep their UFL forms (``self._stiffness_fe``, ``self._internal_fe``, with
+        the user's terms; None without FE bodies) and their part of the mass.
+        ``self._blocks`` is None where the closed forms do not apply: the UFL forms of
+        every body are reduced by T instead (:meth:`_body_operators`).
+        """
+        model, V = self.model, self.V
+        reduced = {body.tag for body in self.generalized.reduced}
+        self._blocks: BlockOperators | None = None
+        self._stiffness_fe: fem.Form | None = None
+        self._internal_fe: fem.Form | None = None
+        self._mass_fe: scipy.sparse.csr_matrix | None = None
+        if (
+            not reduced
+            or coordinate_degree(model.mesh) != 1
+            or any(tag in reduced for tag, _ in model.stiffness_terms)
+        ):
+            return
+        self._blocks = BlockOperators(model, self.generalized)
+        u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
+        dx = ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)
+        fe_groups = self._material_groups(kinds=("fe",))
+        fe_terms = [stiffness_form(u, v, material, dx(tags)) for material, tags, _ in fe_groups]
+        if fe_terms:
+            if user is not None:
+                fe_terms.append(user)
+            self._stiffness_fe = fem.form(functools.reduce(operator.add, fe_terms))
+            fe_tags = tuple(tag for _, tags, _ in fe_groups for tag in tags)
+            internal_fe = ufl.inner(self.stress, strain(v)) * dx(fe_tags)
+            if user is not None:
+                internal_fe += ufl.action(user, self.displacement)
+            self._internal_fe = fem.form(internal_fe)
+        if self.mass is not None:
+            self._mass_fe = self._blocks.fe_part(self.mass)
+
+    def _body_operators(
+        self,
+    ) -> tuple[scipy.sparse.csr_matrix, npt.NDArray[np.float64]]:
+        """K = T^T K T and f_int = T^T f_int(sigma_t) on the current geometry (generalized dofs).
+
+        Closed forms for the rigid bodies and DDA blocks where they apply
+        (:meth:`_build_block_forms`), the UFL forms of the FE bodies; call
+        ``generalized.update()`` on the current geometry first.
+        """
+        generalized = self.generalized
+        if self._blocks is None:
+            K = generalized.reduce(matrix_to_scipy(fem.assemble_matrix(self._stiffness)).tocsr())
+        else:
+            K = self._blocks.stiffness()
+            if self._stiffness_fe is not None:
+                K = K + self._blocks.fe_part(
+                    matrix_to_scipy(fem.assemble_matrix(self._stiffness_fe))
+                )
+        return K.tocsr(), self._internal_force()
+
+    def _internal_force(self) -> npt.NDArray[np.float64]:
+        """f_int = T^T f_int(sigma) of the current stresses on the current geometry."""
+        if self._blocks is None:
+            return self.generalized.reduce_vector(fem.assemble_vector(self._internal).array.copy())
+        internal = self._blocks.internal(self.stress)
+        if self._internal_fe is not None:
+            fe = self.generalized.fe_dofs
+            internal[: len(fe)] = fem.assemble_vector(self._internal_fe).array[fe]
+        return internal
+
+    def _reduced_mass(self) -> scipy.sparse.csr_matrix:
+        """The mass T^T M T on the current geometry (closed forms where they apply)."""
+        if self.mass is None:
+            raise ValueError("the model has no mass: give its materials a density")
+        if self._blocks is None:
+            return self.generalized.reduce(self.mass)
+        blocks = self._blocks.mass()
+        return (blocks if self._mass_fe is None else self._mass_fe + blocks).tocsr()
 
     def _material_groups(
         self, kinds: tuple[str, ...] = ("fe", "rigid", "dda")

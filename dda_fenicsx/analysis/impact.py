@@ -8,13 +8,16 @@ get a perfectly plastic impact, a frictionless velocity projection (docs/dynamic
 from __future__ import annotations
 
 import dataclasses
+import time
 
 import numpy as np
 import numpy.typing as npt
 
 from dda_fenicsx.contact import ContactPairs
 from dda_fenicsx.errors import AnalysisError
+from dda_fenicsx.lcp import LCPBasis
 
+from .outcomes import LCPFailure
 from .parts import DynamicParts
 
 _IMPACT_ROUNDS = 8
@@ -51,24 +54,63 @@ def _select_pairs(pairs: ContactPairs, mask: npt.NDArray[np.bool_]) -> ContactPa
 class ContactStabilized(DynamicParts):
     """The predictor and impact projections of a dynamic analysis (a part of DynamicAnalysis)."""
 
-    def _project(self, system, elements, M, guess, increment, dt, where) -> npt.NDArray[np.float64]:
+    def _predict(self, pairs, M, increment, dt, where, timings):
+        """The contact-stabilized predictor: u_t + dt v_t projected in the mass norm.
+
+        The projection is the LCP of the normal forces alone
+        (:class:`~dda_fenicsx.condensation.NormalForceCondensedSystem`), warm-started from
+        the last step's; where Lemke does not solve it to tolerance (a degenerate LCP of
+        many redundant pairs), the full force-based LCP of the same frictionless pairs is
+        solved instead.
+
+        Returns:
+            (the projection's condensed system, the projected increment).
+        """
+        elements = self._contact_elements(frictionless(pairs))
+        guess = dt * self.velocity
+        for normal_only in (True, False):
+            projection = self._condense(
+                M / dt**2, elements, np.zeros(0, int), pairs=pairs, frictionless=normal_only
+            )
+            self._add_timings(timings, projection)
+            start = time.perf_counter()
+            basis = self._warm_basis(pairs, projection, self.state.predictor_basis)
+            try:
+                predicted, solved = self._project(
+                    projection, elements, M, guess, increment, dt, where, basis
+                )
+            except LCPFailure:
+                if not normal_only:
+                    raise
+                continue
+            finally:
+                timings["lcp"] += time.perf_counter() - start
+            self.state.predictor_basis = self._basis_table(pairs, projection, solved)
+            return projection, predicted
+        raise AssertionError("unreachable: the full LCP raises its failure")
+
+    def _project(
+        self, system, elements, M, guess, increment, dt, where, basis: LCPBasis | None = None
+    ) -> tuple[npt.NDArray[np.float64], LCPBasis | None]:
         """Project a displacement increment onto the admissible set in the mass norm.
 
         Returns the increment closest to ``guess`` in the norm of M among those that satisfy
         the frictionless non-penetration constraints of ``elements`` (prescribed dofs take
-        their values from ``increment``): the Deuflhard-Krause-Ertel predictor.
+        their values from ``increment``): the Deuflhard-Krause-Ertel predictor; and the
+        basis of its LCP (None without pairs), which warm-starts the next step's
+        projection from ``basis``.
         """
-        correction = self._solve_lcp(
+        solved = self._solve_lcp(
             system,
             elements,
             (M @ (guess - increment))[self.free] / dt**2,
             increment,
-            None,
+            basis,
             where + ", contact-stabilized predictor",
-        ).correction
+        )
         projected = increment.copy()
-        projected[self.free] += correction
-        return projected
+        projected[self.free] += solved.correction
+        return projected, solved.lcp.basis if solved.lcp is not None else None
 
     def _stop_approach(self, projection, pairs, elements, M, increment, velocity, dt, where):
         """Remove the approach velocity at the pairs that closed within the step.
@@ -115,14 +157,17 @@ class ContactStabilized(DynamicParts):
             subset = dataclasses.replace(subset, gap=np.zeros(int(active.sum())))
             subset_elements = self._contact_elements(subset)
             system = self._condense(
-                M / dt**2, subset_elements, np.zeros(0, int), factor=projection.factor, pairs=subset
+                M / dt**2,
+                subset_elements,
+                np.zeros(0, int),
+                factor=projection.factor,
+                pairs=subset,
+                frictionless=True,
             )
-            corrected = (
-                self._project(
-                    system, subset_elements, M, dt * velocity, fixed_part, dt, where + ", impact"
-                )
-                / dt
+            projected, _ = self._project(
+                system, subset_elements, M, dt * velocity, fixed_part, dt, where + ", impact"
             )
+            corrected = projected / dt
         raise AnalysisError(
             f"{where}: the impact projection found no stable set of approaching pairs in "
             f"{_IMPACT_ROUNDS} rounds"

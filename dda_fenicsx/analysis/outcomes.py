@@ -99,6 +99,7 @@ class Assembly:
         stiffness: K = T^T K T on the configuration at the start of the increment.
         external: The external force T^T F at the increment's load factor (and time).
         internal: The internal force T^T f_int(sigma_t) of the stresses at the start.
+        search_seconds: The time the contact search took (s).
     """
 
     pairs: ContactPairs
@@ -106,6 +107,7 @@ class Assembly:
     stiffness: scipy.sparse.csr_matrix
     external: npt.NDArray[np.float64]
     internal: npt.NDArray[np.float64]
+    search_seconds: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)

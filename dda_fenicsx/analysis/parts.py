@@ -33,7 +33,12 @@ if TYPE_CHECKING:
     from dolfinx import fem
 
     from dda_fenicsx.condensation import CondensedSystem, RigidModeSolver, SparseCholesky
-    from dda_fenicsx.contact import BoundaryTopology, ContactForceElements, ContactPairs
+    from dda_fenicsx.contact import (
+        BoundaryTopology,
+        ContactForceElements,
+        ContactPairs,
+        ContactSearch,
+    )
     from dda_fenicsx.generalized import GeneralizedCoordinates
     from dda_fenicsx.io.writers import ResultsWriter
     from dda_fenicsx.lcp import LCPBasis
@@ -45,6 +50,7 @@ if TYPE_CHECKING:
 
     from .damping import RayleighDamping
     from .outcomes import LimitReached, Solution
+    from .pair_table import PairTable
     from .state import AnalysisState
 
 
@@ -75,6 +81,7 @@ class AnalysisParts:
     verbose: bool
     update_geometry: bool
     topology: BoundaryTopology
+    contact_search: ContactSearch
     search_distance: float
     state_tolerance: float
     V: fem.FunctionSpace
@@ -126,6 +133,14 @@ class AnalysisParts:
             """External generalized forces T^T F (:class:`~.forms.BodyForms`)."""
             ...
 
+        def _internal_force(self) -> npt.NDArray[np.float64]:
+            """T^T f_int(sigma) of the current stresses (:class:`~.forms.BodyForms`)."""
+            ...
+
+        def _reduced_mass(self) -> scipy.sparse.csr_matrix:
+            """T^T M T on the current geometry (:class:`~.forms.BodyForms`)."""
+            ...
+
         def _contact_groups(
             self, pairs: ContactPairs
         ) -> tuple[npt.NDArray[np.int64], int, npt.NDArray[np.int32]]:
@@ -143,6 +158,7 @@ class AnalysisParts:
             planes: npt.NDArray[np.integer],
             factor: SparseCholesky | RigidModeSolver | None = None,
             pairs: ContactPairs | None = None,
+            frictionless: bool = False,
         ) -> CondensedSystem:
             """Condense an increment with the given candidate yield planes."""
             ...
@@ -158,6 +174,24 @@ class AnalysisParts:
             acting: npt.NDArray[np.float64] | None = None,
         ) -> Solution:
             """Solve the increment's LCP (eq. 18) for a right-hand side, and recover (eq. 17)."""
+            ...
+
+        @staticmethod
+        def _add_timings(timings: dict[str, float], system: CondensedSystem) -> None:
+            """Add a condensation's timings (:class:`~.pipeline.IncrementalAnalysis`)."""
+            ...
+
+        def _warm_basis(
+            self, pairs: ContactPairs, system: CondensedSystem, stored: PairTable | None = None
+        ) -> LCPBasis | None:
+            """The stored basis of the pairs (:class:`~.warm_start.WarmStart`)."""
+            ...
+
+        @staticmethod
+        def _basis_table(
+            pairs: ContactPairs, system: CondensedSystem, basis: LCPBasis | None
+        ) -> PairTable:
+            """An LCP basis as a table by pair key (:class:`~.warm_start.WarmStart`)."""
             ...
 
 
@@ -191,6 +225,11 @@ class DynamicParts(AnalysisParts):
         @property
         def energy(self) -> dict[str, float]:
             """The energy totals after the last accepted step."""
+            ...
+
+        @property
+        def velocity(self) -> npt.NDArray[np.float64]:
+            """The generalized velocity after the last accepted step."""
             ...
 
         def _no_impact(self) -> npt.NDArray[np.float64]:

@@ -3,7 +3,7 @@
 Each increment (paper, steps 1-5), run on a trial copy of the analysis' state
 (:meth:`IncrementalAnalysis._transaction`) and committed only when accepted:
 
-1. searches the contact pairs once (:func:`dda_fenicsx.contact.search_pairs`);
+1. searches the contact pairs once (:class:`dda_fenicsx.contact.ContactSearch`);
 2. assembles the bodies' UFL operators and the contact force elements, and reduces
    them to the generalized dofs of rigid bodies and DDA blocks
    (:mod:`dda_fenicsx.generalized`: T^T K T, T^T F, G T) (:meth:`~IncrementalAnalysis._assemble`);
@@ -30,16 +30,16 @@ import os
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from time import perf_counter
 from typing import Any, Literal, Self
 
 import numpy as np
 import numpy.typing as npt
 import scipy.sparse
-from dolfinx import fem
 
-from dda_fenicsx._compat import matrix_to_scipy
 from dda_fenicsx.condensation import (
     CONDENSATIONS,
+    CondensationCache,
     CondensedSystem,
     RedundantContactError,
     RigidModeSolver,
@@ -52,8 +52,8 @@ from dda_fenicsx.contact import (
     BoundaryTopology,
     ContactForceElements,
     ContactPairs,
+    ContactSearch,
     contact_force_elements,
-    search_pairs,
 )
 from dda_fenicsx.generalized import GeneralizedCoordinates
 from dda_fenicsx.lcp import LCPBasis, LCPStatus, lemke
@@ -130,6 +130,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         self.petsc_options_prefix = petsc_options_prefix
         self.factorization: str | None = None
         """The solver that factorized the last increment's operator (e.g. "mumps")."""
+        self._condensation_cache = CondensationCache()
         if condensation not in CONDENSATIONS:
             raise ValueError(
                 f"condensation must be one of {list(CONDENSATIONS)}, got {condensation!r}"
@@ -160,6 +161,9 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         if not (math.isfinite(search_distance) and search_distance > 0):
             raise ValueError(f"search_distance must be > 0, got {search_distance!r}")
         self.search_distance = float(search_distance)
+        self.contact_search = ContactSearch(model, self.topology, self.search_distance)
+        """The contact search of the increments (its candidates reused while bodies move
+        less than its margin)."""
         self.state_tolerance = 1e-9 * float(np.ptp(x, axis=0).max())
         self.V = model.function_space
         self.num_nodal_dofs = 2 * self.V.dofmap.index_map.size_local
@@ -372,18 +376,17 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         self._lcp_solves = 0
         generalized = self.generalized
         generalized.update()  # T on the current geometry
-        pairs = search_pairs(
-            self.model, self.topology, self.search_distance, bonded=self.state.bonded
-        )
+        start = perf_counter()
+        pairs = self.contact_search(self.model.mesh.geometry.x, bonded=self.state.bonded)
+        search_seconds = perf_counter() - start
         elements = self._contact_elements(pairs)
-        K = generalized.reduce(matrix_to_scipy(fem.assemble_matrix(self._stiffness)).tocsr())
+        K, internal = self._body_operators()
         if self.plastic is not None:
             self.plastic.assemble()
         external = self._loads(load_factor, time)
-        internal = generalized.reduce_vector(fem.assemble_vector(self._internal).array.copy())
         if not (np.all(np.isfinite(external)) and np.all(np.isfinite(internal))):
             raise ValueError("the loads contain NaN or inf: check gravity, tractions and density")
-        return Assembly(pairs, elements, K, external, internal)
+        return Assembly(pairs, elements, K, external, internal, search_seconds)
 
     def _contact_elements(self, pairs: ContactPairs) -> ContactForceElements:
         """The contact force elements of the pairs on the generalized dofs (G T, T^T C_R)."""
@@ -455,12 +458,17 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         planes: npt.NDArray[np.integer],
         factor: SparseCholesky | RigidModeSolver | None = None,
         pairs: ContactPairs | None = None,
+        frictionless: bool = False,
     ) -> CondensedSystem:
         """Condense an increment with the given candidate yield planes.
 
         The paper's condensation (eq. 17-18) is used unless ``condensation="force"``, or,
         with ``"auto"``, the contact constraints are redundant (S singular): then the
-        force-based one (:func:`~dda_fenicsx.condensation.condense_force_based`).
+        force-based one (:func:`~dda_fenicsx.condensation.condense_force_based`). With
+        ``frictionless`` (pairs without friction, cohesion or dilation: the
+        contact-stabilized scheme's projections) and no ``condensation="paper"``, the
+        force-based LCP of the normal forces alone
+        (:class:`~dda_fenicsx.condensation.NormalForceCondensedSystem`).
         """
         generalized = self.generalized
         plastic = None
@@ -474,15 +482,27 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         pair_bodies = None
         if pairs is not None:
             pair_bodies = np.column_stack([pairs.point_body, pairs.segment_body])
+        normal_only = frictionless and self.condensation != "paper" and plastic is None
         try:
-            if self.condensation == "auto" and self._surely_redundant(elements, pair_bodies):
+            if normal_only:
+                pass  # the force-based LCP of the normal forces alone
+            elif self.condensation == "auto" and self._surely_redundant(elements, pair_bodies):
                 raise RedundantContactError(
                     "the contact constraints are redundant: more rigid constraint rows than "
                     "rigid-body dofs"
                 )
-            if self.condensation != "force":
+            elif self.condensation != "force":
                 return self._factorized(
-                    condense(A, elements, self.free, plastic, factor=factor, **self._solver)
+                    condense(
+                        A,
+                        elements,
+                        self.free,
+                        plastic,
+                        factor=factor,
+                        cache=self._condensation_cache,
+                        dof_body=self.generalized.body_of_dof[self.free],
+                        **self._solver,
+                    )
                 )
         except RedundantContactError as error:
             if self.condensation == "paper":
@@ -498,6 +518,8 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
                 elements,
                 self.free,
                 factor=factor,
+                cache=self._condensation_cache,
+                normal_only=normal_only,
                 **self._block_structure(pair_bodies),
                 **self._solver,
             )

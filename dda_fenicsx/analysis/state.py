@@ -18,6 +18,8 @@ import numpy.typing as npt
 
 from dda_fenicsx.plasticity import PlasticState
 
+from .pair_table import PairTable
+
 __all__ = ["AnalysisState"]
 
 
@@ -42,13 +44,16 @@ class AnalysisState:
         time: The time (s) of a dynamic analysis; 0 in a static one.
         load_factor: The load factor of the last accepted increment.
         increment: The number of accepted increments.
-        bonded: Per pair key (point dof, segment body): True while the pair keeps its peak
-            cohesion and tensile strength.
+        bonded: Per pair key (point dof, segment body), a :class:`PairTable`: True while the
+            pair keeps its peak cohesion and tensile strength (missing keys are bonded).
         accumulated_slip: Per pair key: the slip accumulated so far.
         shear_force: Per pair key: the shear force of the last step (dynamics: the
             trapezoidal friction work).
-        basis: Per pair key: the pair's complementary basis (Lemke warm start).
+        basis: Per pair key: the pair's complementary basis, a row of 3 or 4 booleans
+            (Lemke warm start).
         plastic_basis: Per yield plane id: True if it was basic (Lemke warm start).
+        predictor_basis: Per pair key: the basis of the contact-stabilized predictor's
+            projection (its warm start at the next step).
         plastic: The Mohr-Coulomb cells' state (None without plasticity).
         energy: The energy totals of a dynamic analysis (empty in a static one).
         external_force: The generalized external force of the last step (dynamics: the
@@ -73,11 +78,12 @@ class AnalysisState:
     time: float = 0.0
     load_factor: float = 0.0
     increment: int = 0
-    bonded: dict[tuple[int, int], bool] = field(default_factory=dict)
-    accumulated_slip: dict[tuple[int, int], float] = field(default_factory=dict)
-    shear_force: dict[tuple[int, int], float] = field(default_factory=dict)
-    basis: dict[tuple[int, int], npt.NDArray[np.bool_]] = field(default_factory=dict)
+    bonded: PairTable = field(default_factory=lambda: PairTable.empty(bool))
+    accumulated_slip: PairTable = field(default_factory=lambda: PairTable.empty(float))
+    shear_force: PairTable = field(default_factory=lambda: PairTable.empty(float))
+    basis: PairTable = field(default_factory=lambda: PairTable.empty(bool, 4))
     plastic_basis: dict[int, bool] = field(default_factory=dict)
+    predictor_basis: PairTable = field(default_factory=lambda: PairTable.empty(bool, 1))
     plastic: PlasticState | None = None
     energy: dict[str, float] = field(default_factory=dict)
     external_force: npt.NDArray[np.float64] | None = None
@@ -91,8 +97,8 @@ class AnalysisState:
         """Return a copy that shares nothing mutable with this state.
 
         Arrays and the plastic state are copied; the dictionaries are copied one level
-        deep (their values are numbers, or arrays that the analysis replaces and never
-        changes in place).
+        deep (their values are numbers); the pair tables are shared, as the analysis
+        replaces them (:meth:`PairTable.merged`) and never changes one in place.
         """
         values = {}
         for item in fields(self):

@@ -2,7 +2,7 @@
 
 Each increment (paper, steps 1-5):
 
-1. searches the contact pairs once (:func:`dda_fenicsx.contact.search_pairs`);
+1. searches the contact pairs once (:class:`dda_fenicsx.contact.ContactSearch`);
 2. assembles the bodies' UFL operators and the contact force elements, and reduces
    them to the generalized dofs of rigid bodies and DDA blocks
    (:mod:`dda_fenicsx.generalized`: T^T K T, T^T F, G T);
@@ -62,7 +62,7 @@ from dda_fenicsx.condensation import CondensedSystem
 from dda_fenicsx.contact import ContactForceElements, ContactPairs
 from dda_fenicsx.lcp import LCPBasis, LCPStatus
 from dda_fenicsx.model import Model
-from dda_fenicsx.results import IncrementResult
+from dda_fenicsx.results import TIMING_KEYS, IncrementResult
 
 from .equilibrium import PLATEAU_RATIO, RETRY_INERTIA, ROUND_OFF_FLOOR, EquilibriumIteration
 from .limit import MAX_HALVINGS, ZERO_BRACKET, LimitSearch
@@ -313,7 +313,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             Its result, or the evidence (:class:`IncrementFailure`) if no static
             equilibrium was found.
         """
-        timings = dict.fromkeys(("assembly", "factorization", "schur", "lcp", "update"), 0.0)
+        timings = dict.fromkeys(TIMING_KEYS, 0.0)
         start = time.perf_counter()
         assembly = self._assemble(load_factor)
         pairs, elements, external = assembly.pairs, assembly.elements, assembly.external
@@ -325,12 +325,18 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             form, coefficient, names = pseudo
             self._scale_pseudo_inertia(pairs, coefficient, names)
             coefficient.x.array[:] *= inertia
-            pseudo_mass = self.generalized.reduce(
-                matrix_to_scipy(fem.assemble_matrix(form)).tocsr()
-            )
+            if self._blocks is not None and all(
+                self.model.bodies[name].kind != "fe" for name in names
+            ):  # closed form (rigid bodies and DDA blocks only)
+                pseudo_mass = self._blocks.pseudo_mass(coefficient.x.array)
+            else:
+                pseudo_mass = self.generalized.reduce(
+                    matrix_to_scipy(fem.assemble_matrix(form)).tocsr()
+                )
         else:
             pseudo_mass = scipy.sparse.csr_matrix(K.shape)
-        timings["assembly"] = time.perf_counter() - start
+        timings["search"] = assembly.search_seconds
+        timings["assembly"] = time.perf_counter() - start - assembly.search_seconds
 
         A = K + pseudo_mass
         planes = self.plastic.candidates() if self.plastic is not None else np.zeros(0, int)
@@ -349,9 +355,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         deformation = increment.copy()
         basis = self._warm_basis(pairs, system)
         pivots, history, lost, settled, cause = 0, [], False, 0, None
-        bonded_now = np.array(
-            [self.state.bonded.get(tuple(k), True) for k in pairs.key.tolist()], dtype=bool
-        )
+        bonded_now = self.state.bonded.lookup(pairs.key, True)
         lcp_error = 0.0
         scale = max(np.linalg.norm(external), np.linalg.norm(internal), 1e-300)
         where = f"increment {self.increment + 1} (load factor {load_factor:.6g})"

@@ -17,7 +17,6 @@ import scipy.sparse
 
 from dda_fenicsx.contact import (
     ContactPairs,
-    search_pairs,
 )
 
 from .parts import AnalysisParts
@@ -208,7 +207,7 @@ class SupportChecks(AnalysisParts):
         contacts (:meth:`_check_supported`), and warns about joints between parts whose
         boundaries are not near each other.
         """
-        pairs = search_pairs(self.model, self.topology, self.search_distance)
+        pairs = self.contact_search(self.model.mesh.geometry.x)
         self._check_supported(pairs)
         touching = {
             tuple(sorted((int(a), int(b))))

@@ -14,27 +14,34 @@ from dda_fenicsx.condensation import CondensedSystem
 from dda_fenicsx.contact import ContactPairs
 from dda_fenicsx.lcp import LCPBasis
 
+from .pair_table import PairTable
 from .parts import AnalysisParts
 
 
 class WarmStart(AnalysisParts):
     """The warm-start bases of an analysis (a part of IncrementalAnalysis)."""
 
-    def _warm_basis(self, pairs: ContactPairs, system: CondensedSystem) -> LCPBasis | None:
+    def _warm_basis(
+        self, pairs: ContactPairs, system: CondensedSystem, stored: PairTable | None = None
+    ) -> LCPBasis | None:
         """The stored basis of the pairs (by pair key) and yield planes (by id), or None.
 
         A pair's stored entries are used only if they belong to the same condensation
-        (3 unknowns per pair in the paper's, 4 in the force-based one).
+        (3 unknowns per pair in the paper's, 4 in the force-based one). ``stored`` is the
+        table of pair bases to use (default: the state's increment basis, with the plastic
+        planes' one; another table, e.g. the contact-stabilized predictor's, has no planes).
         """
-        stored, stored_planes = self.state.basis, self.state.plastic_basis
-        if not stored and not stored_planes:
+        if stored is None:
+            stored, stored_planes = self.state.basis, self.state.plastic_basis
+        else:
+            stored_planes = {}
+        if not len(stored) and not stored_planes:
             return None
         width = system.unknowns_per_pair
-        active = np.zeros((len(pairs), width), dtype=bool)
-        for k, key in enumerate(map(tuple, pairs.key.tolist())):
-            previous = stored.get(key)
-            if previous is not None and previous.size == width:
-                active[k] = previous
+        if stored.width == width:
+            active = stored.lookup(pairs.key, False)
+        else:
+            active = np.zeros((len(pairs), width), dtype=bool)
         planes = system.planes
         plastic = np.array([stored_planes.get(int(p), False) for p in planes], dtype=bool)
         return LCPBasis(np.concatenate([active.ravel(), plastic]))
@@ -43,16 +50,22 @@ class WarmStart(AnalysisParts):
         self, pairs: ContactPairs, system: CondensedSystem, basis: LCPBasis | None
     ) -> None:
         """Keep the LCP basis per pair key and plane id, to warm-start the next solve."""
+        self.state.basis, self.state.plastic_basis = self._basis_table(pairs, system, basis), {}
         if basis is None:
-            self.state.basis, self.state.plastic_basis = {}, {}
             return
         planes = system.planes
-        width = system.unknowns_per_pair
-        count = width * len(pairs)
-        contact = basis.active[:count].reshape(-1, width)
-        self.state.basis = {
-            tuple(key): contact[k].copy() for k, key in enumerate(pairs.key.tolist())
-        }
+        count = system.unknowns_per_pair * len(pairs)
         self.state.plastic_basis = {
             int(p): bool(a) for p, a in zip(planes, basis.active[count:], strict=True) if a
         }
+
+    @staticmethod
+    def _basis_table(
+        pairs: ContactPairs, system: CondensedSystem, basis: LCPBasis | None
+    ) -> PairTable:
+        """The pairs' part of an LCP basis as a table by pair key (empty without a basis)."""
+        width = system.unknowns_per_pair
+        if basis is None:
+            return PairTable.empty(bool, width)
+        count = width * len(pairs)
+        return PairTable(pairs.key, basis.active[:count].reshape(-1, width))

@@ -5,19 +5,32 @@
   options);
 - :mod:`~dda_fenicsx.condensation.rigid_modes`: A^{-1} with the pseudo-inertia of floating
   FE bodies on their rigid modes only (:class:`RigidModeSolver`);
+- :mod:`~dda_fenicsx.condensation.block_inverse`: A^{-1} by body blocks, the rigid bodies'
+  and DDA blocks' inverted all at once (:class:`BlockDiagonalInverse`);
+- :mod:`~dda_fenicsx.condensation.delassus`: the sparse Delassus operator of block
+  systems; :mod:`~dda_fenicsx.condensation.force_matrix`: the force-based LCP matrix
+  laid out from it; :mod:`~dda_fenicsx.condensation.kernels`: their numba switch;
+- :mod:`~dda_fenicsx.condensation.cache`: the patterns and factorization reused from one
+  increment to the next (:class:`CondensationCache`);
 - :mod:`~dda_fenicsx.condensation.paper`: the paper's condensation, eq. 17-18
   (:func:`condense`, :class:`CondensedSystem`);
 - :mod:`~dda_fenicsx.condensation.force_based`: the contact forces as LCP unknowns, for
   redundant contacts (:func:`condense_force_based`, :class:`ForceCondensedSystem`).
 """
 
+from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse
+from dda_fenicsx.condensation.cache import CondensationCache
 from dda_fenicsx.condensation.factorization import (
     DEFAULT_PETSC_OPTIONS,
     SCIPY_SUPERLU,
     SparseCholesky,
     available_solver_types,
 )
-from dda_fenicsx.condensation.force_based import ForceCondensedSystem, condense_force_based
+from dda_fenicsx.condensation.force_based import (
+    ForceCondensedSystem,
+    NormalForceCondensedSystem,
+    condense_force_based,
+)
 from dda_fenicsx.condensation.paper import (
     CondensedSystem,
     RedundantContactError,
@@ -33,9 +46,12 @@ __all__ = [
     "CONDENSATIONS",
     "DEFAULT_PETSC_OPTIONS",
     "SCIPY_SUPERLU",
+    "BlockDiagonalInverse",
+    "CondensationCache",
     "CondensedSystem",
     "FloatingBody",
     "ForceCondensedSystem",
+    "NormalForceCondensedSystem",
     "RedundantContactError",
     "RigidModeSolver",
     "SparseCholesky",

@@ -32,6 +32,8 @@ import scipy.sparse.linalg
 if TYPE_CHECKING:
     from petsc4py.PETSc import KSP
 
+    from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse
+    from dda_fenicsx.condensation.cache import CondensationCache
     from dda_fenicsx.condensation.rigid_modes import RigidModeSolver
 
 SCIPY_SUPERLU = "superlu (scipy)"
@@ -102,7 +104,7 @@ class FactorizationReport:
     :attr:`SparseCholesky.solver_type` of ``self.factor``.
     """
 
-    factor: SparseCholesky | RigidModeSolver
+    factor: SparseCholesky | RigidModeSolver | BlockDiagonalInverse
     """The factorization (set by the class that mixes this in)."""
 
     @property
@@ -263,10 +265,44 @@ class SparseCholesky:
                 "an AIJ matrix: pass pc_type 'lu' or another pc_factor_mat_solver_type"
             ) from error
         pc = ksp.getPC()
+        self._pattern = (A.indptr.copy(), A.indices.copy(), A.data.copy())
         self._solver_type = pc.getFactorSolverType()
         self._factor_type = pc.getType()
         self._ksp, self._matrix, self._petsc = ksp, matrix, PETSc
         self._factor = pc.getFactorMatrix()
+
+    def refactorize(self, A: scipy.sparse.csr_matrix) -> bool:
+        """Factorize a new A of the same pattern in place, reusing the symbolic factorization.
+
+        The PETSc matrix, KSP and PC are kept (their options were read once, at
+        construction): with A's values copied in, the PC's set-up is a numeric
+        factorization only; with A's values unchanged nothing is done. Solves of this
+        object are with the new A afterwards.
+
+        Returns:
+            False (nothing changed) if A's shape or CSR pattern differs, or the
+            factorization is SciPy's: then factorize A anew.
+        """
+        if self._ksp is None or A.shape != self.shape:
+            return False
+        A = scipy.sparse.csr_matrix(A)
+        indptr, indices, data = self._pattern
+        if not (np.array_equal(A.indptr, indptr) and np.array_equal(A.indices, indices)):
+            return False
+        if np.array_equal(A.data, data):
+            return True
+        PETSc = self._petsc
+        self._matrix.setValuesCSR(
+            indptr.astype(PETSc.IntType),
+            indices.astype(PETSc.IntType),
+            A.data.astype(PETSc.ScalarType),
+        )
+        self._matrix.assemble()
+        self._ksp.setOperators(self._matrix)
+        self._ksp.setUp()
+        self._factor = self._ksp.getPC().getFactorMatrix()
+        self._pattern = (indptr, indices, A.data.copy())
+        return True
 
     @property
     def backend(self) -> str:
@@ -320,11 +356,20 @@ class SparseCholesky:
 def factorize_free(
     A: scipy.sparse.spmatrix,
     free: npt.NDArray[np.int64],
-    factor: SparseCholesky | RigidModeSolver | None = None,
+    factor: SparseCholesky | RigidModeSolver | BlockDiagonalInverse | None = None,
     petsc_options: Mapping[str, Any] | None = None,
     petsc_options_prefix: str | None = None,
-) -> tuple[SparseCholesky | RigidModeSolver, float]:
+    *,
+    dof_body: npt.NDArray[np.int64] | None = None,
+    cache: CondensationCache | None = None,
+) -> tuple[SparseCholesky | RigidModeSolver | BlockDiagonalInverse, float]:
     """Return the factorization of A on the free dofs and the seconds it took.
+
+    A is block diagonal by body. If it has small blocks (rigid bodies, DDA blocks: at
+    most :data:`~dda_fenicsx.condensation.block_inverse.SMALL_BLOCK_SIZE` dofs), it is a
+    :class:`~dda_fenicsx.condensation.BlockDiagonalInverse` (the small blocks inverted,
+    the FE bodies factorized by :class:`SparseCholesky`); otherwise a
+    :class:`SparseCholesky` of A, as it always was for FE bodies.
 
     Args:
         A: The matrix on all dofs.
@@ -332,13 +377,45 @@ def factorize_free(
         factor: A factorization to reuse (returned with 0 seconds), or None.
         petsc_options: :class:`SparseCholesky`'s PETSc options.
         petsc_options_prefix: :class:`SparseCholesky`'s options prefix.
+        dof_body: The body of each free dof (None: the blocks are A's connected parts).
+        cache: The patterns and factorization of the previous increment, reused where
+            A's pattern is the same (see :class:`~dda_fenicsx.condensation.CondensationCache`).
     """
+    from dda_fenicsx.condensation.block_inverse import (
+        BlockDiagonalInverse,
+        block_pattern,
+        prepared,
+    )
+
     if factor is not None:
         return factor, 0.0
     start = time.perf_counter()
+    A_free = prepared(A[free][:, free])
+    pattern = cache.blocks if cache is not None else None
+    if pattern is None or not pattern.matches(A_free):
+        pattern = block_pattern(A_free, dof_body)
+    if cache is not None:
+        cache.blocks = pattern
+    previous = cache.reusable_factorization() if cache is not None else None
+    if pattern.groups:
+        inverse = BlockDiagonalInverse(
+            A_free,
+            dof_body,
+            pattern=pattern,
+            large_factor=previous,
+            petsc_options=petsc_options,
+            petsc_options_prefix=petsc_options_prefix,
+        )
+        if cache is not None:
+            cache.keep_factorization(inverse.large_factor)
+        return inverse, time.perf_counter() - start
+    if previous is not None and previous.refactorize(A_free):
+        return previous, time.perf_counter() - start
     factor = SparseCholesky(
-        A[free][:, free].tocsr(),
+        A_free,
         petsc_options=petsc_options,
         petsc_options_prefix=petsc_options_prefix,
     )
+    if cache is not None:
+        cache.keep_factorization(factor)
     return factor, time.perf_counter() - start

@@ -16,7 +16,11 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse
 
+from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse, block_pattern, prepared
+from dda_fenicsx.condensation.cache import CondensationCache
+from dda_fenicsx.condensation.delassus import block_delassus
 from dda_fenicsx.condensation.factorization import SparseCholesky, factorize_free
+from dda_fenicsx.condensation.force_matrix import force_lcp_matrix
 from dda_fenicsx.condensation.paper import CondensedSystem, apply_J
 from dda_fenicsx.condensation.rigid_modes import RigidModeSolver
 from dda_fenicsx.contact import ContactForceElements
@@ -118,23 +122,72 @@ class ForceCondensedSystem(CondensedSystem):
         return delta.ravel(), np.zeros(0), R
 
 
+@dataclass(eq=False)
+class NormalForceCondensedSystem(ForceCondensedSystem):
+    """The force-based condensation of frictionless pairs: the normal forces alone.
+
+    With no friction, cohesion or dilation the shear forces vanish (tau_1 + tau_2 <= 0)
+    and the LCP of :class:`ForceCondensedSystem` reduces to its normal rows: per pair the
+    unknown z = p + T l and
+
+        w = g_n = (b + W J R)_n >= 0  _|_  p + T l >= 0,
+
+    M = s W_nn (the normal rows and columns of W). It is a quarter of the size and free
+    of the degenerate tangential rows (tau_1 = w_1 = 0 at every pair), which is what the
+    contact-stabilized scheme's projections solve every step.
+    """
+
+    unknowns_per_pair: ClassVar[int] = 1  # p + T l
+
+    def lcp_vector(
+        self,
+        free_gap: npt.NDArray[np.float64],
+        free_margin: npt.NDArray[np.float64] | None = None,
+        acting: npt.NDArray[np.float64] | None = None,
+    ) -> npt.NDArray[np.float64]:
+        """Return q = (b + W J (-T l, 0))_n of the normal-force LCP (see the parent class)."""
+        if acting is not None:
+            free_gap = free_gap - self._delassus @ apply_J(acting)
+        shift = np.zeros(free_gap.size)
+        shift[0::2] = -self.elements.K_fc[2::3]
+        return (free_gap + self._delassus @ shift)[0::2]
+
+    def recover(
+        self,
+        z: npt.NDArray[np.float64],
+        free_gap: npt.NDArray[np.float64],
+        acting: npt.NDArray[np.float64] | None = None,
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Return the flows delta (3 per pair), no multipliers, and R = (p, 0)."""
+        expanded = np.zeros((z.size, 4))
+        expanded[:, 0] = z
+        return super().recover(expanded.ravel(), free_gap, acting)
+
+
 def condense_force_based(
     A: scipy.sparse.spmatrix,
     elements: ContactForceElements,
     free: npt.NDArray[np.int64],
     *,
-    factor: SparseCholesky | RigidModeSolver | None = None,
+    factor: SparseCholesky | RigidModeSolver | BlockDiagonalInverse | None = None,
     petsc_options: Mapping[str, Any] | None = None,
     petsc_options_prefix: str | None = None,
     dof_body: npt.NDArray[np.int64] | None = None,
     pair_bodies: npt.NDArray[np.int64] | None = None,
+    cache: CondensationCache | None = None,
+    normal_only: bool = False,
 ) -> ForceCondensedSystem:
     """Factorize A and form the Delassus operator W and the force-based LCP matrix.
 
     The bodies are disconnected, so A is block diagonal by body and A^{-1} G^T has
-    nonzeros only on the dofs of each pair's two bodies: given ``dof_body`` and
-    ``pair_bodies`` the influence and W are kept sparse (W couples only pairs that
-    share a body).
+    nonzeros only on the dofs of each pair's two bodies. Where A has small blocks (rigid
+    bodies, DDA blocks) they are inverted all at once (:class:`BlockDiagonalInverse`),
+    W = G A^{-1} G^T + D_k is summed over the blocks the pairs share
+    (:func:`~dda_fenicsx.condensation.delassus.block_delassus`) and the FE bodies' part
+    is solved only for the pairs that touch them: everything stays sparse. With FE
+    bodies only, A^{-1} G^T is solved for all pairs and, given ``dof_body`` and
+    ``pair_bodies``, kept on each pair's bodies. M = P^T s W P + E is laid out from W
+    (:func:`~dda_fenicsx.condensation.force_matrix.force_lcp_matrix`).
 
     Args:
         A: The increment's (pseudo-)dynamic stiffness on all dofs.
@@ -144,62 +197,50 @@ def condense_force_based(
         petsc_options: The PETSc options of the factorization of A when ``factor`` is
             None (:class:`~dda_fenicsx.condensation.SparseCholesky`; None: MUMPS Cholesky).
         petsc_options_prefix: Their options prefix (None: a prefix of its own).
-        dof_body: Body tag of each free dof.
+        dof_body: Body tag of each free dof (None: A's blocks are its connected parts).
         pair_bodies: (P, 2) body tags of each pair's point and segment.
+        cache: Patterns and the FE bodies' factorization kept from the previous
+            condensation and reused while unchanged (:class:`CondensationCache`), or None.
+        normal_only: Frictionless pairs (no friction, cohesion or dilation): the LCP of
+            the normal forces alone (:class:`NormalForceCondensedSystem`).
 
     Returns:
         The condensed system (see :class:`ForceCondensedSystem`), with a sparse M
         (:func:`~dda_fenicsx.lcp.lemke` densifies small ones itself).
     """
-    factor, seconds = factorize_free(A, free, factor, petsc_options, petsc_options_prefix)
+    factor, seconds = factorize_free(
+        A, free, factor, petsc_options, petsc_options_prefix, dof_body=dof_body, cache=cache
+    )
     timings = {"factorization": seconds}
     start = time.perf_counter()
     G_free = elements.G[:, free].tocsr()
+    G_free.sort_indices()
     count = elements.friction.size
-    influence = factor.solve(np.asarray(G_free.T.todense())) if count else np.zeros((len(free), 0))
-    if count and dof_body is not None and pair_bodies is not None:
-        column_bodies = np.repeat(pair_bodies, 2, axis=0)  # (2P, 2)
-        keep = (dof_body[:, None] == column_bodies[:, 0]) | (
-            dof_body[:, None] == column_bodies[:, 1]
-        )
-        influence = scipy.sparse.csc_matrix(np.where(keep, influence, 0.0))
+    inverse = factor if isinstance(factor, BlockDiagonalInverse) else None
+    if not isinstance(factor, BlockDiagonalInverse) and count:
+        inverse = _given_blocks(A, free, factor, dof_body, cache)  # its small blocks from A
+    if not count:
+        influence = scipy.sparse.csc_matrix((len(free), 0))
+        W = scipy.sparse.csr_matrix((0, 0))
+        diagonal = np.zeros(0)
+    elif inverse is not None:
+        influence, W, diagonal = _block_delassus(G_free, inverse, elements.compliance, cache)
     else:
-        influence = scipy.sparse.csc_matrix(influence)
-    W = (G_free @ influence).tocsr() + scipy.sparse.diags(elements.compliance)
-    W = (0.5 * (W + W.T)).tocsr()
-    diagonal = np.abs(W.diagonal())
+        influence, W = _solved_delassus(G_free, factor, elements, dof_body, pair_bodies)
+        diagonal = W.diagonal()
+    diagonal = np.abs(diagonal)
     force_scale = 1.0 / float(np.median(diagonal[diagonal > 0])) if (diagonal > 0).any() else 1.0
-    pairs = np.arange(count)
-    P = scipy.sparse.csr_matrix(
-        (
-            np.tile([1.0, -1.0, 1.0], count),
-            (
-                np.column_stack([2 * pairs, 2 * pairs + 1, 2 * pairs + 1]).ravel(),
-                np.column_stack([4 * pairs, 4 * pairs + 1, 4 * pairs + 2]).ravel(),
-            ),
-        ),
-        shape=(2 * count, 4 * count),
-    )
-    ones = np.ones(count)
-    E = scipy.sparse.csr_matrix(
-        (
-            np.column_stack(
-                [-elements.dilation, ones, ones, elements.friction, -ones, -ones]
-            ).ravel(),
-            (
-                np.column_stack(
-                    [4 * pairs, 4 * pairs + 1, 4 * pairs + 2] + [4 * pairs + 3] * 3
-                ).ravel(),
-                np.column_stack(
-                    [4 * pairs + 3] * 3 + [4 * pairs, 4 * pairs + 1, 4 * pairs + 2]
-                ).ravel(),
-            ),
-        ),
-        shape=(4 * count, 4 * count),
-    )
-    M = (P.T @ (force_scale * W) @ P + E).tocsr()  # Lemke takes it sparse (lcp.py)
+    if normal_only:
+        if np.any(elements.friction) or np.any(elements.dilation) or np.any(elements.K_fc[0::3]):
+            raise ValueError(
+                "normal_only=True takes frictionless pairs only (no friction, cohesion or "
+                "dilation): use the full force-based LCP"
+            )
+        M = (force_scale * W[0::2][:, 0::2]).tocsr()
+    else:
+        M = force_lcp_matrix(W, force_scale, elements.dilation, elements.friction)
     timings["schur"] = time.perf_counter() - start
-    return ForceCondensedSystem(
+    system = (NormalForceCondensedSystem if normal_only else ForceCondensedSystem)(
         free,
         factor,
         elements.G,
@@ -212,3 +253,77 @@ def condense_force_based(
         delassus=W,
         force_scale=force_scale,
     )
+    if cache is not None:
+        cache.hold(system)
+    return system
+
+
+def _given_blocks(
+    A: scipy.sparse.spmatrix,
+    free: npt.NDArray[np.int64],
+    factor: SparseCholesky | RigidModeSolver,
+    dof_body: npt.NDArray[np.int64] | None,
+    cache: CondensationCache | None,
+) -> BlockDiagonalInverse | None:
+    """A^{-1} by blocks for a given factorization: small blocks from A, the rest by it.
+
+    The factorization is of A on the free dofs, or (a :class:`RigidModeSolver`) equal to
+    it but on its floating FE bodies, which it solves itself. None if A has no small
+    block (the factorization solves for all the pairs).
+    """
+    A_free = prepared(A[free][:, free])
+    if isinstance(factor, RigidModeSolver) and factor.bodies:
+        # its floating FE bodies are solved with K + c Pi, not with their blocks of A
+        held = np.concatenate([body.dofs for body in factor.bodies])
+        pattern = block_pattern(A_free, dof_body, large=held)
+    else:
+        previous = cache.blocks if cache is not None else None
+        matched = previous is not None and previous.matches(A_free)
+        pattern = previous if matched and previous else block_pattern(A_free, dof_body)
+        if cache is not None:
+            cache.blocks = pattern
+    if not pattern.groups:
+        return None
+    return BlockDiagonalInverse(A_free, dof_body, factor=factor, pattern=pattern)
+
+
+def _block_delassus(
+    G_free: scipy.sparse.csr_matrix,
+    inverse: BlockDiagonalInverse,
+    compliance: npt.NDArray[np.float64],
+    cache: CondensationCache | None,
+) -> tuple[scipy.sparse.csc_matrix, scipy.sparse.csr_matrix, npt.NDArray[np.float64]]:
+    """A^{-1} G^T, W and its diagonal by blocks: small blocks' terms, FE bodies' product."""
+    W, diagonal, small, pattern = block_delassus(
+        G_free, inverse, compliance, cache.delassus if cache is not None else None
+    )
+    if cache is not None:
+        cache.delassus = pattern
+    large = inverse.pattern.large
+    if not large.size:
+        return small, W, diagonal
+    influence = inverse.solve_sparse(G_free.T)
+    part = (G_free[:, large] @ influence[large]).tocsr()
+    W = (W + 0.5 * (part + part.T)).tocsr()
+    W.sort_indices()
+    return influence, W, W.diagonal()
+
+
+def _solved_delassus(
+    G_free: scipy.sparse.csr_matrix,
+    factor: SparseCholesky | RigidModeSolver | BlockDiagonalInverse,
+    elements: ContactForceElements,
+    dof_body: npt.NDArray[np.int64] | None,
+    pair_bodies: npt.NDArray[np.int64] | None,
+) -> tuple[scipy.sparse.csc_matrix, scipy.sparse.csr_matrix]:
+    """A^{-1} G^T solved for all the pairs (FE bodies), kept on the pairs' bodies, and W."""
+    influence = factor.solve(np.asarray(G_free.T.todense()))
+    if dof_body is not None and pair_bodies is not None:
+        column_bodies = np.repeat(pair_bodies, 2, axis=0)  # (2P, 2)
+        keep = (dof_body[:, None] == column_bodies[:, 0]) | (
+            dof_body[:, None] == column_bodies[:, 1]
+        )
+        influence = np.where(keep, influence, 0.0)
+    sparse_influence = scipy.sparse.csc_matrix(influence)
+    W = (G_free @ sparse_influence).tocsr() + scipy.sparse.diags(elements.compliance)
+    return sparse_influence, (0.5 * (W + W.T)).tocsr()

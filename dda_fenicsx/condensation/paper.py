@@ -41,6 +41,8 @@ import numpy.typing as npt
 import scipy.linalg
 import scipy.sparse
 
+from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse
+from dda_fenicsx.condensation.cache import CondensationCache
 from dda_fenicsx.condensation.factorization import (
     FactorizationReport,
     SparseCholesky,
@@ -84,7 +86,7 @@ class CondensedSystem(FactorizationReport):
     """
 
     free: npt.NDArray[np.int64]
-    factor: SparseCholesky | RigidModeSolver
+    factor: SparseCholesky | RigidModeSolver | BlockDiagonalInverse
     G: scipy.sparse.csr_matrix
     G_free: scipy.sparse.csr_matrix
     influence: npt.NDArray[np.float64]
@@ -234,9 +236,11 @@ def condense(
     free: npt.NDArray[np.int64],
     plastic: PlasticOperators | None = None,
     *,
-    factor: SparseCholesky | RigidModeSolver | None = None,
+    factor: SparseCholesky | RigidModeSolver | BlockDiagonalInverse | None = None,
     petsc_options: Mapping[str, Any] | None = None,
     petsc_options_prefix: str | None = None,
+    dof_body: npt.NDArray[np.int64] | None = None,
+    cache: CondensationCache | None = None,
 ) -> CondensedSystem:
     """Factorize A, form S = G A^{-1} C_R and the LCP matrix of eq. (18).
 
@@ -250,6 +254,13 @@ def condense(
         petsc_options: The PETSc options of the factorization of A when ``factor`` is
             None (:class:`~dda_fenicsx.condensation.SparseCholesky`; None: MUMPS Cholesky).
         petsc_options_prefix: Their options prefix (None: a prefix of its own).
+        dof_body: Body tag of each free dof (None: A's blocks are its connected parts).
+        cache: Patterns and the FE bodies' factorization kept from the previous
+            condensation and reused while unchanged (:class:`CondensationCache`), or None.
+
+    Where A has small blocks (rigid bodies, DDA blocks) its factorization is a
+    :class:`BlockDiagonalInverse` and A^{-1} G^T is formed by blocks, sparse, before W
+    (dense here, as K_R = W^{-1} is).
 
     Returns:
         The condensed system.
@@ -258,14 +269,19 @@ def condense(
         RedundantContactError: If S is singular (redundant constraints, e.g. a rigid body
             on more contacts than its degrees of freedom).
     """
-    factor, seconds = factorize_free(A, free, factor, petsc_options, petsc_options_prefix)
+    factor, seconds = factorize_free(
+        A, free, factor, petsc_options, petsc_options_prefix, dof_body=dof_body, cache=cache
+    )
     timings = {"factorization": seconds}
     start = time.perf_counter()
     G = elements.G
     G_free = G[:, free].tocsr()
     count = G.shape[0]
     if count:
-        influence = factor.solve(np.asarray(G_free.T.todense()))
+        if isinstance(factor, BlockDiagonalInverse):
+            influence = factor.solve_sparse(G_free.T).toarray()
+        else:
+            influence = factor.solve(np.asarray(G_free.T.todense()))
         W = np.asarray(G_free @ influence) + np.diag(elements.compliance)
         W = 0.5 * (W + W.T)
         try:
@@ -314,4 +330,6 @@ def condense(
         system.yield_influence = yield_influence
     timings["schur"] = time.perf_counter() - start
     system.timings = timings
+    if cache is not None:
+        cache.hold(system)
     return system

@@ -9,7 +9,10 @@ increment. The modules, in the order an increment uses them:
 * :mod:`~dda_fenicsx.contact.boundary`: that boundary at the current coordinates (facet
   and point normals, convex corners);
 * :mod:`~dda_fenicsx.contact.search`: the geometric search of the point-segment pairs
-  (:func:`search_pairs`) and the overlap checks;
+  (:func:`search_pairs`, :class:`ContactSearch`), vectorized over the whole model with
+  :mod:`~dda_fenicsx.contact.broad_phase` and :mod:`~dda_fenicsx.contact.narrow_phase`
+  (:mod:`~dda_fenicsx.contact.search_reference`: the same search one body pair at a
+  time), and the overlap checks (:mod:`~dda_fenicsx.contact.overlap`);
 * :mod:`~dda_fenicsx.contact.tributary`: the contact length each pair represents;
 * :mod:`~dda_fenicsx.contact.properties`: the joint strengths and compliances of each pair
   (:class:`PairProperties`);
@@ -23,7 +26,7 @@ from dda_fenicsx.contact.boundary import BoundaryGeometry
 from dda_fenicsx.contact.force_elements import ContactForceElements, contact_force_elements
 from dda_fenicsx.contact.pairs import ContactPairs, PairState
 from dda_fenicsx.contact.properties import PairProperties, pair_properties
-from dda_fenicsx.contact.search import search_pairs
+from dda_fenicsx.contact.search import ContactSearch, search_pairs
 from dda_fenicsx.contact.topology import BoundaryTopology, facet_shape_functions
 
 __all__ = [
@@ -31,6 +34,7 @@ __all__ = [
     "BoundaryTopology",
     "ContactForceElements",
     "ContactPairs",
+    "ContactSearch",
     "PairProperties",
     "PairState",
     "contact_force_elements",

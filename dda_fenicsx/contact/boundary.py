@@ -72,11 +72,7 @@ class BoundaryGeometry:
         self, node: npt.NDArray[np.integer]
     ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
         """The boundary facets starting and ending at geometry nodes."""
-        facet_nodes = self.topology.facet_nodes
-        start = np.full(self.topology.dof_of_node.shape[0], -1, dtype=np.int64)
-        finish = np.full(self.topology.dof_of_node.shape[0], -1, dtype=np.int64)
-        start[facet_nodes[:, 0]] = np.arange(facet_nodes.shape[0])
-        finish[facet_nodes[:, 1]] = np.arange(facet_nodes.shape[0])
+        start, finish = node_facet_maps(self.topology)
         return start[node], finish[node]
 
     def node_normals(
@@ -86,12 +82,7 @@ class BoundaryGeometry:
 
         The boundary is smooth at a node where its two facets turn by less than 30 degrees.
         """
-        start, finish = self.node_facets(node)
-        n_out, n_in = self.facet_normal[start], self.facet_normal[finish]
-        averaged = n_out + n_in
-        averaged /= np.linalg.norm(averaged, axis=1)[:, None]
-        smooth = np.sum(n_out * n_in, axis=1) > math.cos(_CORNER_ANGLE)
-        return averaged, smooth
+        return averaged_normals(self.facet_normal, *self.node_facets(node))
 
     def facing_side(
         self, node: npt.NDArray[np.integer], points: npt.NDArray[np.integer]
@@ -107,12 +98,54 @@ class BoundaryGeometry:
             the corner angle) to one of the point's two facets, and that facet's normal.
         """
         sides = np.stack(self.node_facets(node), axis=1)  # (k, 2)
-        node_sides = self.facet_normal[sides]  # (k, 2, 2)
-        point_sides = self.facet_normal[self.topology.point_facets[points]]  # (k, 2, 2)
-        dots = np.einsum("kic,kjc->kij", node_sides, point_sides).min(axis=2)  # (k, 2)
-        best = np.argmin(dots, axis=1)
-        chosen = node_sides[np.arange(len(node)), best]
-        return dots.min(axis=1) < -math.cos(_CORNER_ANGLE), chosen
+        return facing_sides(self.facet_normal, sides, self.topology.point_facets[points])
+
+
+def node_facet_maps(
+    topology: BoundaryTopology,
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """Geometry node -> the boundary facet starting there, and the one ending there (-1)."""
+    facet_nodes = topology.facet_nodes
+    start = np.full(topology.dof_of_node.shape[0], -1, dtype=np.int64)
+    finish = np.full(topology.dof_of_node.shape[0], -1, dtype=np.int64)
+    start[facet_nodes[:, 0]] = np.arange(facet_nodes.shape[0])
+    finish[facet_nodes[:, 1]] = np.arange(facet_nodes.shape[0])
+    return start, finish
+
+
+def averaged_normals(
+    facet_normal: npt.NDArray[np.float64],
+    outgoing: npt.NDArray[np.integer],
+    incoming: npt.NDArray[np.integer],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+    """Normalized sum of the normals of a node's outgoing and incoming facets, and smoothness.
+
+    The boundary is smooth where the two facets turn by less than 30 degrees.
+    """
+    n_out, n_in = facet_normal[outgoing], facet_normal[incoming]
+    averaged = n_out + n_in
+    averaged /= np.linalg.norm(averaged, axis=1)[:, None]
+    smooth = np.sum(n_out * n_in, axis=1) > math.cos(_CORNER_ANGLE)
+    return averaged, smooth
+
+
+def facing_sides(
+    facet_normal: npt.NDArray[np.float64],
+    sides: npt.NDArray[np.integer],
+    point_sides: npt.NDArray[np.integer],
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
+    """Whether one of the (k, 2) facets ``sides`` faces one of the (k, 2) ``point_sides``.
+
+    Returns:
+        (mask, normal): True where a facet of ``sides`` is anti-parallel (within the corner
+        angle) to one of ``point_sides``, and the normal of the most anti-parallel one.
+    """
+    node_sides = facet_normal[sides]  # (k, 2, 2)
+    own_sides = facet_normal[point_sides]  # (k, 2, 2)
+    dots = np.einsum("kic,kjc->kij", node_sides, own_sides).min(axis=2)  # (k, 2)
+    best = np.argmin(dots, axis=1)
+    chosen = node_sides[np.arange(len(sides)), best]
+    return dots.min(axis=1) < -math.cos(_CORNER_ANGLE), chosen
 
 
 def _convex_corners(

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,8 +117,8 @@ class FoundPairs:
             tributary=np.zeros(0),
         )
 
-    def select(self, mask: npt.NDArray[np.bool_]) -> FoundPairs:
-        """The pairs where ``mask`` is True."""
+    def select(self, mask: npt.NDArray[np.bool_] | npt.NDArray[np.integer]) -> FoundPairs:
+        """The pairs where ``mask`` is True (or at the indices ``mask``, in their order)."""
         return FoundPairs(
             **{item.name: getattr(self, item.name)[mask] for item in dataclasses.fields(self)}
         )
@@ -128,7 +129,7 @@ def assemble_pairs(
     model: Model,
     geometry: BoundaryGeometry,
     degree: int,
-    bonded: dict[tuple[int, int], bool] | None,
+    bonded: Mapping[tuple[int, int], bool] | None,
 ) -> ContactPairs:
     """Concatenate the pairs found per body pair and attach their joint properties.
 
@@ -137,7 +138,8 @@ def assemble_pairs(
         model: The model (its joints).
         geometry: The boundary in the current configuration.
         degree: Displacement degree (1 or 2).
-        bonded: Pair key -> still bonded; missing keys are bonded.
+        bonded: Pair key -> still bonded; missing keys are bonded (a mapping, or a table
+            with a vectorized ``lookup(keys, default)``).
 
     Returns:
         The increment's contact pairs.
@@ -158,7 +160,7 @@ def assemble_pairs(
     key = np.column_stack([topology.point_dof[point], segment_body]).astype(np.int64)
     debonded = None
     if bonded:
-        debonded = np.array([not bonded.get((int(i), int(j)), True) for i, j in key], dtype=bool)
+        debonded = ~still_bonded(bonded, key)
     properties = pair_properties(model, geometry, point, segment_facet, normal, tributary, debonded)
     return ContactPairs(
         point_dof=topology.point_dof[point],
@@ -174,3 +176,26 @@ def assemble_pairs(
         key=key,
         **vars(properties),
     )
+
+
+def still_bonded(
+    bonded: Mapping[tuple[int, int], bool], key: npt.NDArray[np.int64]
+) -> npt.NDArray[np.bool_]:
+    """Whether each pair key (point dof, segment body) is still bonded (missing: bonded).
+
+    A table with a vectorized ``lookup(keys, default)`` is asked directly; a plain mapping
+    is sorted once and its keys found with ``numpy.searchsorted``.
+    """
+    lookup = getattr(bonded, "lookup", None)
+    if callable(lookup):
+        return np.asarray(lookup(key, True), dtype=bool)
+    if len(key) == 0 or len(bonded) == 0:
+        return np.ones(len(key), dtype=bool)
+    known = np.array(list(bonded.keys()), dtype=np.int64).reshape(-1, 2)
+    value = np.fromiter((bool(v) for v in bonded.values()), dtype=bool, count=len(bonded))
+    # one index per distinct key, of the known keys and of the pairs' keys together
+    codes, index = np.unique(np.vstack([known, key]), axis=0, return_inverse=True)
+    index = index.reshape(-1)
+    table = np.ones(len(codes), dtype=bool)
+    table[index[: len(known)]] = value
+    return table[index[len(known) :]]

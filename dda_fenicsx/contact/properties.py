@@ -10,6 +10,7 @@ slipped or opened in an earlier increment) has its residual strengths as peak st
 
 from __future__ import annotations
 
+import os
 import warnings
 from dataclasses import dataclass
 
@@ -19,6 +20,9 @@ import numpy.typing as npt
 from dda_fenicsx.contact.boundary import BoundaryGeometry
 from dda_fenicsx.materials import Joint
 from dda_fenicsx.model import Model
+
+# warnings name the first caller outside the contact package (the search's caller)
+_CONTACT_PACKAGE = os.path.dirname(__file__) + os.sep
 
 
 @dataclass(eq=False)
@@ -90,31 +94,31 @@ def pair_properties(
         inverse = inverse.reshape(-1)
     else:
         unique, first, inverse = signature, np.zeros(0, dtype=np.int64), np.zeros(0, np.int64)
-    # the joints in the order the pairs first meet them (the order of the warnings)
-    joints: list[Joint | None] = [None] * len(unique)
-    warned: set[tuple[int, int]] = set()
-    for index in np.argsort(first, kind="stable"):
-        sides = tuple(int(v) for v in unique[index])
-        joint = model.joint_between(*sides)
-        if joint is None:
-            joint = model.default_joint or Joint()
-            low, high = sorted(sides[:2])
-            bodies = (low, high)
-            if model.default_joint is None and bodies not in warned:
-                warned.add(bodies)
+    joint_index = _joint_indices(model, unique)
+    # pairs without a defined joint: the default joint, or a frictionless one with a
+    # warning per body pair, in the order the pairs first meet them
+    fallback = model.default_joint or Joint()
+    joints: list[Joint] = [joint for _, _, joint in model.joints] + [fallback]
+    joint_index[joint_index < 0] = len(joints) - 1
+    if model.default_joint is None:
+        missing = np.flatnonzero(joint_index == len(joints) - 1)
+        missing = missing[np.argsort(first[missing], kind="stable")]
+        if len(missing):
+            sides = np.sort(unique[missing, :2], axis=1)
+            _, once = np.unique(sides, axis=0, return_index=True)
+            for low, high in sides[np.sort(once)].tolist():
                 warnings.warn(
-                    f"no joint defined between {model.body_name(bodies[0])!r} and "
-                    f"{model.body_name(bodies[1])!r}: using a frictionless joint",
-                    stacklevel=4,
+                    f"no joint defined between {model.body_name(low)!r} and "
+                    f"{model.body_name(high)!r}: using a frictionless joint",
+                    skip_file_prefixes=(_CONTACT_PACKAGE,),
                 )
-        joints[index] = joint
 
     def per_pair(value) -> npt.NDArray[np.float64]:
         """A joint constant of each pair (NaN for a stiffness that is None)."""
         constants = np.array(
             [np.nan if value(j) is None else value(j) for j in joints], dtype=np.float64
         )
-        return constants[inverse]
+        return constants[joint_index][inverse]
 
     cohesion = per_pair(lambda j: j.cohesion) * tributary
     tension = per_pair(lambda j: j.tensile_strength) * tributary
@@ -133,6 +137,31 @@ def pair_properties(
         normal_compliance=_compliance(per_pair(lambda j: j.normal_stiffness), tributary),
         shear_compliance=_compliance(per_pair(lambda j: j.shear_stiffness), tributary),
     )
+
+
+def _joint_indices(model: Model, sides: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
+    """Index in ``model.joints`` of the joint of each (U, 4) sides row, -1 for none.
+
+    The rows are (point body, segment body, point part, segment part) (part 0: untagged);
+    the rule of :meth:`~dda_fenicsx.model.Model.joint_between`, over all rows at once:
+    boundary-part joints take precedence over body joints, the last definition wins.
+    """
+    best = np.full(len(sides), -1, dtype=np.int64)
+    best_rank = np.full(len(sides), -1, dtype=np.int64)
+    body_a, body_b, part_a, part_b = sides.T
+
+    def matches(side: tuple[str, int], body, part) -> npt.NDArray[np.bool_]:
+        kind, tag = side
+        if kind == "body":
+            return body == tag
+        return (part != 0) & (part == tag)
+
+    for index, (first, second, _) in enumerate(model.joints):
+        for x, y in ((first, second), (second, first)):
+            rank = int(x[0] == "boundary") + int(y[0] == "boundary")
+            hit = matches(x, body_a, part_a) & matches(y, body_b, part_b) & (rank >= best_rank)
+            best[hit], best_rank[hit] = index, rank
+    return best
 
 
 def _compliance(

@@ -5,22 +5,42 @@ of different bodies within a search distance, in the configuration at the start 
 increment; pairs that are open but within that distance enter the increment so they may
 close during it. Bodies may touch but not overlap: a penetration beyond a tolerance, or a
 boundary point inside another body far from its boundary, is reported as invalid input.
+
+:class:`ContactSearch` searches the whole model at once: one broad phase over all boundary
+points and facets (:mod:`~dda_fenicsx.contact.broad_phase`, kept between calls as a Verlet
+list while the boundary moves less than half its margin), the narrow phase over all
+candidates (:mod:`~dda_fenicsx.contact.narrow_phase`), and the decisions per body pair
+(which body gives the points, the corner pairs, the tributary lengths) as grouped array
+operations. It returns the pairs of the reference search
+(:func:`~dda_fenicsx.contact.search_reference.search_pairs_reference`, one body pair at a
+time), in the same order: by body pair (the bodies' tags, in increasing order), the pairs of
+the point body's points, then the corner pairs, each by boundary point.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial import cKDTree
 
-from dda_fenicsx.contact.boundary import _FACING, BoundaryGeometry
+from dda_fenicsx.contact import kernels
+from dda_fenicsx.contact.boundary import (
+    BoundaryGeometry,
+    averaged_normals,
+    facing_sides,
+    node_facet_maps,
+)
+from dda_fenicsx.contact.broad_phase import Candidates
+from dda_fenicsx.contact.narrow_phase import closest_facing_segments
+from dda_fenicsx.contact.overlap import _check_enclosed, check_penetration
 from dda_fenicsx.contact.pairs import ContactPairs, FoundPairs, assemble_pairs
+from dda_fenicsx.contact.search_reference import search_pairs_reference
 from dda_fenicsx.contact.topology import BoundaryTopology
-from dda_fenicsx.contact.tributary import tributary_lengths
+from dda_fenicsx.contact.tributary import grouped_tributary_lengths
 from dda_fenicsx.model import Model
+
+__all__ = ["ContactSearch", "search_pairs", "search_pairs_reference"]
 
 
 def search_pairs(
@@ -29,7 +49,7 @@ def search_pairs(
     search_distance: float,
     *,
     overlap_tolerance: float | None = None,
-    bonded: dict[tuple[int, int], bool] | None = None,
+    bonded: Mapping[tuple[int, int], bool] | None = None,
 ) -> ContactPairs:
     """Search the contact pairs of an increment in the current configuration.
 
@@ -40,6 +60,9 @@ def search_pairs(
     Convex corners of the other body are paired with the first body's facets,
     unless a point already sits on them: this keeps corners from entering the
     other body with non-matching meshes.
+
+    This is one call of a new :class:`ContactSearch` at the mesh's coordinates; an
+    analysis searching every increment keeps one :class:`ContactSearch` instead.
 
     Args:
         model: The model (its mesh holds the current coordinates).
@@ -57,309 +80,392 @@ def search_pairs(
         ValueError: If two bodies overlap beyond the tolerance, or a boundary point of one
             lies inside another far from its boundary (e.g. a body inside another).
     """
-    geometry = BoundaryGeometry.build(topology, model.mesh.geometry.x[:, :2])
-    degree = model.degree
-    point_xy = geometry.point_coordinates
-    facet_length = geometry.facet_length
-    midpoint = 0.5 * (geometry.facet_start + geometry.facet_end)
-    if overlap_tolerance is None:
-        overlap_tolerance = 1e-3 * float(facet_length.min())
-    bodies = sorted({int(t) for t in topology.facet_body})
-    facets_of = {tag: np.flatnonzero(topology.facet_body == tag) for tag in bodies}
-    points_of = {tag: np.flatnonzero(topology.point_body == tag) for tag in bodies}
-    trees = {tag: cKDTree(midpoint[f]) for tag, f in facets_of.items()}
-    reach = {
-        tag: search_distance + 0.5 * float(facet_length[f].max()) for tag, f in facets_of.items()
-    }
-
-    # bodies whose boundary boxes, grown by the search reach, overlap (the candidates)
-    lower = np.array([point_xy[points_of[tag]].min(axis=0) for tag in bodies])
-    upper = np.array([point_xy[points_of[tag]].max(axis=0) for tag in bodies])
-    grown = np.array([reach[tag] for tag in bodies])
-    grown = np.maximum(grown[:, None], grown[None, :])[:, :, None]
-    overlap = np.all(
-        (lower[:, None, :] - grown <= upper[None, :, :])
-        & (lower[None, :, :] - grown <= upper[:, None, :]),
-        axis=2,
+    search = ContactSearch(
+        model, topology, search_distance, overlap_tolerance=overlap_tolerance, margin=0.0
     )
-    found_pairs: list[FoundPairs] = []
-    # boundary points far from the other body's boundary but inside its box: the pairs
-    # cannot see them, so they are tested for lying inside it (a body inside another)
-    far_inside_box: list[tuple[npt.NDArray[np.integer], int]] = []
-    for index_a, index_b in zip(*np.nonzero(np.triu(overlap, k=1)), strict=True):
-        body_a, body_b = bodies[index_a], bodies[index_b]
-        near_a = _near(trees[body_b], point_xy[points_of[body_a]], reach[body_b])
-        near_b = _near(trees[body_a], point_xy[points_of[body_b]], reach[body_a])
-        for points, other in (
-            (points_of[body_a][~near_a], index_b),
-            (points_of[body_b][~near_b], index_a),
-        ):
-            inside_box = np.all(
-                (point_xy[points] >= lower[other]) & (point_xy[points] <= upper[other]), axis=1
-            )
-            if inside_box.any():
-                far_inside_box.append((points[inside_box], bodies[other]))
-        if not (near_a.any() or near_b.any()):
-            continue
-        point_body, segment_body = _choose_point_body(
-            (body_a, body_b), (near_a, near_b), points_of, facets_of, geometry
-        )
-        found = _pairs_from_points(
-            points_of[point_body], facets_of[segment_body], geometry, search_distance
-        )
-        corners = points_of[segment_body][geometry.convex_corner[points_of[segment_body]]]
-        corner_found = _pairs_from_points(corners, facets_of[point_body], geometry, search_distance)
-        # drop corners that coincide with a point of the other body already paired
-        if len(corner_found) and found.point.size:
-            tree = cKDTree(point_xy[found.point])
-            distance, _ = tree.query(point_xy[corner_found.point])
-            keep = distance > 1e-6 * float(facet_length[facets_of[segment_body]].min())
-            corner_found = corner_found.select(keep)
-        # corner pairs only prevent penetration: their tributary length stays 0
-        found.tributary = tributary_lengths(
-            found.point, facets_of[segment_body], geometry, search_distance, degree
-        )
-        for part in (found, corner_found):
-            if len(part):
-                found_pairs.append(part)
-
-    if far_inside_box:
-        _check_enclosed(model, geometry, far_inside_box, search_distance)
-    pairs = assemble_pairs(found_pairs, model, geometry, degree, bonded)
-    deepest = np.argmin(pairs.gap) if len(pairs) else None
-    if deepest is not None and pairs.gap[deepest] < -overlap_tolerance:
-        where = tuple(float(v) for v in np.round(pairs.position[deepest], 6))
-        raise ValueError(
-            f"bodies {model.body_name(int(pairs.point_body[deepest]))!r} and "
-            f"{model.body_name(int(pairs.segment_body[deepest]))!r} overlap by "
-            f"{-pairs.gap[deepest]:.3g} at {where} "
-            f"(tolerance {overlap_tolerance:.3g}); move them apart so they touch at most"
-        )
-    return pairs
+    return search(model.mesh.geometry.x, bonded=bonded)
 
 
-def _near(tree: cKDTree, points: npt.NDArray[np.float64], radius: float) -> npt.NDArray[np.bool_]:
-    """Mask of points with a facet midpoint of ``tree`` within ``radius``."""
-    if len(points) == 0:
-        return np.zeros(0, dtype=bool)
-    distance, _ = tree.query(points, distance_upper_bound=radius)
-    return np.isfinite(distance)
+class ContactSearch:
+    """The contact search of a model, vectorized over all bodies, reusing its candidates.
 
-
-def _choose_point_body(
-    bodies: tuple[int, int],
-    near: tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]],
-    points_of: Mapping[int, npt.NDArray[np.integer]],
-    facets_of: Mapping[int, npt.NDArray[np.integer]],
-    geometry: BoundaryGeometry,
-) -> tuple[int, int]:
-    """Return (point body, segment body): the finer boundary near the other gives points.
+    The topology maps (node -> facets, point -> body, the bodies' facet counts) are built
+    once. Each call searches the pairs at the given coordinates exactly as
+    :func:`search_pairs` (the same pairs in the same order); the broad-phase candidates
+    are found with radii grown by ``margin`` and reused while every boundary node moved
+    less than half the margin since they were found (a Verlet list), which gives the
+    same pairs as a fresh search.
 
     Args:
-        bodies: The two body tags.
-        near: Per body, the mask of its boundary points near the other body.
-        points_of: Body tag -> its boundary points.
-        facets_of: Body tag -> its boundary facets.
-        geometry: The boundary in the current configuration.
+        model: The model.
+        topology: The model's boundary topology.
+        search_distance: Pairs with a normal gap up to this distance enter the increment.
+        overlap_tolerance: Largest accepted initial penetration; a deeper one raises
+            ValueError. Default 1e-3 of the smallest boundary facet (in each configuration).
+        margin: Growth of the candidate radii (default half the search distance); 0 finds
+            the candidates afresh at every call.
+
+    Example::
+
+        search = ContactSearch(model, topology, 0.05)
+        pairs = search(model.mesh.geometry.x, bonded=state.bonded)
     """
 
-    def local_size(body: int, near: npt.NDArray[np.bool_]) -> float:
-        facets = geometry.topology.point_facets[points_of[body][near]].ravel()
-        return float(np.mean(geometry.facet_length[facets])) if len(facets) else math.inf
+    def __init__(
+        self,
+        model: Model,
+        topology: BoundaryTopology,
+        search_distance: float,
+        *,
+        overlap_tolerance: float | None = None,
+        margin: float | None = None,
+    ) -> None:
+        if not (np.isfinite(search_distance) and search_distance > 0):
+            raise ValueError(f"search_distance must be > 0, got {search_distance!r}")
+        margin = 0.5 * float(search_distance) if margin is None else float(margin)
+        if not (np.isfinite(margin) and margin >= 0):
+            raise ValueError(f"margin must be >= 0 (0: no reuse), got {margin!r}")
+        self.model = model
+        self.topology = topology
+        self.search_distance = float(search_distance)
+        self.overlap_tolerance = overlap_tolerance
+        self.margin = margin
+        self.bodies = np.unique(topology.facet_body)
+        """The body tags, sorted (the bodies' indices below)."""
+        self._facet_body = np.searchsorted(self.bodies, topology.facet_body)
+        self._point_body = np.searchsorted(self.bodies, topology.point_body)
+        self._outgoing, self._incoming = node_facet_maps(topology)
+        self._point_of_node = np.full(topology.dof_of_node.shape[0], -1, dtype=np.int64)
+        vertex = np.flatnonzero(topology.node_of_point >= 0)
+        self._point_of_node[topology.node_of_point[vertex]] = vertex
+        self._facet_count = np.bincount(self._facet_body, minlength=len(self.bodies))
+        # the facets and points by body, and where each body's run starts (for reduceat)
+        indices = np.arange(len(self.bodies))
+        self._facet_order = np.argsort(self._facet_body, kind="stable")
+        self._facet_first = np.searchsorted(self._facet_body[self._facet_order], indices)
+        self._point_order = np.argsort(self._point_body, kind="stable")
+        self._point_first = np.searchsorted(self._point_body[self._point_order], indices)
+        self._candidates: Candidates | None = None
+        self.rebuilds = 0
+        """How many times the broad-phase candidates were found (not reused)."""
 
-    (body_a, body_b), (near_a, near_b) = bodies, near
-    size_a, size_b = local_size(body_a, near_a), local_size(body_b, near_b)
-    if abs(size_a - size_b) > 0.05 * min(size_a, size_b):
-        return (body_a, body_b) if size_a < size_b else (body_b, body_a)
-    count_a, count_b = len(facets_of[body_a]), len(facets_of[body_b])
-    return (body_a, body_b) if count_a <= count_b else (body_b, body_a)
+    def __call__(
+        self,
+        coordinates: npt.NDArray[np.float64],
+        bonded: Mapping[tuple[int, int], bool] | None = None,
+    ) -> ContactPairs:
+        """Search the contact pairs at the geometry node ``coordinates``.
 
+        Args:
+            coordinates: (N, 2) or (N, 3) geometry node coordinates (the mesh's current
+                ones: a body inside another is located in the mesh's cells).
+            bonded: Pair key -> still bonded (a mapping, or a table with a vectorized
+                ``lookup(keys, default)``); missing keys are bonded.
 
-def _project(
-    points: npt.NDArray[np.float64], a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """Parameter xi of the orthogonal projection of points on lines (a, b), and distance."""
-    e = b - a
-    xi = np.sum((points - a) * e, axis=1) / np.sum(e * e, axis=1)
-    closest = a + np.clip(xi, 0.0, 1.0)[:, None] * e
-    return xi, np.linalg.norm(points - closest, axis=1)
+        Returns:
+            The pairs, with joint properties and tributary lengths.
 
+        Raises:
+            ValueError: If two bodies overlap beyond the tolerance, or a boundary point of
+                one lies inside another far from its boundary (e.g. a body inside another).
+        """
+        topology = self.topology
+        search_distance, num_bodies = self.search_distance, len(self.bodies)
+        geometry = BoundaryGeometry.build(topology, np.asarray(coordinates)[:, :2])
+        point_xy, length = geometry.point_coordinates, geometry.facet_length
+        facet_body, point_body = self._facet_body, self._point_body
+        half = 0.5 * np.maximum.reduceat(length[self._facet_order], self._facet_first)
+        shortest = np.minimum.reduceat(length[self._facet_order], self._facet_first)
+        ordered = point_xy[self._point_order]
+        lower = np.minimum.reduceat(ordered, self._point_first, axis=0)
+        upper = np.maximum.reduceat(ordered, self._point_first, axis=0)
+        midpoint = 0.5 * (geometry.facet_start + geometry.facet_end)
+        candidates = self._broad_phase(geometry, midpoint, lower, upper, half, shortest)
 
-def _pairs_from_points(
-    points: npt.NDArray[np.integer],
-    segment_facets: npt.NDArray[np.integer],
-    geometry: BoundaryGeometry,
-    search_distance: float,
-) -> FoundPairs:
-    """Pair each point with its closest facing segment whose projection contains it.
+        # exact radii: point to facet midpoint (the narrow phase, and the near points)
+        point, facet = candidates.point_facet
+        if kernels.enabled():
+            reach = search_distance + half[facet_body]
+            within, near = kernels.within_reach(point, facet, point_xy, midpoint, reach)
+        else:
+            offset = point_xy[point] - midpoint[facet]
+            squared = offset[:, 0] ** 2 + offset[:, 1] ** 2
+            reach = search_distance + half[facet_body[facet]]
+            within = squared <= (reach + 1e-12) ** 2
+            near = squared < reach**2
+        point, facet, near = point[within], facet[within], near[within]
+        body, other = point_body[point], facet_body[facet]
+        near_code = point[near] * num_bodies + other[near]  # sorted: rows by point, body
+        if len(near_code):
+            near_code = near_code[np.concatenate([[True], near_code[1:] != near_code[:-1]])]
+        near_point, near_other = near_code // num_bodies, near_code % num_bodies
 
-    Args:
-        points: Boundary points of one body.
-        segment_facets: Boundary facets of the other body (the candidate segments).
-        geometry: The boundary in the current configuration.
-        search_distance: Largest normal gap of a pair.
-
-    Returns:
-        The pairs (tributary lengths 0).
-    """
-    if len(points) == 0 or len(segment_facets) == 0:
-        return FoundPairs.empty()
-    topology = geometry.topology
-    start, end = geometry.facet_start, geometry.facet_end
-    facet_normal, point_xy = geometry.facet_normal, geometry.point_coordinates
-    tree = cKDTree(0.5 * (start[segment_facets] + end[segment_facets]))
-    half = 0.5 * float(np.max(np.linalg.norm(end[segment_facets] - start[segment_facets], axis=1)))
-    candidates = tree.query_ball_point(point_xy[points], search_distance + half + 1e-12)
-    counts = np.array([len(c) for c in candidates])
-    if counts.sum() == 0:
-        return FoundPairs.empty()
-    p_index = np.repeat(np.arange(len(points)), counts)
-    f_index = segment_facets[
-        np.concatenate([np.asarray(c, dtype=np.int64) for c in candidates if c])
-    ]
-    xy = point_xy[points[p_index]]
-    xi, distance = _project(xy, start[f_index], end[f_index])
-    n = facet_normal[f_index]
-    gap = np.sum(
-        (xy - (start[f_index] + xi[:, None] * (end[f_index] - start[f_index]))) * n, axis=1
-    )
-    facing = np.sum(geometry.point_normal[points[p_index]] * n, axis=1) < _FACING
-    tolerance = 1e-9
-    # beyond a segment end the point belongs to that end node if the boundary is smooth
-    # there (outside a convex corner, it is beside the other body, not on it)
-    _, start_smooth = geometry.node_normals(topology.facet_nodes[f_index, 0])
-    _, end_smooth = geometry.node_normals(topology.facet_nodes[f_index, 1])
-    inside = (xi >= -tolerance) & (xi <= 1 + tolerance)
-    inside |= start_smooth & (xi < 0) & (xi > -0.5)
-    inside |= end_smooth & (xi > 1) & (xi < 1.5)
-    valid = facing & inside & (gap <= search_distance)
-    # penetration deeper than a facet half-length is the far side of a thin body, not contact
-    valid &= gap >= -search_distance - half
-    # a point behind a segment is inside the body only if it is behind the body's closest
-    # segment too: else the segment is the far side of a body thinner than the search distance
-    order = np.lexsort((distance, p_index))
-    first = np.ones(len(order), dtype=bool)
-    first[1:] = p_index[order][1:] != p_index[order][:-1]
-    closest_gap = np.zeros(len(points))
-    closest_gap[p_index[order[first]]] = gap[order[first]]
-    behind = -1e-9 * max(half, 1e-300)
-    valid &= ~((gap < behind) & (closest_gap[p_index] >= behind))
-    if not valid.any():
-        return FoundPairs.empty()
-    p_index, f_index, xi, gap, distance = (
-        p_index[valid],
-        f_index[valid],
-        np.clip(xi[valid], 0, 1),
-        gap[valid],
-        distance[valid],
-    )
-    # the closest candidate per point
-    order = np.lexsort((distance, p_index))
-    first = np.ones(len(order), dtype=bool)
-    first[1:] = p_index[order][1:] != p_index[order][:-1]
-    chosen = order[first]
-    normal = facet_normal[f_index[chosen]].copy()
-    gap = gap[chosen]
-    at_end = (xi[chosen] <= tolerance) | (xi[chosen] >= 1 - tolerance)
-    if at_end.any():
-        # on a segment end node: the normal of the smoother side decides (the segment
-        # body's averaged normal if its node is smooth, else the point's own surface)
-        facet_index = f_index[chosen][at_end]
-        node = topology.facet_nodes[facet_index, np.where(xi[chosen][at_end] <= 0.5, 0, 1)]
-        this = points[p_index[chosen][at_end]]
-        node_normal, node_smooth = geometry.node_normals(node)
-        point_smooth = ~geometry.convex_corner[this]
-        # two corners that meet along aligned sides (blocks flush with each other): the
-        # normal of the segment's side that faces one of the point's sides
-        aligned, aligned_normal = geometry.facing_side(node, this)
-        replace = np.where(
-            node_smooth[:, None],
-            node_normal,
-            np.where(
-                point_smooth[:, None],
-                -geometry.point_normal[this],
-                np.where(aligned[:, None], aligned_normal, node_normal),
+        # the body pairs in contact, by (lower, higher) body index, and their point body
+        low, high = np.minimum(body, other), np.maximum(body, other)
+        pair_code = low * num_bodies + high
+        near_low = np.minimum(point_body[near_point], near_other)
+        near_high = np.maximum(point_body[near_point], near_other)
+        pairs_code = np.unique(near_low * num_bodies + near_high)
+        if len(pairs_code) == 0:
+            return self._finish(geometry, candidates, lower, upper, near_code, [], bonded)
+        point_giver = self._point_bodies(geometry, pairs_code, near_point, near_other)
+        pair = np.minimum(np.searchsorted(pairs_code, pair_code), len(pairs_code) - 1)
+        active = pairs_code[pair] == pair_code
+        main = active & (body == point_giver[pair])
+        corner = active & ~main & geometry.convex_corner[point]
+        chosen = np.flatnonzero(main | corner)
+        point, facet, other = point[chosen], facet[chosen], other[chosen]
+        # the groups (one point against one other body), in the rows' order
+        change = np.ones(len(point), dtype=bool)
+        change[1:] = (point[1:] != point[:-1]) | (other[1:] != other[:-1])
+        group = np.cumsum(change) - 1
+        node_normal, node_smooth = averaged_normals(
+            geometry.facet_normal, self._outgoing, self._incoming
+        )
+        found, _ = closest_facing_segments(
+            geometry,
+            point,
+            facet,
+            group,
+            half[other],
+            search_distance,
+            lambda node: (node_normal[node], node_smooth[node]),
+            lambda node, points: facing_sides(
+                geometry.facet_normal,
+                np.column_stack([self._outgoing[node], self._incoming[node]]),
+                topology.point_facets[points],
             ),
         )
-        normal[at_end] = replace
-        node_xy = np.where(
-            (xi[chosen][at_end] <= 0.5)[:, None], start[facet_index], end[facet_index]
+        # the reference's order: by body pair, the point body's pairs, then corners, by point
+        found_body = point_body[found.point]
+        found_other = facet_body[found.segment_facet]
+        found_low = np.minimum(found_body, found_other)
+        found_high = np.maximum(found_body, found_other)
+        found_pair = np.searchsorted(pairs_code, found_low * num_bodies + found_high)
+        is_corner = found_body != point_giver[found_pair]
+        order = np.lexsort((found.point, is_corner, found_pair))
+        found = found.select(order)
+        found_pair, is_corner = found_pair[order], is_corner[order]
+        keep = ~is_corner
+        if is_corner.any():
+            keep |= ~self._coincides(geometry, candidates, found, found_pair, is_corner, shortest)
+        found = found.select(keep)
+        found_pair, is_corner = found_pair[keep], is_corner[keep]
+        found.tributary = np.zeros(len(found))
+        # corner pairs only prevent penetration: their tributary length stays 0
+        regular = np.flatnonzero(~is_corner)
+        found.tributary[regular] = self._tributary(
+            geometry,
+            candidates,
+            midpoint,
+            half,
+            found.point[regular].astype(np.int64),
+            found_pair[regular],
+            found.segment_facet[regular].astype(np.int64),
         )
-        gap[at_end] = np.sum((point_xy[this] - node_xy) * replace, axis=1)
-    return FoundPairs(
-        point=points[p_index[chosen]],
-        segment_facet=f_index[chosen],
-        xi=xi[chosen],
-        gap=gap,
-        normal=normal,
-        tributary=np.zeros(len(chosen)),
-    )
 
+        found_parts = [found] if len(found) else []
+        return self._finish(geometry, candidates, lower, upper, near_code, found_parts, bonded)
 
-def _check_enclosed(
-    model: Model,
-    geometry: BoundaryGeometry,
-    candidates: list[tuple[npt.NDArray[np.integer], int]],
-    search_distance: float,
-) -> None:
-    """Raise ValueError if a boundary point lies inside another body, far from its boundary.
+    def _finish(
+        self,
+        geometry: BoundaryGeometry,
+        candidates: Candidates,
+        lower: npt.NDArray[np.float64],
+        upper: npt.NDArray[np.float64],
+        near_code: npt.NDArray[np.int64],
+        found: list[FoundPairs],
+        bonded: Mapping[tuple[int, int], bool] | None,
+    ) -> ContactPairs:
+        """Check enclosures, attach the joint properties, check the penetrations."""
+        self._check_enclosed(geometry, candidates, lower, upper, near_code)
+        pairs = assemble_pairs(found, self.model, geometry, self.model.degree, bonded)
+        tolerance = self.overlap_tolerance
+        if tolerance is None:
+            tolerance = 1e-3 * float(geometry.facet_length.min())
+        check_penetration(pairs, self.model, tolerance)
+        return pairs
 
-    The contact pairs measure penetration only near the other body's boundary: a body
-    placed entirely inside another (no boundary nearby) has no pairs. The candidates are
-    boundary points inside the other body's bounding box and farther than the search
-    reach from its boundary; each is located in the other body's triangles (the body's
-    exact region, holes and concave sides included) with DOLFINx's bounding-box tree.
+    def _broad_phase(
+        self,
+        geometry: BoundaryGeometry,
+        midpoint: npt.NDArray[np.float64],
+        lower: npt.NDArray[np.float64],
+        upper: npt.NDArray[np.float64],
+        half: npt.NDArray[np.float64],
+        shortest: npt.NDArray[np.float64],
+    ) -> Candidates:
+        """The candidates of this configuration: the kept ones if still valid, else new."""
+        nodes = geometry.facet_start  # every boundary node starts one facet
+        coincidence = 1e-6 * float(shortest.max())
+        kept = self._candidates
+        if kept is not None and kept.valid(nodes, half, coincidence):
+            return kept
+        self._candidates = Candidates.build(
+            geometry.point_coordinates,
+            self._point_body,
+            midpoint,
+            self._facet_body,
+            lower,
+            upper,
+            half,
+            self.search_distance,
+            2.0 * coincidence,
+            self.margin,
+            nodes,
+        )
+        self.rebuilds += 1
+        return self._candidates
 
-    Args:
-        model: The model (its mesh holds the current coordinates).
-        geometry: The boundary in the current configuration.
-        candidates: (boundary points, the body tag they may lie inside) per body pair.
-        search_distance: The search distance, for the message.
+    def _point_bodies(
+        self,
+        geometry: BoundaryGeometry,
+        pairs_code: npt.NDArray[np.int64],
+        near_point: npt.NDArray[np.int64],
+        near_other: npt.NDArray[np.int64],
+    ) -> npt.NDArray[np.int64]:
+        """The body (index) giving the points of each body pair.
 
-    Raises:
-        ValueError: Naming the two bodies, if a candidate point lies inside the other body.
-    """
-    from dolfinx import geometry as dgeometry
+        The body with the finer boundary near the other (mean length of the facets of its
+        points near the other body, 5 % apart) gives the points; at equal sizes, the body
+        with fewer facets.
+        """
+        num_bodies = len(self.bodies)
+        low, high = pairs_code // num_bodies, pairs_code % num_bodies
+        lengths = geometry.facet_length[geometry.topology.point_facets[near_point]].sum(axis=1)
+        direction = self._point_body[near_point] * num_bodies + near_other
+        directions, index = np.unique(direction, return_inverse=True)
+        total = np.bincount(index, weights=lengths, minlength=len(directions))
+        size_of = total / (2.0 * np.bincount(index, minlength=len(directions)))
 
-    topology, point_xy = geometry.topology, geometry.point_coordinates
-    points = np.concatenate([p for p, _ in candidates])
-    other = np.concatenate([np.full(len(p), tag, dtype=np.int64) for p, tag in candidates])
-    msh = model.mesh
-    tdim = msh.topology.dim
-    cell_body = np.zeros(msh.topology.index_map(tdim).size_local, dtype=np.int64)
-    cell_body[model.cell_tags.indices] = model.cell_tags.values
-    cells = np.flatnonzero(np.isin(cell_body, np.unique(other))).astype(np.int32)
-    tree = dgeometry.bb_tree(msh, tdim, entities=cells)
+        def local_size(code: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
+            where = np.minimum(np.searchsorted(directions, code), max(len(directions) - 1, 0))
+            present = directions[where] == code if len(directions) else np.zeros(0, bool)
+            return np.where(present, size_of[where] if len(directions) else 0.0, np.inf)
 
-    def inside(
-        chosen: npt.NDArray[np.integer], body: npt.NDArray[np.int64]
+        size_low = local_size(low * num_bodies + high)
+        size_high = local_size(high * num_bodies + low)
+        with np.errstate(invalid="ignore"):
+            finer = np.abs(size_low - size_high) > 0.05 * np.minimum(size_low, size_high)
+        low_gives = np.where(
+            finer,
+            size_low < size_high,
+            self._facet_count[low] <= self._facet_count[high],
+        )
+        return np.where(low_gives, low, high)
+
+    def _coincides(
+        self,
+        geometry: BoundaryGeometry,
+        candidates: Candidates,
+        found: FoundPairs,
+        found_pair: npt.NDArray[np.int64],
+        is_corner: npt.NDArray[np.bool_],
+        shortest: npt.NDArray[np.float64],
     ) -> npt.NDArray[np.bool_]:
-        """Mask of the boundary points ``chosen`` that lie in a triangle of ``body``."""
-        xyz = np.zeros((len(chosen), 3))
-        xyz[:, :2] = point_xy[chosen]
-        colliding = dgeometry.compute_colliding_cells(
-            msh, dgeometry.compute_collisions_points(tree, xyz), xyz
-        )
-        owner = np.repeat(np.arange(len(chosen)), np.diff(colliding.offsets))
-        hit = cell_body[colliding.array] == body[owner]
-        return np.bincount(owner[hit], minlength=len(chosen)) > 0
+        """Mask of the corner pairs whose corner coincides with a paired point of the pair.
 
-    found = inside(points, other)
-    if not found.any():
-        return
-    first = int(np.flatnonzero(found)[0])
-    body, enclosing = int(topology.point_body[points[first]]), int(other[first])
-    name, enclosing_name = model.body_name(body), model.body_name(enclosing)
-    own = np.flatnonzero(topology.point_body == body)
-    where = tuple(float(v) for v in np.round(point_xy[points[first]], 6))
-    extent = (
-        f"{name!r} lies entirely inside {enclosing_name!r}"
-        if inside(own, np.full(len(own), enclosing)).all()
-        else f"a boundary point of {name!r} lies inside {enclosing_name!r}"
-    )
-    raise ValueError(
-        f"bodies {name!r} and {enclosing_name!r} overlap: {extent} (e.g. at {where}, farther "
-        f"than the search distance {search_distance:.3g} from the boundary of "
-        f"{enclosing_name!r}); move {name!r} out of {enclosing_name!r} so they touch at most "
-        "(bodies may not overlap)"
-    )
+        Coinciding: within 1e-6 of the corner body's smallest facet length.
+        """
+        num_pairs = int(found_pair.max()) + 1
+        regular = np.sort(found.point[~is_corner] * num_pairs + found_pair[~is_corner])
+        corner_code = found.point[is_corner] * num_pairs + found_pair[is_corner]
+        corner, other = candidates.point_point
+        if len(regular) == 0 or len(corner) == 0:
+            return np.zeros(len(found), dtype=bool)
+        # each coincidence candidate, once per body pair where its first point is a corner
+        order = np.argsort(found.point[is_corner], kind="stable")
+        corner_point, corner_pair = found.point[is_corner][order], found_pair[is_corner][order]
+        left = np.searchsorted(corner_point, corner, side="left")
+        counts = np.searchsorted(corner_point, corner, side="right") - left
+        row = np.repeat(np.arange(len(corner)), counts)
+        entry = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+        entry += np.repeat(left, counts)
+        row_pair = corner_pair[entry]
+        paired = _contains(regular, other[row] * num_pairs + row_pair)
+        offset = geometry.point_coordinates[corner[row]] - geometry.point_coordinates[other[row]]
+        distance = np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2)
+        threshold = 1e-6 * shortest[self._point_body[corner[row]]]
+        hit = paired & (distance <= threshold)
+        coincide_code = np.unique(corner[row][hit] * num_pairs + row_pair[hit])
+        result = np.zeros(len(found), dtype=bool)
+        result[np.flatnonzero(is_corner)] = _contains(coincide_code, corner_code)
+        return result
+
+    def _tributary(
+        self,
+        geometry: BoundaryGeometry,
+        candidates: Candidates,
+        midpoint: npt.NDArray[np.float64],
+        half: npt.NDArray[np.float64],
+        point: npt.NDArray[np.int64],
+        pair: npt.NDArray[np.int64],
+        segment_facet: npt.NDArray[np.int64],
+    ) -> npt.NDArray[np.float64]:
+        """The tributary lengths of the regular pairs (:func:`grouped_tributary_lengths`)."""
+        first, second = candidates.facet_facet
+        code = candidates.facet_facet_code
+
+        def coverage(
+            needed: npt.NDArray[np.int64],
+        ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+            """The candidate (facet, segment) pairs of the needed codes, exact radii."""
+            left = np.searchsorted(code, needed, side="left")
+            counts = np.searchsorted(code, needed, side="right") - left
+            rows = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+            rows += np.repeat(left, counts)
+            facet, segment = first[rows], second[rows]
+            offset = midpoint[facet] - midpoint[segment]
+            squared = offset[:, 0] ** 2 + offset[:, 1] ** 2
+            reach = self.search_distance + 2.0 * half[self._facet_body[segment]]
+            within = squared <= reach**2
+            return facet[within], segment[within]
+
+        return grouped_tributary_lengths(
+            point,
+            self._facet_body[segment_facet],
+            pair,
+            coverage,
+            self._facet_body,
+            geometry,
+            self._point_of_node,
+            self.model.degree,
+        )
+
+    def _check_enclosed(
+        self,
+        geometry: BoundaryGeometry,
+        candidates: Candidates,
+        lower: npt.NDArray[np.float64],
+        upper: npt.NDArray[np.float64],
+        near_code: npt.NDArray[np.int64],
+    ) -> None:
+        """Check the points inside another body's box and not near it (a body inside another)."""
+        point, body = candidates.point_box
+        xy = geometry.point_coordinates[point]
+        inside = np.all((xy >= lower[body]) & (xy <= upper[body]), axis=1)
+        point, body = point[inside], body[inside]
+        num_bodies = len(self.bodies)
+        code = point * num_bodies + body
+        if len(near_code):
+            where = np.minimum(np.searchsorted(near_code, code), len(near_code) - 1)
+            far = near_code[where] != code
+            point, body = point[far], body[far]
+        if len(point) == 0:
+            return
+        # in the reference's order: by body pair, the lower body's points first, by point
+        own = self._point_body[point]
+        order = np.lexsort((point, own > body, np.maximum(own, body), np.minimum(own, body)))
+        _check_enclosed(
+            self.model, geometry, point[order], self.bodies[body[order]], self.search_distance
+        )
+
+
+def _contains(
+    sorted_codes: npt.NDArray[np.int64], codes: npt.NDArray[np.int64]
+) -> npt.NDArray[np.bool_]:
+    """Mask of ``codes`` present in the sorted array ``sorted_codes``."""
+    if len(sorted_codes) == 0:
+        return np.zeros(len(codes), dtype=bool)
+    where = np.minimum(np.searchsorted(sorted_codes, codes), len(sorted_codes) - 1)
+    return sorted_codes[where] == codes

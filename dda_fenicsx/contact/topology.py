@@ -68,14 +68,14 @@ class BoundaryTopology:
         facets = dmesh.exterior_facet_indices(msh.topology)
         facet_to_cell = msh.topology.connectivity(tdim - 1, tdim)
         cell_to_facet = msh.topology.connectivity(tdim, tdim - 1).array.reshape(-1, 3)
-        cells = np.array([facet_to_cell.links(f)[0] for f in facets], dtype=np.int32)
+        cells = facet_to_cell.array[facet_to_cell.offsets[facets]].astype(np.int32)
         geometry_dofmap = _compat.geometry_dofmap(msh)
         nodes = dmesh.entities_to_geometry(msh, tdim - 1, facets).reshape(-1, 2)
         x = msh.geometry.x[:, :2]
         # orient: the third node of the cell must lie to the left of (a -> b)
-        third = np.array(
-            [np.setdiff1d(geometry_dofmap[c], n)[0] for c, n in zip(cells, nodes, strict=True)]
-        )
+        cell_nodes = geometry_dofmap[cells][:, :3]
+        other = (cell_nodes != nodes[:, :1]) & (cell_nodes != nodes[:, 1:2])
+        third = cell_nodes[np.arange(len(cells)), np.argmax(other, axis=1)]
         a, b, c = x[nodes[:, 0]], x[nodes[:, 1]], x[third]
         cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (
             c[:, 0] - a[:, 0]
@@ -89,12 +89,7 @@ class BoundaryTopology:
         dof_of_node[geometry_dofmap[:, :3].ravel()] = dofmap[:, :3].ravel()
         facet_dofs = dof_of_node[nodes]
         if model.degree == 2:
-            local = np.array(
-                [
-                    np.flatnonzero(cell_to_facet[c] == f)[0]
-                    for c, f in zip(cells, facets, strict=True)
-                ]
-            )
+            local = np.argmax(cell_to_facet[cells] == np.asarray(facets)[:, None], axis=1)
             middle = dofmap[cells, 3 + local]
             facet_dofs = np.column_stack([facet_dofs, middle])
 
@@ -103,8 +98,11 @@ class BoundaryTopology:
         facet_body = cell_body[cells]
         facet_tag = np.zeros(len(facets), dtype=np.int64)
         if model.facet_tags is not None:
-            lookup = dict(zip(model.facet_tags.indices, model.facet_tags.values, strict=True))
-            facet_tag = np.array([lookup.get(int(f), 0) for f in facets], dtype=np.int64)
+            num_facets = msh.topology.index_map(tdim - 1).size_local
+            num_facets += msh.topology.index_map(tdim - 1).num_ghosts
+            tag_of = np.zeros(num_facets, dtype=np.int64)
+            tag_of[model.facet_tags.indices] = model.facet_tags.values
+            facet_tag = tag_of[facets]
 
         # vertex points: each boundary node with its two facets (incoming, outgoing)
         incoming = np.full(x.shape[0], -1, dtype=np.int64)

@@ -8,10 +8,13 @@ to its contact length exactly.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
+from dda_fenicsx.contact import kernels
 from dda_fenicsx.contact.boundary import _FACING, BoundaryGeometry
 
 # the parameter ranges of a facet represented by its end nodes (xi = 0, 1) and midpoint
@@ -113,3 +116,169 @@ def _coverage(
 def _covered(intervals: list[tuple[float, float]], lo: float, hi: float) -> float:
     """Length of the part of [lo, hi] inside the union of intervals."""
     return sum(max(0.0, min(hi, b) - max(lo, a)) for a, b in intervals)
+
+
+def grouped_tributary_lengths(
+    points: npt.NDArray[np.integer],
+    segment_body: npt.NDArray[np.integer],
+    body_pair: npt.NDArray[np.integer],
+    coverage_candidates: Callable[
+        [npt.NDArray[np.int64]], tuple[npt.NDArray[np.integer], npt.NDArray[np.integer]]
+    ],
+    segment_body_of_facet: npt.NDArray[np.integer],
+    geometry: BoundaryGeometry,
+    point_of_node: npt.NDArray[np.integer],
+    degree: int,
+) -> npt.NDArray[np.float64]:
+    """The tributary lengths of :func:`tributary_lengths`, for the pairs of all body pairs.
+
+    The same lengths, computed with array operations over all pairs: each paired point's
+    facets are covered by the facing segments of its pair's segment body (the union of
+    the parameter intervals where the facet lies over them, merged as in
+    :func:`_coverage`), and share the facet length with the trapezoidal (P1) or Simpson
+    (P2) weights.
+
+    Args:
+        points: (K,) the paired boundary points.
+        segment_body: (K,) the segment body (an index) of each pair.
+        body_pair: (K,) the body pair (an index) of each pair: a P1 facet whose other end
+            is not paired in the same body pair is represented by this point alone.
+        coverage_candidates: Sorted codes ``facet * B + body`` (B bodies) -> the candidate
+            (facet, segment) pairs of the coverage of those facets by those bodies: the
+            segments of the body within the search distance plus the body's largest
+            facet length of the facet (midpoint to midpoint).
+        segment_body_of_facet: (F,) the body (an index) of each facet.
+        geometry: The boundary in the current configuration.
+        point_of_node: Geometry node -> its vertex boundary point (-1 if none).
+        degree: Displacement degree (1 or 2).
+
+    Returns:
+        (K,) the tributary lengths.
+    """
+    topology = geometry.topology
+    count = len(points)
+    if count == 0:
+        return np.zeros(0)
+    num_bodies = int(segment_body_of_facet.max()) + 1
+    positions = (0.0, 0.5, 1.0)
+    lower = np.array([_SHARE[degree].get(p, (0.0, 0.0))[0] for p in positions])
+    upper = np.array([_SHARE[degree].get(p, (0.0, 0.0))[1] for p in positions])
+    weight = np.array([_WEIGHT[degree].get(p, 0.0) for p in positions])
+    # the entries: each pair's (one or two) facets with the point's position on them
+    first, second = topology.point_facets[points, 0], topology.point_facets[points, 1]
+    has_second = second != first
+    entry_pair = np.concatenate([np.arange(count), np.flatnonzero(has_second)])
+    entry_facet = np.concatenate([first, second[has_second]])
+    entry_position = np.concatenate(
+        [topology.point_position[points], np.ones(int(has_second.sum()))]
+    )
+    slot = np.rint(2 * entry_position).astype(np.int64)
+    lo, hi, part = lower[slot], upper[slot], weight[slot]
+    if degree == 1:
+        # the facet's other end is not paired (it is beside the other body): this point
+        # represents all of the facet's covered part
+        other_node = topology.facet_nodes[entry_facet, np.where(slot == 0, 1, 0)]
+        other_point = point_of_node[other_node]
+        num_pairs = int(body_pair.max()) + 1
+        paired = np.sort(points.astype(np.int64) * num_pairs + body_pair)
+        code = other_point.astype(np.int64) * num_pairs + body_pair[entry_pair]
+        where = np.minimum(np.searchsorted(paired, code), len(paired) - 1)
+        alone = (other_point < 0) | (paired[where] != code)
+        lo, hi, part = (
+            np.where(alone, 0.0, lo),
+            np.where(alone, 1.0, hi),
+            np.where(alone, 1.0, part),
+        )
+    entry_code = entry_facet.astype(np.int64) * num_bodies + segment_body[entry_pair]
+
+    # the coverage intervals of the (facet, segment body) groups the entries need
+    needed = np.unique(entry_code)
+    facet, segment = coverage_candidates(needed)
+    code = facet.astype(np.int64) * num_bodies + segment_body_of_facet[segment]
+    start, end, facet_normal = geometry.facet_start, geometry.facet_end, geometry.facet_normal
+    if kernels.enabled():
+        covered = kernels.covered_lengths(
+            entry_code,
+            lo,
+            hi,
+            code,
+            facet.astype(np.int64),
+            segment.astype(np.int64),
+            start,
+            end,
+            facet_normal,
+            _FACING,
+        )
+    else:
+        covered = _covered_lengths(entry_code, lo, hi, code, facet, segment, geometry)
+    share = part * geometry.facet_length[entry_facet] * (covered / (hi - lo))
+    return np.bincount(entry_pair, weights=share, minlength=count)
+
+
+def _covered_lengths(
+    entry_code: npt.NDArray[np.int64],
+    lo: npt.NDArray[np.float64],
+    hi: npt.NDArray[np.float64],
+    code: npt.NDArray[np.int64],
+    facet: npt.NDArray[np.integer],
+    segment: npt.NDArray[np.integer],
+    geometry: BoundaryGeometry,
+) -> npt.NDArray[np.float64]:
+    """The covered part of each entry's share [lo, hi], summed over its group's intervals.
+
+    The numpy form of :func:`dda_fenicsx.contact.kernels.covered_lengths`.
+    """
+    start, end, facet_normal = geometry.facet_start, geometry.facet_end, geometry.facet_normal
+    facing = np.sum(facet_normal[segment] * facet_normal[facet], axis=1) < _FACING
+    e = end[segment] - start[segment]
+    length2 = np.sum(e * e, axis=1)
+    s0 = np.sum((start[facet] - start[segment]) * e, axis=1) / length2
+    s1 = np.sum((end[facet] - start[segment]) * e, axis=1) / length2
+    spread = s1 - s0
+    facing &= np.abs(spread) >= 1e-14
+    spread = np.where(facing, spread, 1.0)
+    t0, t1 = (0.0 - s0) / spread, (1.0 - s0) / spread
+    begin = np.maximum(np.minimum(t0, t1), 0.0)
+    finish = np.minimum(np.maximum(t0, t1), 1.0)
+    keep = facing & (finish > begin)
+    code, begin, finish = code[keep], begin[keep], finish[keep]
+    merged_code, merged_begin, merged_finish = _merge_intervals(code, begin, finish)
+    left = np.searchsorted(merged_code, entry_code, side="left")
+    right = np.searchsorted(merged_code, entry_code, side="right")
+    counts = right - left
+    owner = np.repeat(np.arange(len(entry_code)), counts)
+    interval = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    interval += np.repeat(left, counts)
+    overlap = np.maximum(
+        0.0,
+        np.minimum(hi[owner], merged_finish[interval])
+        - np.maximum(lo[owner], merged_begin[interval]),
+    )
+    return np.bincount(owner, weights=overlap, minlength=len(entry_code))
+
+
+def _merge_intervals(
+    code: npt.NDArray[np.int64], begin: npt.NDArray[np.float64], finish: npt.NDArray[np.float64]
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Merge the intervals of each group (as :func:`_coverage`: sorted, gaps up to 1e-12 closed).
+
+    Returns:
+        The merged intervals' groups (sorted), starts and ends.
+    """
+    if len(code) == 0:
+        return code, begin, finish
+    order = np.lexsort((finish, begin, code))
+    code, begin, finish = code[order], begin[order], finish[order]
+    # running maximum of the ends within each group, exact: on integer ranks of the ends
+    rank = np.empty(len(finish), dtype=np.int64)
+    by_finish = np.argsort(finish, kind="stable")
+    rank[by_finish] = np.arange(len(finish))
+    group_start = np.ones(len(code), dtype=bool)
+    group_start[1:] = code[1:] != code[:-1]
+    group = np.cumsum(group_start) - 1
+    running = np.maximum.accumulate(group * len(finish) + rank) - group * len(finish)
+    running_finish = finish[by_finish[running]]
+    new_run = group_start.copy()
+    new_run[1:] |= begin[1:] > running_finish[:-1] + 1e-12
+    run_last = np.append(np.flatnonzero(new_run)[1:] - 1, len(code) - 1)
+    return code[new_run], begin[new_run], running_finish[run_last]

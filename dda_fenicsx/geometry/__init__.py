@@ -36,7 +36,10 @@ Conventions, shared by all helpers:
 Modules: :mod:`~dda_fenicsx.geometry.layout` (the :class:`Layout`),
 :mod:`~dda_fenicsx.geometry.checks` (input checks),
 :mod:`~dda_fenicsx.geometry.segments` (interfaces, split edges, node counts),
-:mod:`~dda_fenicsx.geometry.meshing` (gmsh models of polygonal bodies), and the
+:mod:`~dda_fenicsx.geometry.spatial` (the grid index of boxes they use),
+:mod:`~dda_fenicsx.geometry.meshing` (gmsh models of polygonal bodies),
+:mod:`~dda_fenicsx.geometry.gmsh_mesh` (the DOLFINx mesh and tags of a gmsh model),
+:mod:`~dda_fenicsx.geometry.tags` (cell tags grouped by body), and the
 layouts in :mod:`~dda_fenicsx.geometry.blocks`, :mod:`~dda_fenicsx.geometry.masonry`,
 :mod:`~dda_fenicsx.geometry.cylinder` and :mod:`~dda_fenicsx.geometry.footing`.
 """

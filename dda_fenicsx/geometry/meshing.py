@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -16,6 +17,7 @@ from dda_fenicsx.geometry.segments import (
     _conforming_counts,
     _interfaces,
     _nonmatching_counts,
+    _Segment,
     _split_segments,
 )
 
@@ -59,11 +61,15 @@ def _finish_model(
     """Add the physical groups, mesh in 2D at ``mesh_order`` and return name -> (dim, tag)."""
     tags: dict[str, tuple[int, int]] = {}
     for tag, (body, surface) in enumerate(surfaces, start=1):
-        gmsh.model.addPhysicalGroup(2, [surface], tag, name=body)
+        gmsh.model.addPhysicalGroup(2, [surface], tag)
         tags[body] = (2, tag)
     for tag, (boundary, lines) in enumerate(curves, start=len(surfaces) + 1):
-        gmsh.model.addPhysicalGroup(1, lines, tag, name=boundary)
+        gmsh.model.addPhysicalGroup(1, lines, tag)
         tags[boundary] = (1, tag)
+    # Named after all groups exist: naming each as it is added costs more in gmsh, whose
+    # naming of a group scans the names given so far.
+    for group, (dim, tag) in tags.items():
+        gmsh.model.setPhysicalName(dim, tag, group)
     gmsh.model.mesh.generate(2)
     if mesh_order == 2:
         gmsh.model.mesh.setOrder(2)
@@ -102,13 +108,9 @@ def _build_polygons(
     """Mesh polygonal bodies in a fresh gmsh model and return their :class:`Layout`."""
     names = [b.name for b in bodies]
     if len(set(names)) != len(names):
-        duplicates = sorted({n for n in names if names.count(n) > 1})
+        duplicates = sorted(n for n, count in Counter(names).items() if count > 1)
         raise ValueError(f"body names must be unique, repeated: {duplicates}")
-    boundaries: list[str] = []
-    for body in bodies:
-        for side in body.sides:
-            if side not in boundaries:
-                boundaries.append(side)
+    boundaries = list(dict.fromkeys(side for body in bodies for side in body.sides))
     clash = sorted(set(boundaries) & set(names))
     if clash:
         raise ValueError(f"boundary names {clash} clash with body names; rename the bodies")
@@ -134,8 +136,10 @@ def _build_polygons(
     geo = gmsh.model.geo
     surfaces: list[tuple[str, int]] = []
     side_lines: dict[str, list[int]] = {side: [] for side in boundaries}
-    for k, body in enumerate(bodies):
-        ring = [s for s in segments if s.body == k]
+    rings: list[list[_Segment]] = [[] for _ in bodies]
+    for segment in segments:
+        rings[segment.body].append(segment)
+    for body, ring in zip(bodies, rings, strict=True):
         points = [geo.addPoint(s.p0[0], s.p0[1], 0.0, body.size) for s in ring]
         lines = []
         for i, s in enumerate(ring):

@@ -14,6 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+import scipy.sparse
+import scipy.sparse.csgraph
+
+from dda_fenicsx.geometry.spatial import overlapping_boxes, points_in_boxes
 
 _MAX_NODE_ADJUSTMENTS = 500
 
@@ -46,94 +50,173 @@ class _Segment:
         return float(np.hypot(*(self.p1 - self.p0)))
 
 
-def _collinear_overlap(
+def _dot(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """Row-wise dot products of two (n, 2) arrays, rounded as ``np.dot`` of each row pair."""
+    return (a[:, None, :] @ b[:, :, None])[:, 0, 0]
+
+
+def _collinear_overlaps(
     a0: npt.NDArray[np.float64],
     a1: npt.NDArray[np.float64],
     b0: npt.NDArray[np.float64],
     b1: npt.NDArray[np.float64],
     tol: float,
-) -> tuple[float, float] | None:
-    """Return the overlap of segment b with segment a as distances along a, or None."""
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Return, per pair of segments (a, b), whether b overlaps a collinearly and where.
+
+    Both ends of b lie within ``tol`` of the line of a, and the projection of b onto a,
+    ``[lo, hi] = [max(0, min(s0, s1)), min(|a|, max(s0, s1))]`` with ``s = (b - a0) . u``
+    along a, is longer than ``tol``.
+
+    Args:
+        a0: First ends of the segments a, shape (n, 2).
+        a1: Second ends of a.
+        b0: First ends of the segments b.
+        b1: Second ends of b.
+        tol: Distance tolerance.
+
+    Returns:
+        The mask of the overlapping pairs and the overlaps ``lo``, ``hi`` as distances
+        along a.
+    """
     d = a1 - a0
-    length = float(np.hypot(*d))
-    u = d / length
-    normal = np.array([-u[1], u[0]])
-    if abs(float(np.dot(b0 - a0, normal))) > tol or abs(float(np.dot(b1 - a0, normal))) > tol:
-        return None
-    s0, s1 = float(np.dot(b0 - a0, u)), float(np.dot(b1 - a0, u))
-    lo, hi = max(0.0, min(s0, s1)), min(length, max(s0, s1))
-    if hi - lo <= tol:
-        return None
-    return lo, hi
+    length = np.hypot(d[:, 0], d[:, 1])
+    u = d / length[:, None]
+    normal = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    r0, r1 = b0 - a0, b1 - a0
+    across0, across1 = np.abs(_dot(r0, normal)), np.abs(_dot(r1, normal))
+    s0, s1 = _dot(r0, u), _dot(r1, u)
+    lo = np.maximum(0.0, np.minimum(s0, s1))
+    hi = np.minimum(length, np.maximum(s0, s1))
+    overlap = (across0 <= tol) & (across1 <= tol) & (hi - lo > tol)
+    return overlap, lo, hi
 
 
-def _candidate_pairs(
+def _touching_pairs(
     p0: npt.NDArray[np.float64],
     p1: npt.NDArray[np.float64],
     owner: npt.NDArray[np.int_],
     tol: float,
-) -> list[tuple[int, int]]:
-    """Return index pairs i < j of segments of different bodies whose boxes overlap."""
-    lo = np.minimum(p0, p1) - tol
-    hi = np.maximum(p0, p1) + tol
-    hit = np.all((lo[:, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[:, None, :]), axis=2)
-    hit &= owner[:, None] != owner[None, :]
-    i, j = np.nonzero(np.triu(hit, 1))
-    return list(zip(i.tolist(), j.tolist(), strict=True))
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """Return the pairs ``i < j`` of segments of different bodies overlapping collinearly.
+
+    Candidates are the segments whose boxes, grown by ``tol``, overlap (a grid index,
+    :func:`~dda_fenicsx.geometry.spatial.overlapping_boxes`); the pairs come in
+    lexicographic order, with the length of each overlap measured along segment i.
+    """
+    i, j = overlapping_boxes(np.minimum(p0, p1) - tol, np.maximum(p0, p1) + tol)
+    keep = owner[i] != owner[j]
+    i, j = i[keep], j[keep]
+    overlap, lo, hi = _collinear_overlaps(p0[i], p1[i], p0[j], p1[j], tol)
+    return i[overlap], j[overlap], (hi - lo)[overlap]
+
+
+def _edges(
+    bodies: list[_Body],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.int64]]:
+    """Return the first and second ends and the body of every polygon edge, body by body."""
+    p0 = np.concatenate([b.vertices for b in bodies])
+    p1 = np.concatenate([np.roll(b.vertices, -1, axis=0) for b in bodies])
+    owner = np.repeat(np.arange(len(bodies)), [len(b.vertices) for b in bodies])
+    return p0, p1, owner
 
 
 def _interfaces(bodies: list[_Body], tol: float) -> list[tuple[str, str, float]]:
     """Return ``(body_a, body_b, length)`` for each pair of bodies touching along a line."""
-    p0 = np.concatenate([b.vertices for b in bodies])
-    p1 = np.concatenate([np.roll(b.vertices, -1, axis=0) for b in bodies])
-    owner = np.concatenate([np.full(len(b.vertices), k) for k, b in enumerate(bodies)])
-    lengths: dict[tuple[int, int], float] = {}
-    for i, j in _candidate_pairs(p0, p1, owner, tol):
-        overlap = _collinear_overlap(p0[i], p1[i], p0[j], p1[j], tol)
-        if overlap is not None:
-            key = (min(owner[i], owner[j]), max(owner[i], owner[j]))
-            lengths[key] = lengths.get(key, 0.0) + overlap[1] - overlap[0]
-    return [(bodies[a].name, bodies[b].name, length) for (a, b), length in sorted(lengths.items())]
+    p0, p1, owner = _edges(bodies)
+    i, j, length = _touching_pairs(p0, p1, owner, tol)
+    a, b = np.minimum(owner[i], owner[j]), np.maximum(owner[i], owner[j])
+    key, inverse = np.unique(a * np.int64(len(bodies)) + b, return_inverse=True)
+    total = np.zeros(len(key))
+    np.add.at(total, inverse, length)  # in pair order, as a running sum
+    return [
+        (bodies[k // len(bodies)].name, bodies[k % len(bodies)].name, float(t))
+        for k, t in zip(key.tolist(), total.tolist(), strict=True)
+    ]
+
+
+def _kept_splits(
+    edge: npt.NDArray[np.int64], along: npt.NDArray[np.float64], tol: float
+) -> npt.NDArray[np.bool_]:
+    """Which of the sorted split points of each edge to keep: more than ``tol`` apart.
+
+    Walking along an edge, a point is kept if it lies more than ``tol`` beyond the last
+    kept one. A run of points each within ``tol`` of the previous keeps its first point
+    when the run spans at most ``tol`` (always, but for crowded points); longer runs
+    are walked one point at a time.
+    """
+    kept = np.ones(len(edge), dtype=bool)
+    if len(edge) < 2:
+        return kept
+    close = (edge[1:] == edge[:-1]) & (along[1:] - along[:-1] <= tol)
+    kept[1:] = ~close
+    first = np.flatnonzero(kept)
+    last = np.append(first[1:], len(edge)) - 1
+    for start, stop in zip(
+        first[along[last] - along[first] > tol], last[along[last] - along[first] > tol], strict=True
+    ):
+        previous = along[start]
+        for k in range(start + 1, stop + 1):
+            if along[k] - previous > tol:
+                kept[k] = True
+                previous = along[k]
+    return kept
 
 
 def _split_segments(bodies: list[_Body], conforming: bool, tol: float) -> list[_Segment]:
-    """Return every body's boundary segments in CCW order, split where others' corners touch."""
-    everything = np.concatenate([b.vertices for b in bodies])
-    owner = np.concatenate([np.full(len(b.vertices), k) for k, b in enumerate(bodies)])
-    segments: list[_Segment] = []
-    for k, body in enumerate(bodies):
-        others = everything[owner != k]
-        n = len(body.vertices)
-        for e in range(n):
-            p, q = body.vertices[e], body.vertices[(e + 1) % n]
-            points = [p]
-            if conforming and len(others):
-                d = q - p
-                length = float(np.hypot(*d))
-                u = d / length
-                rel = others - p
-                along = rel @ u
-                across = np.abs(rel @ np.array([-u[1], u[0]]))
-                on_edge = (across <= tol) & (along > tol) & (along < length - tol)
-                order = np.argsort(along[on_edge], kind="stable")
-                last = 0.0
-                for point, s in zip(others[on_edge][order], along[on_edge][order], strict=True):
-                    if s - last > tol:
-                        points.append(point.copy())
-                        last = s
-            points.append(q)
-            for i in range(len(points) - 1):
-                segments.append(
-                    _Segment(
-                        body=k,
-                        side=body.sides[e],
-                        p0=points[i],
-                        p1=points[i + 1],
-                        corner0=i == 0,
-                        corner1=i == len(points) - 2,
-                    )
-                )
-    return segments
+    """Return every body's boundary segments in CCW order, split where others' corners touch.
+
+    A conforming layout splits each edge at the corners of the other bodies lying on it
+    (within ``tol`` of the edge and more than ``tol`` from its ends), found with a grid
+    index (:func:`~dda_fenicsx.geometry.spatial.points_in_boxes`).
+    """
+    p0, p1, owner = _edges(bodies)
+    sides = [side for body in bodies for side in body.sides]
+    n_edges = len(p0)
+    edge = np.zeros(0, dtype=np.int64)
+    point = np.zeros(0, dtype=np.int64)
+    if conforming and len(bodies) > 1:
+        edge, point = points_in_boxes(p0, np.minimum(p0, p1) - tol, np.maximum(p0, p1) + tol)
+        keep = owner[edge] != owner[point]
+        edge, point = edge[keep], point[keep]
+        d = p1[edge] - p0[edge]
+        length = np.hypot(d[:, 0], d[:, 1])
+        u = d / length[:, None]
+        rel = p0[point] - p0[edge]
+        along = rel[:, 0] * u[:, 0] + rel[:, 1] * u[:, 1]
+        across = np.abs(rel[:, 1] * u[:, 0] - rel[:, 0] * u[:, 1])
+        on_edge = (across <= tol) & (along > tol) & (along < length - tol)
+        edge, point, along = edge[on_edge], point[on_edge], along[on_edge]
+        order = np.lexsort((point, along, edge))
+        edge, point, along = edge[order], point[order], along[order]
+        kept = _kept_splits(edge, along, tol)
+        edge, point = edge[kept], point[kept]
+    splits = np.bincount(edge, minlength=n_edges)
+    pieces = splits + 1
+    # The ends of the pieces: per edge its first end, its split points, its second end.
+    start = np.concatenate(([0], np.cumsum(pieces + 1)[:-1]))
+    ends = np.zeros((int(np.sum(pieces + 1)), 2))
+    ends[start] = p0
+    ends[start + pieces] = p1
+    rank = np.arange(len(edge)) - np.repeat(np.cumsum(splits) - splits, splits)
+    ends[start[edge] + 1 + rank] = p0[point]
+    first = np.delete(np.arange(len(ends)), start + pieces)
+    piece_edge = np.repeat(np.arange(n_edges), pieces)
+    position = first - start[piece_edge]
+    corner0 = (position == 0).tolist()
+    corner1 = (position == pieces[piece_edge] - 1).tolist()
+    body = owner[piece_edge].tolist()
+    return [
+        _Segment(
+            body=body[k],
+            side=sides[e],
+            p0=ends[f],
+            p1=ends[f + 1],
+            corner0=corner0[k],
+            corner1=corner1[k],
+        )
+        for k, (e, f) in enumerate(zip(piece_edge.tolist(), first.tolist(), strict=True))
+    ]
 
 
 def _intervals(length: float, size: float) -> int:
@@ -141,38 +224,44 @@ def _intervals(length: float, size: float) -> int:
     return max(1, math.ceil(length / size - 1e-6))
 
 
+def _segment_arrays(
+    segments: list[_Segment],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.int64]]:
+    """Return the first and second ends and the body of every segment."""
+    p0 = np.array([s.p0 for s in segments], dtype=np.float64).reshape(-1, 2)
+    p1 = np.array([s.p1 for s in segments], dtype=np.float64).reshape(-1, 2)
+    owner = np.array([s.body for s in segments], dtype=np.int64)
+    return p0, p1, owner
+
+
 def _conforming_counts(segments: list[_Segment], bodies: list[_Body], tol: float) -> None:
-    """Give coinciding segments of touching bodies the same interval count."""
-    parent = list(range(len(segments)))
+    """Give coinciding segments of touching bodies the same interval count.
 
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    p0 = np.array([s.p0 for s in segments])
-    p1 = np.array([s.p1 for s in segments])
-    owner = np.array([s.body for s in segments])
-    for i, j in _candidate_pairs(p0, p1, owner, tol):
-        a, b = segments[i], segments[j]
-        if _collinear_overlap(a.p0, a.p1, b.p0, b.p1, tol) is None:
-            continue
-        same = (np.hypot(*(a.p0 - b.p0)) <= tol and np.hypot(*(a.p1 - b.p1)) <= tol) or (
-            np.hypot(*(a.p0 - b.p1)) <= tol and np.hypot(*(a.p1 - b.p0)) <= tol
+    Coinciding segments form groups (connected components of the graph of touching
+    pairs); each group takes the largest count :func:`_intervals` of its members.
+    """
+    p0, p1, owner = _segment_arrays(segments)
+    i, j, _ = _touching_pairs(p0, p1, owner, tol)
+    same = ((np.hypot(*(p0[i] - p0[j]).T) <= tol) & (np.hypot(*(p1[i] - p1[j]).T) <= tol)) | (
+        (np.hypot(*(p0[i] - p1[j]).T) <= tol) & (np.hypot(*(p1[i] - p0[j]).T) <= tol)
+    )
+    if not same.all():
+        bad = int(np.argmin(same))
+        raise ValueError(
+            f"bodies {bodies[owner[i[bad]]].name!r} and {bodies[owner[j[bad]]].name!r} overlap "
+            "along their boundaries in a way that cannot be meshed conformingly (do they "
+            "overlap?)"
         )
-        if not same:
-            raise ValueError(
-                f"bodies {bodies[a.body].name!r} and {bodies[b.body].name!r} overlap along "
-                "their boundaries in a way that cannot be meshed conformingly (do they overlap?)"
-            )
-        parent[find(i)] = find(j)
-    counts: dict[int, int] = {}
-    for i, s in enumerate(segments):
-        root = find(i)
-        counts[root] = max(counts.get(root, 1), _intervals(s.length, bodies[s.body].size))
-    for i, s in enumerate(segments):
-        s.count = counts[find(i)]
+    n = len(segments)
+    graph = scipy.sparse.coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
+    _, group = scipy.sparse.csgraph.connected_components(graph, directed=False)
+    length = np.hypot(*(p1 - p0).T)
+    size = np.array([bodies[k].size for k in range(len(bodies))])[owner]
+    count = np.maximum(1, np.ceil(length / size - 1e-6)).astype(np.int64)
+    largest = np.zeros(int(group.max(initial=-1)) + 1, dtype=np.int64)
+    np.maximum.at(largest, group, count)
+    for segment, value in zip(segments, largest[group].tolist(), strict=True):
+        segment.count = value
 
 
 def _nodes(
@@ -195,6 +284,30 @@ def _nodes(
     return points, corner
 
 
+def _bumped(
+    pair: tuple[int, int],
+    segments: list[_Segment],
+    nodes: list[tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]],
+    tol: float,
+) -> int | None:
+    """The segment of a pair to re-mesh if a node of one meets a node of the other, or None.
+
+    Nodes meet closer than 2 % of the smaller node spacing (or ``tol``); two corners at
+    one point are allowed. The first meeting (row by row over the nodes of the first
+    segment) decides: the segment whose node is not a corner, else the upper body's.
+    """
+    i, j = pair
+    (xa, ca), (xb, cb) = nodes[i], nodes[j]
+    spacing = min(np.min(np.hypot(*np.diff(x, axis=0).T)) for x in (xa, xb))
+    distance = np.hypot(*(xa[:, None, :] - xb[None, :, :]).transpose(2, 0, 1))
+    for na, nb in np.argwhere(distance < max(0.02 * spacing, tol)):
+        if ca[na] and cb[nb]:
+            continue  # two corners at one point: unavoidable, allowed
+        body_a, body_b = segments[i].body, segments[j].body
+        return i if (not ca[na] and (cb[nb] or body_a > body_b)) else j
+    return None
+
+
 def _nonmatching_counts(
     segments: list[_Segment], bodies: list[_Body], mesh_order: int, tol: float
 ) -> None:
@@ -203,43 +316,37 @@ def _nonmatching_counts(
     A segment with a node too close to one of the other body (closer than 2 %
     of the smaller node spacing) walks through the candidates ``count + 0, 1,
     2`` intervals with progression ``1, 1.002, 1.004, ...``: changing the count
-    alone cannot separate the centre nodes of symmetric P2 layouts.
+    alone cannot separate the centre nodes of symmetric P2 layouts. Each round
+    re-meshes one segment of the first touching pair (in order) whose nodes meet;
+    only the pairs of that segment are checked again.
     """
     base = []
     for s in segments:
         s.count = _intervals(s.length, bodies[s.body].size)
         base.append(s.count)
     attempts = [0] * len(segments)
-    p0 = np.array([s.p0 for s in segments])
-    p1 = np.array([s.p1 for s in segments])
-    owner = np.array([s.body for s in segments])
-    pairs = [
-        (i, j)
-        for i, j in _candidate_pairs(p0, p1, owner, tol)
-        if _collinear_overlap(segments[i].p0, segments[i].p1, segments[j].p0, segments[j].p1, tol)
-        is not None
-    ]
+    p0, p1, owner = _segment_arrays(segments)
+    first, second, _ = _touching_pairs(p0, p1, owner, tol)
+    pairs = list(zip(first.tolist(), second.tolist(), strict=True))
+    pairs_of: list[list[int]] = [[] for _ in segments]
+    for k, (i, j) in enumerate(pairs):
+        pairs_of[i].append(k)
+        pairs_of[j].append(k)
+    nodes = [_nodes(s, mesh_order) for s in segments]
+    bump: list[int | None] = [_bumped(pair, segments, nodes, tol) for pair in pairs]
+    meeting = np.array([b is not None for b in bump], dtype=bool)
     for _ in range(_MAX_NODE_ADJUSTMENTS):
-        bump = None
-        for i, j in pairs:
-            a, b = segments[i], segments[j]
-            xa, ca = _nodes(a, mesh_order)
-            xb, cb = _nodes(b, mesh_order)
-            spacing = min(np.min(np.hypot(*np.diff(x, axis=0).T)) for x in (xa, xb))
-            distance = np.hypot(*(xa[:, None, :] - xb[None, :, :]).transpose(2, 0, 1))
-            close = np.argwhere(distance < max(0.02 * spacing, tol))
-            for na, nb in close:
-                if ca[na] and cb[nb]:
-                    continue  # two corners at one point: unavoidable, allowed
-                bump = i if (not ca[na] and (cb[nb] or a.body > b.body)) else j
-                break
-            if bump is not None:
-                break
-        if bump is None:
+        if not meeting.any():
             return
-        attempts[bump] += 1
-        segments[bump].count = base[bump] + attempts[bump] % 3
-        segments[bump].progression = 1.0 + 0.002 * (attempts[bump] // 3)
+        segment = bump[int(np.argmax(meeting))]
+        assert segment is not None
+        attempts[segment] += 1
+        segments[segment].count = base[segment] + attempts[segment] % 3
+        segments[segment].progression = 1.0 + 0.002 * (attempts[segment] // 3)
+        nodes[segment] = _nodes(segments[segment], mesh_order)
+        for k in pairs_of[segment]:
+            bump[k] = _bumped(pairs[k], segments, nodes, tol)
+            meeting[k] = bump[k] is not None
     raise RuntimeError(  # pragma: no cover (not reached for sane layouts)
         "could not make the interface nodes non-matching; try another mesh_size"
     )

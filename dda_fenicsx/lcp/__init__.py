@@ -16,6 +16,9 @@ Modules, in the order of a solve:
 
 * :mod:`~dda_fenicsx.lcp.driver`: :func:`lemke`, the public driver;
 * :mod:`~dda_fenicsx.lcp.checks`: the input checks;
+* :mod:`~dda_fenicsx.lcp.direct`: the direct warm start of a sparse M, through the
+  columns of the given basis only;
+* :mod:`~dda_fenicsx.lcp.kernels`: the compiled equilibration sweep of that warm start;
 * :mod:`~dda_fenicsx.lcp.scaling`: Ruiz equilibration, the scaled q and covering vector;
 * :mod:`~dda_fenicsx.lcp.rules`: the pivoting rules (lexicographic ratio test, z0 rules);
 * :mod:`~dda_fenicsx.lcp.dense`: dense basis factors and the condensed tableau;
@@ -26,10 +29,13 @@ Modules, in the order of a solve:
 * :mod:`~dda_fenicsx.lcp.types`: :class:`LCPResult`, :class:`LCPBasis`,
   :class:`LCPStatus`, :class:`LCPError`;
 * :mod:`~dda_fenicsx.lcp.siconos`: :func:`read_siconos`, the reader of the Siconos
-  test problems.
+  test problems;
+* :mod:`~dda_fenicsx.lcp.contact_basis`: :func:`contact_basis`, starting bases of the
+  force-based contact LCP from a contact state.
 """
 
 from dda_fenicsx.lcp.blas import _ONE_BLAS_THREAD_MIN_N as _ONE_BLAS_THREAD_MIN_N  # benchmarks
+from dda_fenicsx.lcp.contact_basis import ContactState, contact_basis
 from dda_fenicsx.lcp.driver import SPARSE_CROSSOVER, lemke
 from dda_fenicsx.lcp.siconos import read_siconos
 from dda_fenicsx.lcp.types import (
@@ -45,11 +51,13 @@ from dda_fenicsx.lcp.types import (
 __all__ = [
     "DEFAULT_ROW_TOL",
     "DEFAULT_TOL",
+    "ContactState",
     "LCPBasis",
     "LCPError",
     "LCPResult",
     "LCPStatus",
     "SPARSE_CROSSOVER",
+    "contact_basis",
     "default_max_pivots",
     "lemke",
     "read_siconos",

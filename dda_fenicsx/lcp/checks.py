@@ -42,15 +42,24 @@ def _as_finite(name: str, value: object, ndim: int) -> npt.NDArray[np.float64]:
     return array
 
 
-def _check_sparse_matrix(M: Any) -> scipy.sparse.csc_array:
-    """The checks of :func:`_as_finite` for a scipy.sparse M; returns it as float CSC."""
+def _check_sparse_matrix(M: Any) -> scipy.sparse.csc_array | scipy.sparse.csr_array:
+    """The checks of :func:`_as_finite` for a scipy.sparse M; returns it as float CSC or CSR.
+
+    A CSR M stays CSR (its columns are only formed where the solve needs them), any
+    other format becomes CSC; duplicate entries are summed in a copy.
+    """
     if M.ndim != 2:
         raise ValueError(f"M must be a square matrix (2-D), got shape {M.shape}")
     _refuse_complex("M", M)
     if M.dtype.kind not in "biuf":
         raise ValueError(f"M must be a real array: its dtype is {M.dtype}")
-    M = scipy.sparse.csc_array(M, dtype=float)
-    M.sum_duplicates()
+    if M.format == "csr":
+        M = scipy.sparse.csr_array(M, dtype=float)
+    else:
+        M = scipy.sparse.csc_array(M, dtype=float)
+    if not M.has_canonical_format:
+        M = M.copy()
+        M.sum_duplicates()
     if not np.isfinite(M.data).all():
         raise ValueError("M contains NaN or inf")
     return M
@@ -59,14 +68,14 @@ def _check_sparse_matrix(M: Any) -> scipy.sparse.csc_array:
 def _check_inputs(
     M: object, q: object, d: object, basis: LCPBasis | None, tol: float | None
 ) -> tuple[
-    npt.NDArray[np.float64] | scipy.sparse.csc_array,
+    npt.NDArray[np.float64] | scipy.sparse.csc_array | scipy.sparse.csr_array,
     npt.NDArray[np.float64],
     npt.NDArray[np.float64] | None,
 ]:
     """Check the arguments of :func:`~dda_fenicsx.lcp.lemke`; return M, q and d as floats.
 
     A dense M that is neither C- nor Fortran-contiguous is copied to C order; a sparse
-    M becomes a float CSC array without duplicate entries.
+    M becomes a float CSC (or, if given as CSR, CSR) array without duplicate entries.
     """
     matrix: npt.NDArray[np.float64] | scipy.sparse.csc_array
     if scipy.sparse.issparse(M):

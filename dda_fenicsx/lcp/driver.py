@@ -2,7 +2,8 @@
 
 :func:`lemke` checks the data, limits BLAS to one thread for moderate n
 (:mod:`dda_fenicsx.lcp.blas`), builds the scaled problem (dense, or the revised sparse
-method for a sparse M with ``n >= SPARSE_CROSSOVER``), tries the warm-start basis,
+method for a sparse M with ``n >= SPARSE_CROSSOVER``), tries the warm-start basis
+(for a sparse M first through its own columns only, :mod:`~dda_fenicsx.lcp.direct`),
 follows the cold path, polishes and repairs its end and reports an
 :class:`~dda_fenicsx.lcp.types.LCPResult`.
 """
@@ -17,7 +18,8 @@ import scipy.sparse
 
 from dda_fenicsx.lcp.blas import _one_blas_thread
 from dda_fenicsx.lcp.checks import _check_inputs
-from dda_fenicsx.lcp.path import _cold_path, _from_complementary
+from dda_fenicsx.lcp.direct import _direct_point
+from dda_fenicsx.lcp.path import MISSED_TOLERANCE, _cold_path, _from_complementary, _repair
 from dda_fenicsx.lcp.polish import _path_point, _Point
 from dda_fenicsx.lcp.scaling import _ScaledLCP
 from dda_fenicsx.lcp.sparse import _FINE_PERTURBATION, _SparseScaledLCP
@@ -98,7 +100,10 @@ def lemke(
         basis: A :class:`~dda_fenicsx.lcp.LCPBasis` from an earlier
             :class:`~dda_fenicsx.lcp.LCPResult` (or built from an active set) to
             warm-start from. Any basis of the right size is safe: a stale or unrelated
-            one only costs time, never correctness.
+            one only costs time, never correctness. For a sparse M the given basis is
+            first tried through its own columns of M only (no pivot, no n x n work:
+            :mod:`~dda_fenicsx.lcp.direct`). See also
+            :func:`~dda_fenicsx.lcp.contact_basis` for a start from a contact state.
         tol: Accepted error ``||min(z, w)||_2 / max(1, ||q||_2)``. Default:
             ``DEFAULT_TOL * max(1, || |M| |z| ||_2 / max(1, ||q||_2))``, i.e. 1e-12
             relative to the size of the terms in ``M z + q``. Every row must besides
@@ -138,8 +143,30 @@ def lemke(
         return _solve(M, q, d, basis, tol, cap)
 
 
+def _sparse_direct(
+    M: scipy.sparse.csc_array | scipy.sparse.csr_array,
+    q: npt.NDArray[np.float64],
+    basis: LCPBasis | None,
+    tol: float | None,
+    cap: int,
+) -> LCPResult | None:
+    """The result of a sparse M when a basis solves it without pivots, else None.
+
+    With a basis: its basic solution (:func:`~dda_fenicsx.lcp.direct._direct_point`,
+    reading only its columns of M), if it passes the acceptance test. Without one:
+    ``z = 0`` if it passes (``q >= 0`` up to rounding: Lemke's cold start ends there
+    with no pivot).
+    """
+    active = np.zeros(q.size, dtype=bool) if basis is None else basis.active
+    point = _direct_point(M, q, active, tol)
+    if point is None or not point.ok:
+        return None
+    start = "cold" if basis is None else "warm: direct"
+    return _result(point, LCPStatus.SOLVED, active, 0, start, cap)
+
+
 def _solve(
-    M: npt.NDArray[np.float64] | scipy.sparse.csc_array,
+    M: npt.NDArray[np.float64] | scipy.sparse.csc_array | scipy.sparse.csr_array,
     q: npt.NDArray[np.float64],
     d: npt.NDArray[np.float64] | None,
     basis: LCPBasis | None,
@@ -148,6 +175,11 @@ def _solve(
 ) -> LCPResult:
     """The body of :func:`lemke` for checked, non-empty data."""
     n = q.size
+    if not isinstance(M, np.ndarray):
+        direct = _sparse_direct(M, q, basis, tol, cap)
+        if direct is not None:
+            return direct
+        M = scipy.sparse.csc_array(M)  # the full solve reads M by columns
     if isinstance(M, np.ndarray):
         prob = _ScaledLCP.build(M, q, d)
     elif n < SPARSE_CROSSOVER:  # a sparse M (scipy.sparse.csc_array)
@@ -161,6 +193,12 @@ def _solve(
         warm_budget = min(cap, max(50, int(_WARM_PIVOTS_PER_N * n)))
         point, active, used, note = _from_complementary(prob, basis.active, tol, warm_budget)
         pivots += used
+        if point is None and note.startswith(MISSED_TOLERANCE) and pivots < cap:
+            # the path from the warm basis ended on a complementary basis that misses the
+            # tolerance (a degenerate row): repair it as the end of a cold path is
+            point, active, _, used = _repair(prob, None, active, note, tol, cap - pivots)
+            pivots += used
+            note = "repaired" if point is not None else note
         if point is not None:
             return _result(point, LCPStatus.SOLVED, active, pivots, f"warm: {note}", cap)
         start = f"warm: fell back to cold ({note})"

@@ -100,6 +100,10 @@ def _follow_path(tab: _PathRules, budget: int) -> _PathEnd:
         return _PathEnd(LCPStatus.NUMERICAL_FAILURE, pivots, f"refactorization failed: {exc}")
 
 
+MISSED_TOLERANCE = "on the complementary basis"
+"""How a path's end that is complementary but misses the tolerance is reported."""
+
+
 def _active_set(prob: _ScaledLCP, tab: _PathRules) -> npt.NDArray[np.bool_]:
     """Where ``z_i`` is basic in the basis of ``tab``."""
     return tab.row_of[prob.n : 2 * prob.n] >= 0
@@ -119,7 +123,7 @@ def _solution_on(
         return None, f"final complementary basis is singular: {exc}"
     if point.ok:
         return point, ""
-    return point, f"on the complementary basis: {point.why_not()}"
+    return point, f"{MISSED_TOLERANCE}: {point.why_not()}"
 
 
 def _solution_at_end(

@@ -90,6 +90,22 @@ def _ruiz_scaling(
     return row, col, row_sums
 
 
+def _q_scaling(
+    q: npt.NDArray[np.float64], row: npt.NDArray[np.float64]
+) -> tuple[npt.NDArray[np.float64], float, float]:
+    """The scaling of q: ``(R q / q_pre, q_rest, alpha)``.
+
+    ``q_pre`` and ``q_rest`` are the powers of two nearest ``max |q|`` and
+    ``max |R q / q_pre|``, ``alpha = q_pre q_rest`` and ``q~ = (R q / q_pre) / q_rest``.
+    """
+    qmax = float(np.abs(q).max(initial=0.0))
+    q_pre = float(_power_of_two(np.array(qmax))) if qmax > 0 else 1.0
+    rq = row * (q / q_pre)
+    rqmax = float(np.abs(rq).max(initial=0.0))
+    q_rest = float(_power_of_two(np.array(rqmax))) if rqmax > 0 else 1.0
+    return rq, q_rest, q_pre * q_rest
+
+
 class _ScaledLCP:
     """An LCP and its equilibrated form ``M~ = R M C``, ``q~ = R q / alpha``.
 
@@ -152,12 +168,7 @@ class _ScaledLCP:
         ``_COVER_SPREAD``, else ``d = R^-1 e``: all ones in the equilibrated problem,
         ``d~ = e``, so each row is covered in its own scale.
         """
-        qmax = float(np.abs(q).max(initial=0.0))
-        q_pre = float(_power_of_two(np.array(qmax))) if qmax > 0 else 1.0
-        rq = row * (q / q_pre)
-        rqmax = float(np.abs(rq).max(initial=0.0))
-        q_rest = float(_power_of_two(np.array(rqmax))) if rqmax > 0 else 1.0
-        q_scale = q_pre * q_rest
+        rq, q_rest, q_scale = _q_scaling(q, row)
         if d is None and float(row.max()) > _COVER_SPREAD * float(row.min()):
             # d = R^-1 e, the row scales: d~ = R d / beta = e with beta = 1
             d_scale = 1.0

@@ -35,7 +35,8 @@ No dense n x n array is formed.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -60,11 +61,62 @@ _DEGENERATE_FRACTION = 0.1  # a start is degenerate when this fraction of n basi
 _DEGENERATE_MIN = 32  # ... and at least this many, are zero
 
 
-def _dense_rows(matrix: Any) -> npt.NDArray[np.float64]:
-    """A sparse reduction (e.g. ``.max(axis=1)``) as a flat dense vector."""
-    if scipy.sparse.issparse(matrix):
-        matrix = matrix.toarray()
-    return np.asarray(matrix, dtype=float).ravel()
+def _segment_reduce(
+    ufunc: np.ufunc, values: npt.NDArray[np.float64], indptr: npt.NDArray[np.integer]
+) -> npt.NDArray[np.float64]:
+    """``ufunc`` over each segment ``values[indptr[i]:indptr[i + 1]]`` (0 for an empty one)."""
+    out = np.zeros(indptr.size - 1)
+    nonempty = np.flatnonzero(np.diff(indptr) > 0)
+    if nonempty.size:
+        out[nonempty] = ufunc.reduceat(values, indptr[nonempty])
+    return out
+
+
+def _abs_maxima(
+    abs_csr: scipy.sparse.csr_array, abs_csc: scipy.sparse.csc_array
+) -> Callable[[npt.NDArray[np.float64], npt.NDArray[np.float64], int], tuple]:
+    """The ``abs_maxima`` of :func:`~dda_fenicsx.lcp.scaling._ruiz_scaling` for a sparse ``|M|``.
+
+    Row maxima and sums of ``|M| C`` over the rows of ``|M|`` in CSR, column maxima of
+    ``R |M|`` over its columns in CSC: one pass over the entries each, no product of
+    sparse matrices. The scalings are powers of two, so the maxima are exact.
+    """
+
+    def abs_maxima(row: npt.NDArray[np.float64], col: npt.NDArray[np.float64], sweep: int) -> tuple:
+        by_col = abs_csr.data if sweep == 0 else abs_csr.data * col[abs_csr.indices]
+        by_row = abs_csc.data if sweep == 0 else abs_csc.data * row[abs_csc.indices]
+        rmax = _segment_reduce(np.maximum, by_col, abs_csr.indptr)
+        cmax = _segment_reduce(np.maximum, by_row, abs_csc.indptr)
+        return rmax, cmax, _segment_reduce(np.add, by_col, abs_csr.indptr)
+
+    return abs_maxima
+
+
+def _column_codes(matrix: scipy.sparse.csc_array) -> npt.NDArray[np.intp]:
+    """The column of every stored entry of a CSC matrix."""
+    return np.repeat(np.arange(matrix.shape[1]), np.diff(matrix.indptr))
+
+
+def _scaled_copy(
+    M: scipy.sparse.csc_array, row: npt.NDArray[np.float64], col: npt.NDArray[np.float64]
+) -> scipy.sparse.csc_array:
+    """``R M C`` (CSC, sorted indices) by scaling the stored entries of M."""
+    data = M.data * row[M.indices]
+    data *= col[_column_codes(M)]
+    scaled = scipy.sparse.csc_array((data, M.indices.copy(), M.indptr.copy()), shape=M.shape)
+    scaled.eliminate_zeros()
+    scaled.sort_indices()
+    return scaled
+
+
+def _weighted_column_max(
+    abs_csc: scipy.sparse.csc_array,
+    weights: npt.NDArray[np.float64],
+    columns: npt.NDArray[np.intp],
+) -> npt.NDArray[np.float64]:
+    """``max_k weights_k |M_kj|`` for the columns j in ``columns``, from ``|M|`` in CSC."""
+    block = abs_csc[:, columns]
+    return _segment_reduce(np.maximum, block.data * weights[block.indices], block.indptr)
 
 
 class _SparseScaledLCP(_ScaledLCP):
@@ -72,6 +124,8 @@ class _SparseScaledLCP(_ScaledLCP):
 
     abs_M: scipy.sparse.csr_array
     """``|M|`` (CSR), set by :meth:`build`."""
+    abs_csc: scipy.sparse.csc_array
+    """``|M|`` (CSC), set by :meth:`build`."""
     Ms: scipy.sparse.csc_array
     """``M~ = R M C`` (CSC, sorted indices), set by :meth:`build`."""
 
@@ -83,24 +137,12 @@ class _SparseScaledLCP(_ScaledLCP):
         d: npt.NDArray[np.float64] | None,
     ) -> _SparseScaledLCP:
         """Equilibrate the sparse M (:func:`~dda_fenicsx.lcp.scaling._ruiz_scaling`), scale q, d."""
-        abs_M = abs(M).tocsr()
-
-        def abs_maxima(
-            row: npt.NDArray[np.float64], col: npt.NDArray[np.float64], sweep: int
-        ) -> tuple:
-            by_col = abs_M if sweep == 0 else abs_M @ scipy.sparse.diags_array(col)
-            by_row = abs_M if sweep == 0 else scipy.sparse.diags_array(row) @ abs_M
-            rmax = _dense_rows(by_col.max(axis=1))
-            cmax = _dense_rows(by_row.max(axis=0))
-            return rmax, cmax, _dense_rows(by_col.sum(axis=1))
-
-        prob = cls(M, q, d, *_ruiz_scaling(q.size, abs_maxima))
+        abs_csc = abs(M)
+        abs_M = abs_csc.tocsr()
+        prob = cls(M, q, d, *_ruiz_scaling(q.size, _abs_maxima(abs_M, abs_csc)))
         prob.abs_M = abs_M
-        scaled = (
-            scipy.sparse.diags_array(prob.row_scale) @ M @ scipy.sparse.diags_array(prob.col_scale)
-        )
-        prob.Ms = scipy.sparse.csc_array(scaled)
-        prob.Ms.sort_indices()
+        prob.abs_csc = abs_csc
+        prob.Ms = _scaled_copy(M, prob.row_scale, prob.col_scale)
         return prob
 
     @property
@@ -126,8 +168,7 @@ class _SparseScaledLCP(_ScaledLCP):
         self, weights: npt.NDArray[np.float64], columns: npt.NDArray[np.intp]
     ) -> npt.NDArray[np.float64]:
         """``max_k weights_k |M_kj|`` for the columns j in ``columns``."""
-        weighted = scipy.sparse.diags_array(weights) @ self.abs_M
-        return _dense_rows(weighted.max(axis=0))[columns]
+        return _weighted_column_max(self.abs_csc, weights, columns)
 
     def scaled_matmul(self, x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """``M~ x`` for a vector or an n x m matrix x."""

@@ -1,0 +1,148 @@
+"""Values kept per contact pair across increments, looked up and stored as arrays.
+
+A pair is identified across increments by its key (point dof, segment body) (see
+:class:`~dda_fenicsx.contact.ContactPairs`). The state keeps, per key, whether the pair is
+still bonded, its accumulated slip, its last shear force and its Lemke basis. A
+:class:`PairTable` holds such values for many keys with vectorized look-ups (a sorted
+array of key codes and ``numpy.searchsorted``), so an increment of 40,000 pairs reads and
+writes them without a Python loop over the pairs. It is a read-only
+:class:`~collections.abc.Mapping` from key tuples to values, for inspection.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["PairTable"]
+
+_BODY_BITS = 32  # a key code is point_dof * 2**32 + segment_body
+
+
+def pair_codes(keys: npt.ArrayLike) -> npt.NDArray[np.int64]:
+    """One int64 code per pair key (point dof, segment body): dof * 2**32 + body.
+
+    Raises:
+        ValueError: If the keys are not (P, 2) non-negative integers within range.
+    """
+    keys = np.asarray(keys)
+    if keys.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    if keys.ndim != 2 or keys.shape[1] != 2:
+        raise ValueError(f"pair keys must be a (P, 2) array, got shape {keys.shape}")
+    keys = keys.astype(np.int64, copy=False)
+    if keys.min() < 0 or keys[:, 1].max() >= 2**_BODY_BITS or keys[:, 0].max() >= 2**31:
+        raise ValueError("pair keys must be (point dof < 2**31, body tag < 2**32), non-negative")
+    return (keys[:, 0] << _BODY_BITS) | keys[:, 1]
+
+
+class PairTable(Mapping[tuple[int, int], Any]):
+    """Values per pair key, with vectorized :meth:`lookup` and :meth:`merged`.
+
+    Args:
+        keys: (K, 2) pair keys (point dof, segment body), unique.
+        values: (K,) or (K, w) values, one row per key.
+
+    Example::
+
+        bonded = PairTable.empty(bool)
+        bonded = bonded.merged(pairs.key, np.ones(len(pairs), dtype=bool))
+        still = bonded.lookup(pairs.key, default=True)
+    """
+
+    __slots__ = ("_codes", "_values")
+
+    def __init__(self, keys: npt.ArrayLike, values: npt.ArrayLike) -> None:
+        codes = pair_codes(keys)
+        values = np.asarray(values)
+        if values.shape[:1] != codes.shape:
+            raise ValueError(f"{codes.size} pair keys but {values.shape[0]} rows of values")
+        order = np.argsort(codes, kind="stable")
+        codes = codes[order]
+        if codes.size > 1 and np.any(codes[1:] == codes[:-1]):
+            raise ValueError("the pair keys of a PairTable must be unique")
+        self._codes = codes
+        self._values = values[order]
+
+    @classmethod
+    def empty(cls, dtype: npt.DTypeLike = float, width: int | None = None) -> PairTable:
+        """A table without keys, for values of ``dtype`` (rows of ``width`` if given)."""
+        shape = (0,) if width is None else (0, width)
+        return cls(np.zeros((0, 2), dtype=np.int64), np.zeros(shape, dtype=dtype))
+
+    # -- vectorized access --------------------------------------------------------------
+    @property
+    def keys_array(self) -> npt.NDArray[np.int64]:
+        """(K, 2) the keys (point dof, segment body), in the table's (sorted) order."""
+        return np.column_stack([self._codes >> _BODY_BITS, self._codes & (2**_BODY_BITS - 1)])
+
+    @property
+    def values_array(self) -> npt.NDArray[Any]:
+        """The values, one row per key of :attr:`keys_array` (a copy)."""
+        return self._values.copy()
+
+    @property
+    def width(self) -> int | None:
+        """The length of each value row, or None for scalar values."""
+        return None if self._values.ndim == 1 else int(self._values.shape[1])
+
+    def _find(self, keys: npt.ArrayLike) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.bool_]]:
+        """Positions of the keys in the table, and which of them are present."""
+        codes = pair_codes(keys)
+        where = np.searchsorted(self._codes, codes)
+        inside = where < self._codes.size
+        found = np.zeros(codes.size, dtype=bool)
+        found[inside] = self._codes[where[inside]] == codes[inside]
+        return where, found
+
+    def lookup(self, keys: npt.ArrayLike, default: Any) -> npt.NDArray[Any]:
+        """The values of ``keys`` ((P, 2)), ``default`` for keys not in the table."""
+        where, found = self._find(keys)
+        shape = (found.size,) + self._values.shape[1:]
+        out = np.full(shape, default, dtype=self._values.dtype)
+        out[found] = self._values[where[found]]
+        return out
+
+    def contains(self, keys: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+        """Mask of the ``keys`` ((P, 2)) present in the table."""
+        return self._find(keys)[1]
+
+    def merged(self, keys: npt.ArrayLike, values: npt.ArrayLike) -> PairTable:
+        """A new table with ``values`` for ``keys`` (replaced or added), the rest kept."""
+        keys = np.asarray(keys).reshape(-1, 2)
+        values = np.asarray(values, dtype=self._values.dtype)
+        _, found = self._find(keys)
+        keep = np.ones(self._codes.size, dtype=bool)
+        where, _ = self._find(keys[found])
+        keep[where] = False
+        old = self.keys_array[keep]
+        return PairTable(
+            np.concatenate([old, keys.astype(np.int64)]),
+            np.concatenate([self._values[keep], values]),
+        )
+
+    def copy(self) -> PairTable:
+        """A copy sharing no arrays with this table."""
+        table = PairTable.__new__(PairTable)
+        table._codes, table._values = self._codes.copy(), self._values.copy()
+        return table
+
+    # -- the Mapping interface (inspection) ----------------------------------------------
+    def __getitem__(self, key: tuple[int, int]) -> Any:
+        where, found = self._find(np.array([key], dtype=np.int64))
+        if not found[0]:
+            raise KeyError(key)
+        value = self._values[where[0]]
+        return value.copy() if isinstance(value, np.ndarray) else value.item()
+
+    def __iter__(self) -> Iterator[tuple[int, int]]:
+        return (tuple(row) for row in self.keys_array.tolist())
+
+    def __len__(self) -> int:
+        return int(self._codes.size)
+
+    def __repr__(self) -> str:
+        return f"PairTable({len(self)} pairs, values {self._values.dtype}{self._values.shape[1:]})"

@@ -1,0 +1,155 @@
+"""The direct warm start: a given complementary basis solved through its own columns only.
+
+In the steady state of an analysis the basis of the previous increment is still right
+and the LCP needs no pivot: its solution is the basic solution of that basis,
+
+    M_aa z_a = -q_a,    z_i = 0 (i not in a),    w = M z + q,
+
+with ``a = {i : active_i}``. :func:`_direct_point` computes and verifies it from the
+columns ``a`` of M and one pass over the entries of M per sweep of the equilibration
+that gives the rows their scales in the acceptance test (two sweeps on the LCPs of
+block systems; the columns are copied out during the first one for a CSR M, and
+sliced for a CSC M): no product or conversion of the whole M, no n x n work, no
+per-unknown Python loop.
+
+* **Factorization.** ``M_aa`` is equilibrated on its own (Ruiz,
+  :func:`~dda_fenicsx.lcp.scaling._ruiz_scaling`) and factorized by ``splu``; a
+  factorization with pivot ratio at most ``max(10, n) eps`` counts as singular, as on
+  the sparse path (:class:`~dda_fenicsx.lcp.sparse._SparseBasisFactor`).
+* **Polishing** as in :func:`~dda_fenicsx.lcp.polish._polish`: up to ``_REFINE_STEPS``
+  steps of iterative refinement against the original data while they help.
+* **Acceptance.** The global and per-row tests of :func:`~dda_fenicsx.lcp.polish._point`
+  with the same row scales as the full solve: the floor ``alpha / R_i`` of each row
+  comes from the Ruiz equilibration of the whole M
+  (:func:`~dda_fenicsx.lcp.scaling._ruiz_scaling`), computed without forming ``|M|``
+  or converting M (:func:`~dda_fenicsx.lcp.kernels._row_scale_and_columns`). A point
+  that misses them is handed to the full solve, which decides as before (the
+  equilibration is exact, in powers of two, so both compute the same scales).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
+
+import numpy as np
+import numpy.typing as npt
+import scipy.sparse
+import scipy.sparse.linalg
+
+from dda_fenicsx.lcp.kernels import _row_scale_and_columns
+from dda_fenicsx.lcp.polish import _REFINE_STEPS, _badness, _Point, _point
+from dda_fenicsx.lcp.scaling import _q_scaling, _ruiz_scaling
+from dda_fenicsx.lcp.sparse import (
+    _SPLU_ORDERING,
+    _abs_maxima,
+    _column_codes,
+    _segment_reduce,
+)
+
+if TYPE_CHECKING:
+    from dda_fenicsx.lcp.scaling import _ScaledLCP
+
+type SparseMatrix = scipy.sparse.csc_array | scipy.sparse.csr_array
+
+
+class _ActiveColumns:
+    """The columns ``a`` of M (CSC, n x |a|): what the acceptance test reads of the LCP.
+
+    It provides the members of :class:`~dda_fenicsx.lcp.scaling._ScaledLCP` that
+    :func:`~dda_fenicsx.lcp.polish._point` uses, for z that vanish outside ``a``: the
+    Ruiz row scales R of the whole M and alpha, as in the full solve
+    (:func:`~dda_fenicsx.lcp.kernels._row_scale_and_columns`).
+    """
+
+    def __init__(self, M: SparseMatrix, q: npt.NDArray[np.float64], a: npt.NDArray[np.intp]):
+        self.q = q
+        self.n = q.size
+        self.a = a
+        self.row_scale, self.columns = _row_scale_and_columns(M, a)
+        self.abs_columns = abs(self.columns)
+        self.position = np.full(self.n, -1, dtype=np.intp)
+        self.position[a] = np.arange(a.size)
+        _, _, self.q_scale = _q_scaling(q, self.row_scale)
+
+    def original_matvec(self, z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """``M z`` for z that vanish outside ``a``."""
+        return self.columns @ z[self.a]
+
+    def abs_terms(self, z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """``|M| z`` for ``z >= 0`` that vanish outside ``a``."""
+        return self.abs_columns @ z[self.a]
+
+    def weighted_column_max(
+        self, weights: npt.NDArray[np.float64], columns: npt.NDArray[np.intp]
+    ) -> npt.NDArray[np.float64]:
+        """``max_k weights_k |M_kj|`` for columns j of ``a``."""
+        positions = self.position[columns]
+        every = positions.size == self.a.size and bool(np.all(np.diff(positions) > 0))
+        block = self.abs_columns if every else self.abs_columns[:, positions]
+        return _segment_reduce(np.maximum, block.data * weights[block.indices], block.indptr)
+
+
+@dataclass(eq=False)
+class _EquilibratedLU:
+    """``splu`` of ``R M_aa C`` (Ruiz scaling of ``M_aa`` alone): solves ``M_aa x = b``."""
+
+    lu: scipy.sparse.linalg.SuperLU
+    row: npt.NDArray[np.float64]
+    col: npt.NDArray[np.float64]
+
+    @classmethod
+    def factor(cls, block: scipy.sparse.csc_array, n: int) -> _EquilibratedLU | None:
+        """Factorize ``block``; None if it is singular to working precision."""
+        abs_csc = abs(block)
+        row, col, _ = _ruiz_scaling(block.shape[0], _abs_maxima(abs_csc.tocsr(), abs_csc))
+        data = block.data * row[block.indices]
+        data *= col[_column_codes(block)]
+        scaled = scipy.sparse.csc_array((data, block.indices, block.indptr), shape=block.shape)
+        try:
+            lu = scipy.sparse.linalg.splu(scaled, permc_spec=_SPLU_ORDERING)
+        except RuntimeError:  # "Factor is exactly singular"
+            return None
+        pivots = np.abs(lu.U.diagonal())
+        if not float(pivots.min()) > max(10, n) * np.finfo(float).eps * float(pivots.max()):
+            return None
+        return cls(lu, row, col)
+
+    def solve(self, b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """``M_aa^-1 b = C (R M_aa C)^-1 R b``."""
+        return self.col * self.lu.solve(self.row * b)
+
+
+def _direct_point(
+    M: SparseMatrix,
+    q: npt.NDArray[np.float64],
+    active: npt.NDArray[np.bool_],
+    tol: float | None,
+) -> _Point | None:
+    """The polished basic solution of the complementary basis ``active``, or None.
+
+    None if ``M_aa`` is singular to working precision. The point is judged by the
+    acceptance test of the full solve (see the module docstring); its ``ok`` tells
+    whether it solves the LCP.
+    """
+    a = np.flatnonzero(active)
+    columns = cast("_ScaledLCP", _ActiveColumns(M, q, a))  # has what _point reads
+    if not a.size:
+        return _point(columns, np.zeros(q.size), tol)
+    block = scipy.sparse.csc_array(cast("_ActiveColumns", columns).columns[a])
+    factor = _EquilibratedLU.factor(block, q.size)
+    if factor is None:
+        return None
+    z = np.zeros(q.size)
+    z[a] = factor.solve(-q[a])
+    best = _point(columns, z, tol)
+    for _ in range(_REFINE_STEPS):
+        if best.error == 0.0 and best.row_error == 0.0:
+            break
+        z = best.z.copy()
+        z[a] -= factor.solve(best.w[a])  # M_aa dz_a = -w_a
+        refined = _point(columns, z, tol)
+        if not _badness(refined) < _badness(best):
+            break
+        best = refined
+    return best

@@ -1,0 +1,42 @@
+"""PairTable: values per pair key, looked up and merged as arrays."""
+
+import numpy as np
+import pytest
+
+from dda_fenicsx.analysis import PairTable
+
+
+def test_lookup_merge_and_mapping():
+    table = PairTable(np.array([[5, 2], [1, 7], [3, 2]]), np.array([0.5, 1.5, 2.5]))
+    asked = np.array([[3, 2], [9, 9], [5, 2], [1, 7]])
+    np.testing.assert_array_equal(table.lookup(asked, -1.0), [2.5, -1.0, 0.5, 1.5])
+    np.testing.assert_array_equal(table.contains(asked), [True, False, True, True])
+    merged = table.merged(np.array([[9, 9], [5, 2]]), np.array([4.0, 6.0]))
+    assert dict(merged) == {(1, 7): 1.5, (3, 2): 2.5, (5, 2): 6.0, (9, 9): 4.0}
+    assert dict(table) == {(5, 2): 0.5, (1, 7): 1.5, (3, 2): 2.5}  # unchanged
+    assert merged[(9, 9)] == 4.0 and len(merged) == 4
+    with pytest.raises(KeyError):
+        table[(9, 9)]
+
+
+def test_rows_of_booleans_and_empty():
+    empty = PairTable.empty(bool, 4)
+    assert len(empty) == 0 and empty.width == 4 and not empty
+    rows = np.array([[True, False, False, True], [False, True, True, False]])
+    table = empty.merged(np.array([[4, 1], [2, 1]]), rows)
+    found = table.lookup(np.array([[2, 1], [0, 0]]), False)
+    np.testing.assert_array_equal(found, [rows[1], [False] * 4])
+    assert found.dtype == bool and table.width == 4
+    copy = table.copy()
+    np.testing.assert_array_equal(copy.values_array, table.values_array)
+
+
+def test_invalid_keys():
+    with pytest.raises(ValueError, match="unique"):
+        PairTable(np.array([[1, 2], [1, 2]]), np.array([1.0, 2.0]))
+    with pytest.raises(ValueError, match=r"\(P, 2\)"):
+        PairTable(np.array([1, 2, 3]), np.array([1.0, 2.0, 3.0]))
+    with pytest.raises(ValueError, match="rows of values"):
+        PairTable(np.array([[1, 2]]), np.array([1.0, 2.0]))
+    with pytest.raises(ValueError, match="non-negative"):
+        PairTable(np.array([[-1, 2]]), np.array([1.0]))
