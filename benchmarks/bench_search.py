@@ -42,10 +42,10 @@ from bench_blocks import CASES, build_model  # noqa: E402
 from threadpoolctl import threadpool_limits  # noqa: E402
 
 import dda_fenicsx as dda  # noqa: E402
+from dda_fenicsx import compiled  # noqa: E402
 from dda_fenicsx.contact import (  # noqa: E402
     BoundaryTopology,
     ContactSearch,
-    kernels,
     search_pairs,
 )
 from dda_fenicsx.contact.search_reference import search_pairs_reference  # noqa: E402
@@ -103,12 +103,12 @@ def run_case(name: str, args: argparse.Namespace) -> dict[str, Any]:
     def vectorized():
         return search_pairs(model, topology, distance, bonded=bonded)
 
-    kernels.USE_NUMBA = kernels.HAVE_NUMBA
+    compiled.USE_NUMBA = compiled.HAVE_NUMBA
     vectorized()  # compile (or load) the kernel once
     row["vectorized"], pairs = timed(vectorized, args.repeats)
-    kernels.USE_NUMBA = False
+    compiled.USE_NUMBA = False
     row["numpy"], numpy_pairs = timed(vectorized, max(1, args.repeats // 2))
-    kernels.USE_NUMBA = kernels.HAVE_NUMBA
+    compiled.USE_NUMBA = compiled.HAVE_NUMBA
     search = ContactSearch(model, topology, distance)
     search(model.mesh.geometry.x, bonded)
     row["reuse"], reused = timed(lambda: search(model.mesh.geometry.x, bonded), args.repeats)

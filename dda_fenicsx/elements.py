@@ -7,9 +7,44 @@ body's cells, ``dx(body_id)``, and assembled by DOLFINx. Non-FE bodies
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
 import ufl
+from dolfinx import mesh as dmesh
 
 from dda_fenicsx.materials import Elastic
+
+
+def grouped_measures(
+    msh: dmesh.Mesh, cell_groups: Sequence[npt.NDArray[np.integer]]
+) -> list[ufl.Measure]:
+    """One cell measure per group of cells (e.g. the bodies of one material).
+
+    The groups (disjoint) are tagged k + 1 in one set of cell meshtags, and group k is
+    ``dx(k + 1)``: one subdomain per group, where ``dx((tag_1, ..., tag_n))`` over the
+    bodies' own cell tags costs UFL and DOLFINx time per tag (a wall of 10,000 blocks
+    has 10,000).
+
+    Args:
+        msh: The mesh.
+        cell_groups: The cells (local indices) of each group.
+
+    Returns:
+        The measures, one per group, all on the same subdomain data (so they can be summed
+        in one form).
+    """
+    tdim = msh.topology.dim
+    empty = np.zeros(0, dtype=np.int32)
+    cells = np.concatenate([np.asarray(c, dtype=np.int32) for c in cell_groups] + [empty])
+    values = np.concatenate(
+        [np.full(len(c), k + 1, dtype=np.int32) for k, c in enumerate(cell_groups)] + [empty]
+    )
+    order = np.argsort(cells, kind="stable")
+    tags = dmesh.meshtags(msh, tdim, cells[order].astype(np.int32), values[order].astype(np.int32))
+    dx = ufl.Measure("dx", domain=msh, subdomain_data=tags)
+    return [dx(k + 1) for k in range(len(cell_groups))]
 
 
 def strain(displacement: ufl.core.expr.Expr) -> ufl.core.expr.Expr:

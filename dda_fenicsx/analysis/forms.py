@@ -19,7 +19,7 @@ from dolfinx import fem
 
 from dda_fenicsx._compat import coordinate_degree, matrix_to_scipy
 from dda_fenicsx.block_operators import BlockOperators
-from dda_fenicsx.elements import mass_form, stiffness_form, strain
+from dda_fenicsx.elements import grouped_measures, mass_form, stiffness_form, strain
 from dda_fenicsx.loads import ExternalLoads
 from dda_fenicsx.materials import Elastic
 
@@ -38,17 +38,13 @@ class BodyForms(AnalysisParts):
         self.displacement = fem.Function(V, name="displacement")
         """The accumulated displacement of the committed state (on the reference mesh)."""
         groups = self._material_groups()
-        stiffness_terms = [
-            stiffness_form(
-                u,
-                v,
-                material,
-                ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags),
-            )
-            for material, tags, _ in groups
-        ]
         # the user's own bilinear terms (Model.add_form), e.g. an elastic foundation
         user = model.user_stiffness_form(u, v)
+        measures = self._group_measures(groups, user)
+        stiffness_terms = [
+            stiffness_form(u, v, material, dx)
+            for (material, _, _), dx in zip(groups, measures, strict=True)
+        ]
         if user is not None:
             stiffness_terms.append(user)
         stiffness = functools.reduce(operator.add, stiffness_terms)
@@ -58,13 +54,8 @@ class BodyForms(AnalysisParts):
         """The model's loads as nodal forces (:class:`~dda_fenicsx.loads.ExternalLoads`)."""
         self._stiffness = fem.form(stiffness)
         mass_terms = [
-            mass_form(
-                u,
-                v,
-                material,
-                ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)(tags),
-            )
-            for material, tags, _ in groups
+            mass_form(u, v, material, dx)
+            for (material, _, _), dx in zip(groups, measures, strict=True)
             if material.density > 0.0
         ]
         # the consistent mass, on the reference configuration (mass is conserved); None
@@ -118,15 +109,19 @@ class BodyForms(AnalysisParts):
             return
         self._blocks = BlockOperators(model, self.generalized)
         u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
-        dx = ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)
         fe_groups = self._material_groups(kinds=("fe",))
-        fe_terms = [stiffness_form(u, v, material, dx(tags)) for material, tags, _ in fe_groups]
-        if fe_terms:
+        if fe_groups:
+            measures = self._group_measures(fe_groups, user)
+            fe_terms = [
+                stiffness_form(u, v, material, dx)
+                for (material, _, _), dx in zip(fe_groups, measures, strict=True)
+            ]
             if user is not None:
                 fe_terms.append(user)
             self._stiffness_fe = fem.form(functools.reduce(operator.add, fe_terms))
-            fe_tags = tuple(tag for _, tags, _ in fe_groups for tag in tags)
-            internal_fe = ufl.inner(self.stress, strain(v)) * dx(fe_tags)
+            internal_fe = functools.reduce(
+                operator.add, [ufl.inner(self.stress, strain(v)) * dx for dx in measures]
+            )
             if user is not None:
                 internal_fe += ufl.action(user, self.displacement)
             self._internal_fe = fem.form(internal_fe)
@@ -171,6 +166,19 @@ class BodyForms(AnalysisParts):
             return self.generalized.reduce(self.mass)
         blocks = self._blocks.mass()
         return (blocks if self._mass_fe is None else self._mass_fe + blocks).tocsr()
+
+    def _group_measures(self, groups, user: ufl.Form | None) -> list[ufl.Measure]:
+        """The cell measure of each group of :meth:`_material_groups` (one subdomain each).
+
+        With a user's term (:meth:`Model.add_form`, on the bodies' own cell tags) the
+        groups' measures are ``dx(tags)`` on the same cell tags, so they can be summed
+        with it; else one subdomain per group (:func:`~dda_fenicsx.elements.grouped_measures`).
+        """
+        model = self.model
+        if user is not None:
+            dx = ufl.Measure("dx", domain=model.mesh, subdomain_data=model.cell_tags)
+            return [dx(tags) for _, tags, _ in groups]
+        return grouped_measures(model.mesh, [cells for _, _, cells in groups])
 
     def _material_groups(
         self, kinds: tuple[str, ...] = ("fe", "rigid", "dda")

@@ -449,7 +449,7 @@ def block_delassus(
         compliance: D_k's diagonal (2P,).
         pattern: The pattern of an earlier condensation, reused if G's and A's are the same.
 
-    Without numba (:data:`~dda_fenicsx.condensation.kernels.USE_NUMBA`) W is formed by
+    Without numba (:data:`dda_fenicsx.compiled.USE_NUMBA`) W is formed by
     SciPy's sparse products, and the pattern is returned as it was given.
     """
     if not enabled():

@@ -197,7 +197,7 @@ def force_lcp_matrix(
 
     The same matrix, entry for entry, as the sparse products with P and E (see
     :class:`~dda_fenicsx.condensation.ForceCondensedSystem`), without them (with them
-    where numba is not there, :data:`~dda_fenicsx.condensation.kernels.USE_NUMBA`).
+    where numba is not there, :data:`dda_fenicsx.compiled.USE_NUMBA`).
     """
     if not enabled():
         return _scipy_force_lcp_matrix(W, force_scale, dilation, friction)

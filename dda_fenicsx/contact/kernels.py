@@ -11,14 +11,14 @@ The tributary lengths' coverage of a facet by the facing segments of another bod
 (:mod:`~dda_fenicsx.contact.tributary`) is a second kernel: it merges the few intervals of
 each facet in place instead of sorting all of them.
 
-The kernels are used when numba can be imported and :data:`USE_NUMBA` is True; otherwise
-the numpy code runs.
+The kernels are used when numba can be imported and
+:data:`dda_fenicsx.compiled.USE_NUMBA` is True (:func:`~dda_fenicsx.compiled.enabled`);
+otherwise the numpy code runs.
 """
 
 from __future__ import annotations
 
 import functools
-import importlib.util
 import math
 from collections.abc import Callable
 from typing import Any
@@ -26,25 +26,15 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None
-"""Whether numba can be imported (it is imported, and the kernels compiled or loaded from
-numba's cache, at their first call)."""
+from dda_fenicsx.compiled import enabled, jit
 
-USE_NUMBA = HAVE_NUMBA
-"""Use the compiled kernel (set False to run the numpy code)."""
-
-
-def enabled() -> bool:
-    """Whether the compiled kernels run."""
-    return HAVE_NUMBA and USE_NUMBA
+__all__ = ["closest_candidates", "covered_lengths", "enabled", "within_reach"]
 
 
 @functools.cache
 def _compiled(function: Callable[..., Any]) -> Callable[..., Any]:
-    """The function compiled by numba (``njit``, cached on disk)."""
-    import numba
-
-    return numba.njit(cache=True)(function)
+    """The function compiled by numba (at the first call of a kernel, cached on disk)."""
+    return jit()(function)
 
 
 def _closest_candidates(

@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse
 
+from dda_fenicsx.compiled import enabled, jit
 from dda_fenicsx.lcp.scaling import _ruiz_scaling
 
 _Sweep = Callable[
@@ -143,14 +144,16 @@ def _extrema_sweep() -> _Sweep:
 def _compile() -> None:
     """Import numba and compile the kernels (or load them from its cache), once."""
     if _COMPILED:
-        return
-    try:
-        import numba
-    except ImportError:  # pragma: no cover - depends on the environment
+        if (_COMPILED[1] is not None) == enabled():
+            return
+        _COMPILED.clear()  # dda_fenicsx.compiled.USE_NUMBA changed
+    if not enabled():
         _COMPILED.extend([_extrema_sweep_numpy, None])
     else:
-        jit = numba.njit(cache=True, nogil=True)
-        _COMPILED.extend([jit(_extrema_sweep_compiled), jit(_gathering_sweep_compiled)])
+        compile_kernel = jit(nogil=True)
+        _COMPILED.extend(
+            [compile_kernel(_extrema_sweep_compiled), compile_kernel(_gathering_sweep_compiled)]
+        )
 
 
 def _compressed_abs_maxima(

@@ -13,7 +13,7 @@ from dolfinx import fem
 from ufl.algorithms.analysis import extract_coefficients, extract_constants
 
 from dda_fenicsx._checks import is_ufl
-from dda_fenicsx.elements import gravity_form
+from dda_fenicsx.elements import gravity_form, grouped_measures
 from dda_fenicsx.loads.values import (
     _constant,
     _expression,
@@ -122,13 +122,16 @@ class ExternalLoads:
 
     def _gravity_load(self, v: ufl.Argument, direction: fem.Constant) -> ufl.Form | None:
         """The gravity load int rho g . v dx over the bodies with a density, one per material."""
-        groups: dict[int, tuple[Any, list[int]]] = {}
+        groups: dict[int, tuple[Any, list[npt.NDArray[np.integer]]]] = {}
         for body in self.model.bodies.values():
             if body.material is not None and body.material.density > 0.0:
-                groups.setdefault(id(body.material), (body.material, []))[1].append(body.tag)
+                groups.setdefault(id(body.material), (body.material, []))[1].append(body.cells)
+        measures = grouped_measures(
+            self.model.mesh, [np.concatenate(cells) for _, cells in groups.values()]
+        )
         form = 0
-        for material, tags in groups.values():
-            form += gravity_form(v, material, direction, self.model.measure()(tuple(tags)))
+        for (material, _), measure in zip(groups.values(), measures, strict=True):
+            form += gravity_form(v, material, direction, measure)
         return form if isinstance(form, ufl.Form) and not form.empty() else None
 
     def _unit_vectors(self, form: ufl.Form, direction: fem.Constant) -> list[npt.NDArray]:

@@ -275,11 +275,11 @@ def test_an_analysis_names_the_block_diagonal_solver():
 
 
 def test_without_numba_the_sparse_products_give_the_same_system(increment, monkeypatch):
-    from dda_fenicsx.condensation import kernels
+    from dda_fenicsx import compiled as switch
 
     _, (A, elements, free, structure) = increment
     compiled = condense_force_based(A, elements, free, **structure)
-    monkeypatch.setattr(kernels, "USE_NUMBA", False)
+    monkeypatch.setattr(switch, "USE_NUMBA", False)
     products = condense_force_based(A, elements, free, **structure)
     assert _relative(products.delassus, compiled.delassus.toarray()) <= TOLERANCE
     assert _relative(products.M, compiled.M.toarray()) <= TOLERANCE

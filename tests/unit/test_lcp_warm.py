@@ -153,3 +153,20 @@ def test_lemke_from_a_contact_basis_solves_the_static_increment(block_lcps, name
         assert result.start == "warm: pivoted"
     else:  # redundant contacts of rigid blocks: the closed states are singular
         assert result.start.startswith("warm: fell back to cold (given basis unusable")
+
+
+@pytest.mark.parametrize("layout", ["csr", "csc"])
+def test_warm_start_without_numba_gives_the_same_solution(block_lcps, layout, monkeypatch):
+    """The numpy form of the warm start's sweeps gives the compiled one's z, bit for bit."""
+    from dda_fenicsx import compiled
+
+    M, q = tiled(*block_lcps["wall10_step"])
+    if layout == "csc":
+        M = sp.csc_array(M)
+    basis = lemke(M, q).basis
+    fast = lemke(M, q, basis=basis)
+    monkeypatch.setattr(compiled, "USE_NUMBA", False)
+    plain = lemke(M, q, basis=basis)
+    check_solution(M, q, plain)
+    assert plain.start == fast.start == "warm: direct"
+    assert np.array_equal(plain.z, fast.z)

@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 import dda_fenicsx as dda
+from dda_fenicsx import compiled
 from dda_fenicsx.analysis.pair_table import PairTable
-from dda_fenicsx.contact import BoundaryTopology, ContactSearch, kernels, search_pairs
+from dda_fenicsx.contact import BoundaryTopology, ContactSearch, search_pairs
 from dda_fenicsx.contact.search_reference import search_pairs_reference
 
 ROCK = dda.Elastic(E=1e9, nu=0.25, density=2600.0)
@@ -25,9 +26,9 @@ ATOL = 1e-12
 @pytest.fixture(autouse=True, params=["numba", "numpy"])
 def narrow_phase(request, monkeypatch):
     """Every test runs with the compiled narrow phase and with its numpy form."""
-    if request.param == "numba" and not kernels.HAVE_NUMBA:
+    if request.param == "numba" and not compiled.HAVE_NUMBA:
         pytest.skip("numba is not installed")
-    monkeypatch.setattr(kernels, "USE_NUMBA", request.param == "numba")
+    monkeypatch.setattr(compiled, "USE_NUMBA", request.param == "numba")
     return request.param
 
 
