@@ -66,27 +66,53 @@ class ContactStabilized(DynamicParts):
         Returns:
             (the projection's condensed system, the projected increment).
         """
+        projection, predicted, basis = self._frictionless_projection(
+            pairs, M, dt * self.velocity, increment, dt, where, timings
+        )
+        self.state.predictor_basis = self._basis_table(pairs, projection, basis)
+        return projection, predicted
+
+    def _frictionless_projection(
+        self, pairs, M, guess, increment, dt, where, timings=None, factor=None, warm=True
+    ):
+        """Project ``guess`` in the mass norm onto the frictionless constraints of ``pairs``.
+
+        The normal-force LCP first
+        (:class:`~dda_fenicsx.condensation.NormalForceCondensedSystem`, warm-started from
+        the predictor's last basis if ``warm``); where Lemke does not solve that
+        degenerate LCP to tolerance, the full force-based LCP of the same pairs.
+
+        Returns:
+            (the condensed system, the projected increment, the LCP's basis or None).
+
+        Raises:
+            LCPFailure: If the full LCP fails too.
+        """
         elements = self._contact_elements(frictionless(pairs))
-        guess = dt * self.velocity
         for normal_only in (True, False):
-            projection = self._condense(
-                M / dt**2, elements, np.zeros(0, int), pairs=pairs, frictionless=normal_only
+            system = self._condense(
+                M / dt**2,
+                elements,
+                np.zeros(0, int),
+                factor=factor,
+                pairs=pairs,
+                frictionless=normal_only,
             )
-            self._add_timings(timings, projection)
             start = time.perf_counter()
-            basis = self._warm_basis(pairs, projection, self.state.predictor_basis)
+            basis = self._warm_basis(pairs, system, self.state.predictor_basis) if warm else None
             try:
-                predicted, solved = self._project(
-                    projection, elements, M, guess, increment, dt, where, basis
+                projected, solved = self._project(
+                    system, elements, M, guess, increment, dt, where, basis
                 )
             except LCPFailure:
                 if not normal_only:
                     raise
                 continue
             finally:
-                timings["lcp"] += time.perf_counter() - start
-            self.state.predictor_basis = self._basis_table(pairs, projection, solved)
-            return projection, predicted
+                if timings is not None:
+                    self._add_timings(timings, system)
+                    timings["lcp"] += time.perf_counter() - start
+            return system, projected, solved
         raise AssertionError("unreachable: the full LCP raises its failure")
 
     def _project(
@@ -138,7 +164,6 @@ class ContactStabilized(DynamicParts):
             return velocity, self._no_impact()
         gap = pairs.gap + (elements.G @ increment)[0::2]
         closed = (gap <= self.state_tolerance) & (pairs.normal_compliance == 0)
-        frictionless_pairs = frictionless(pairs)
         fixed_part = np.zeros(self.num_dofs)
         fixed_part[self.fixed] = dt * velocity[self.fixed]
         corrected = velocity
@@ -153,19 +178,17 @@ class ContactStabilized(DynamicParts):
             if not (approaching & ~active).any():
                 return corrected, self._velocity_jump(M, velocity, corrected)
             active |= approaching
-            subset = _select_pairs(frictionless_pairs, active)
+            subset = _select_pairs(pairs, active)
             subset = dataclasses.replace(subset, gap=np.zeros(int(active.sum())))
-            subset_elements = self._contact_elements(subset)
-            system = self._condense(
-                M / dt**2,
-                subset_elements,
-                np.zeros(0, int),
+            _, projected, _ = self._frictionless_projection(
+                subset,
+                M,
+                dt * velocity,
+                fixed_part,
+                dt,
+                where + ", impact",
                 factor=projection.factor,
-                pairs=subset,
-                frictionless=True,
-            )
-            projected, _ = self._project(
-                system, subset_elements, M, dt * velocity, fixed_part, dt, where + ", impact"
+                warm=False,
             )
             corrected = projected / dt
         raise AnalysisError(
