@@ -4,7 +4,8 @@ Each increment (paper, steps 1-5), run on a trial copy of the analysis' state
 (:meth:`IncrementalAnalysis._transaction`) and committed only when accepted:
 
 1. searches the contact pairs once (:class:`dda_fenicsx.contact.ContactSearch`);
-2. assembles the bodies' UFL operators and the contact force elements, and reduces
+2. assembles the bodies' operators (UFL forms; closed forms for rigid bodies and DDA
+   blocks, :mod:`dda_fenicsx.block_operators`) and the contact force elements, and reduces
    them to the generalized dofs of rigid bodies and DDA blocks
    (:mod:`dda_fenicsx.generalized`: T^T K T, T^T F, G T) (:meth:`~IncrementalAnalysis._assemble`);
 3. condenses equilibrium, contact flow and interface strength into one LCP
