@@ -4,6 +4,7 @@ Both run the same increment pipeline (:class:`~dda_fenicsx.analysis.pipeline.Inc
 over an explicit :class:`AnalysisState`.
 """
 
+from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.errors import AnalysisError
 
 from .dynamic import ENERGY_KEYS, DynamicAnalysis, RayleighDamping
@@ -17,7 +18,6 @@ from .equilibrium import (
 from .incline import settle_on_incline
 from .limit import MAX_HALVINGS, MECHANISM_JUMP, MECHANISM_STIFFNESS, ZERO_BRACKET
 from .outcomes import IncrementFailure, LCPFailure, LimitReached, StepFailure
-from .pair_table import PairTable
 from .pipeline import IncrementalAnalysis
 from .state import AnalysisState
 from .static import StaticAnalysis

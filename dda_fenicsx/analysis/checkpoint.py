@@ -49,9 +49,9 @@ import numpy.typing as npt
 from dolfinx import fem  # DOLFINx before adios2: see the module docstring
 
 from dda_fenicsx._compat import geometry_dofmap
+from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.plasticity import PlasticState
 
-from .pair_table import PairTable
 from .state import AnalysisState
 
 if TYPE_CHECKING:

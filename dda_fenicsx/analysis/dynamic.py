@@ -76,6 +76,7 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.errors import AnalysisError
 from dda_fenicsx.model import Model
 from dda_fenicsx.results import TIMING_KEYS, IncrementResult
@@ -84,7 +85,6 @@ from .damping import Damping, RayleighDamping
 from .energy import ENERGY_KEYS, EnergyBookkeeping
 from .impact import ContactStabilized
 from .outcomes import StepFailure
-from .pair_table import PairTable
 from .pipeline import IncrementalAnalysis
 from .state import AnalysisState
 

@@ -11,10 +11,10 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse
 
+from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.errors import AnalysisError
 
 from .outcomes import Assembly, Solution
-from .pair_table import PairTable
 from .parts import DynamicParts
 
 ENERGY_KEYS = (

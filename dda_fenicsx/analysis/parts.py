@@ -39,6 +39,7 @@ if TYPE_CHECKING:
         ContactPairs,
         ContactSearch,
     )
+    from dda_fenicsx.contact.pair_table import PairTable
     from dda_fenicsx.generalized import GeneralizedCoordinates
     from dda_fenicsx.io.writers import ResultsWriter
     from dda_fenicsx.lcp import LCPBasis
@@ -50,7 +51,6 @@ if TYPE_CHECKING:
 
     from .damping import RayleighDamping
     from .outcomes import LimitReached, Solution
-    from .pair_table import PairTable
     from .state import AnalysisState
 
 

@@ -16,9 +16,8 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 import numpy.typing as npt
 
+from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.plasticity import PlasticState
-
-from .pair_table import PairTable
 
 __all__ = ["AnalysisState"]
 

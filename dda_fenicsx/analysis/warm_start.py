@@ -12,9 +12,9 @@ import numpy as np
 
 from dda_fenicsx.condensation import CondensedSystem
 from dda_fenicsx.contact import ContactPairs
+from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.lcp import LCPBasis
 
-from .pair_table import PairTable
 from .parts import AnalysisParts
 
 

@@ -24,6 +24,7 @@ increment. The modules, in the order an increment uses them:
 
 from dda_fenicsx.contact.boundary import BoundaryGeometry
 from dda_fenicsx.contact.force_elements import ContactForceElements, contact_force_elements
+from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.contact.pairs import ContactPairs, PairState
 from dda_fenicsx.contact.properties import PairProperties, pair_properties
 from dda_fenicsx.contact.search import ContactSearch, search_pairs
@@ -37,6 +38,7 @@ __all__ = [
     "ContactSearch",
     "PairProperties",
     "PairState",
+    "PairTable",
     "contact_force_elements",
     "facet_shape_functions",
     "pair_properties",

@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dda_fenicsx.contact.boundary import BoundaryGeometry
+from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.contact.properties import PairProperties, pair_properties
 from dda_fenicsx.contact.topology import facet_shape_functions
 from dda_fenicsx.model import Model
@@ -138,8 +139,8 @@ def assemble_pairs(
         model: The model (its joints).
         geometry: The boundary in the current configuration.
         degree: Displacement degree (1 or 2).
-        bonded: Pair key -> still bonded; missing keys are bonded (a mapping, or a table
-            with a vectorized ``lookup(keys, default)``).
+        bonded: Pair key -> still bonded; missing keys are bonded (a mapping, e.g. a
+            :class:`~dda_fenicsx.contact.pair_table.PairTable`).
 
     Returns:
         The increment's contact pairs.
@@ -183,19 +184,10 @@ def still_bonded(
 ) -> npt.NDArray[np.bool_]:
     """Whether each pair key (point dof, segment body) is still bonded (missing: bonded).
 
-    A table with a vectorized ``lookup(keys, default)`` is asked directly; a plain mapping
-    is sorted once and its keys found with ``numpy.searchsorted``.
+    A :class:`~dda_fenicsx.contact.pair_table.PairTable` (the analysis state's) is looked
+    up directly; a plain mapping is made one first.
     """
-    lookup = getattr(bonded, "lookup", None)
-    if callable(lookup):
-        return np.asarray(lookup(key, True), dtype=bool)
-    if len(key) == 0 or len(bonded) == 0:
-        return np.ones(len(key), dtype=bool)
-    known = np.array(list(bonded.keys()), dtype=np.int64).reshape(-1, 2)
-    value = np.fromiter((bool(v) for v in bonded.values()), dtype=bool, count=len(bonded))
-    # one index per distinct key, of the known keys and of the pairs' keys together
-    codes, index = np.unique(np.vstack([known, key]), axis=0, return_inverse=True)
-    index = index.reshape(-1)
-    table = np.ones(len(codes), dtype=bool)
-    table[index[: len(known)]] = value
-    return table[index[len(known) :]]
+    if not isinstance(bonded, PairTable):
+        keys = np.array(list(bonded.keys()), dtype=np.int64).reshape(-1, 2)
+        bonded = PairTable(keys, np.array([bool(v) for v in bonded.values()], dtype=bool))
+    return bonded.lookup(key, True).astype(bool, copy=False)

@@ -159,8 +159,8 @@ class ContactSearch:
         Args:
             coordinates: (N, 2) or (N, 3) geometry node coordinates (the mesh's current
                 ones: a body inside another is located in the mesh's cells).
-            bonded: Pair key -> still bonded (a mapping, or a table with a vectorized
-                ``lookup(keys, default)``); missing keys are bonded.
+            bonded: Pair key -> still bonded (a mapping, e.g. the analysis state's
+                :class:`~dda_fenicsx.contact.pair_table.PairTable`); missing keys are bonded.
 
         Returns:
             The pairs, with joint properties and tributary lengths.

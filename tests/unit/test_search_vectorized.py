@@ -15,8 +15,7 @@ import pytest
 
 import dda_fenicsx as dda
 from dda_fenicsx import compiled
-from dda_fenicsx.analysis.pair_table import PairTable
-from dda_fenicsx.contact import BoundaryTopology, ContactSearch, search_pairs
+from dda_fenicsx.contact import BoundaryTopology, ContactSearch, PairTable, search_pairs
 from dda_fenicsx.contact.search_reference import search_pairs_reference
 
 ROCK = dda.Elastic(E=1e9, nu=0.25, density=2600.0)
