@@ -73,6 +73,16 @@ class ForceCondensedSystem(CondensedSystem):
             )
         return self.delassus
 
+    def _loaded_gap(
+        self, free_gap: npt.NDArray[np.float64], acting: npt.NDArray[np.float64] | None
+    ) -> npt.NDArray[np.float64]:
+        """The gap b + W J (-T l, 0) with only p = -T l acting (b = e - W J R_0 with R_0)."""
+        if acting is not None:
+            free_gap = free_gap - self._delassus @ apply_J(acting)
+        shift = np.zeros(free_gap.size)
+        shift[0::2] = -self.elements.K_fc[2::3]
+        return free_gap + self._delassus @ shift
+
     def lcp_vector(
         self,
         free_gap: npt.NDArray[np.float64],
@@ -84,12 +94,8 @@ class ForceCondensedSystem(CondensedSystem):
         With ``acting`` R_0, ``free_gap`` is e = b + W J R_0 (see
         :meth:`CondensedSystem.lcp_vector`) and b = e - W J R_0.
         """
-        if acting is not None:
-            free_gap = free_gap - self._delassus @ apply_J(acting)
+        loaded = self._loaded_gap(free_gap, acting)
         tension = self.elements.K_fc[2::3]
-        shift = np.zeros(free_gap.size)
-        shift[0::2] = -tension  # the gap with only p = -T l acting
-        loaded = free_gap + self._delassus @ shift
         cohesion = self.elements.K_fc[0::3]
         q = np.empty(self.contact_unknowns)
         q[0::4] = loaded[0::2]
@@ -146,11 +152,7 @@ class NormalForceCondensedSystem(ForceCondensedSystem):
         acting: npt.NDArray[np.float64] | None = None,
     ) -> npt.NDArray[np.float64]:
         """Return q = (b + W J (-T l, 0))_n of the normal-force LCP (see the parent class)."""
-        if acting is not None:
-            free_gap = free_gap - self._delassus @ apply_J(acting)
-        shift = np.zeros(free_gap.size)
-        shift[0::2] = -self.elements.K_fc[2::3]
-        return (free_gap + self._delassus @ shift)[0::2]
+        return self._loaded_gap(free_gap, acting)[0::2]
 
     def recover(
         self,
