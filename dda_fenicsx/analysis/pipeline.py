@@ -55,6 +55,7 @@ from dda_fenicsx.contact import (
     ContactPairs,
     ContactSearch,
     contact_force_elements,
+    gap_resolution,
 )
 from dda_fenicsx.generalized import GeneralizedCoordinates
 from dda_fenicsx.lcp import LCPBasis, LCPStatus, lemke
@@ -440,7 +441,8 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         if not len(q):
             empty = np.zeros(0)
             return Solution(system, displacement_load, empty, empty, empty, None)
-        solution = lemke(system.M, q, basis=basis)
+        resolution = gap_resolution(self.model.mesh.geometry.x)
+        solution = lemke(system.M, q, basis=basis, atol=system.gap_tolerance(resolution))
         if solution.status is not LCPStatus.SOLVED:
             raise LCPFailure(
                 f"{where}: the LCP of {len(q)} unknowns was not solved: {solution.message}",

@@ -83,6 +83,16 @@ class ForceCondensedSystem(CondensedSystem):
         shift[0::2] = -self.elements.K_fc[2::3]
         return free_gap + self._delassus @ shift
 
+    def gap_tolerance(self, resolution: float) -> npt.NDArray[np.float64]:
+        """Return the resolution of each row of q when every gap is known to ``resolution``.
+
+        The opening and slip rows of each pair are gaps, known to ``resolution``; the
+        strength row (forces, F1-F2) does not read the gap.
+        """
+        tolerance = np.zeros((self.elements.friction.size, 4))
+        tolerance[:, :3] = resolution
+        return tolerance.ravel()
+
     def lcp_vector(
         self,
         free_gap: npt.NDArray[np.float64],
@@ -144,6 +154,10 @@ class NormalForceCondensedSystem(ForceCondensedSystem):
     """
 
     unknowns_per_pair: ClassVar[int] = 1  # p + T l
+
+    def gap_tolerance(self, resolution: float) -> npt.NDArray[np.float64]:
+        """Return the resolution of each row of q: every row is a normal gap."""
+        return np.full(self.elements.friction.size, float(resolution))
 
     def lcp_vector(
         self,

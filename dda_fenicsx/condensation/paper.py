@@ -139,6 +139,21 @@ class CondensedSystem(FactorizationReport):
         Y = self.plastic.Y
         return self.plastic.margin - Y @ increment - Y[:, self.free] @ displacement_load
 
+    def gap_tolerance(self, resolution: float) -> npt.NDArray[np.float64]:
+        """Return the resolution of each row of q when every gap is known to ``resolution``.
+
+        q of eq. (18) is affine in the gap b: its rows are K_fc + M_c K_R b and
+        m + Y A^-1 C_R K_R b, so a rounding of ``resolution`` in every entry of b moves
+        them by at most ``|M_c| |K_R| r e`` and ``|Y A^-1 G^T J| |K_R| r e``: the
+        ``atol`` of :func:`~dda_fenicsx.lcp.lemke`.
+        """
+        spread = np.abs(self.K_R) @ np.full(self.K_R.shape[1], float(resolution))
+        contact = abs(self.elements.M_c) @ spread
+        if self.plastic is None:
+            return contact
+        plastic = np.abs(_plastic_operator(self.yield_influence)) @ spread
+        return np.concatenate([contact, plastic])
+
     def lcp_vector(
         self,
         free_gap: npt.NDArray[np.float64],

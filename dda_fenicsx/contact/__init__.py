@@ -25,7 +25,7 @@ increment. The modules, in the order an increment uses them:
 from dda_fenicsx.contact.boundary import BoundaryGeometry
 from dda_fenicsx.contact.force_elements import ContactForceElements, contact_force_elements
 from dda_fenicsx.contact.pair_table import PairTable
-from dda_fenicsx.contact.pairs import ContactPairs, PairState
+from dda_fenicsx.contact.pairs import ContactPairs, PairState, gap_resolution
 from dda_fenicsx.contact.properties import PairProperties, pair_properties
 from dda_fenicsx.contact.search import ContactSearch, search_pairs
 from dda_fenicsx.contact.topology import BoundaryTopology, facet_shape_functions
@@ -41,6 +41,7 @@ __all__ = [
     "PairTable",
     "contact_force_elements",
     "facet_shape_functions",
+    "gap_resolution",
     "pair_properties",
     "search_pairs",
 ]

@@ -23,6 +23,28 @@ from dda_fenicsx.contact.properties import PairProperties, pair_properties
 from dda_fenicsx.contact.topology import facet_shape_functions
 from dda_fenicsx.model import Model
 
+GAP_RESOLUTION_ULPS = 1024
+"""Gaps are resolved to this many units in the last place of the largest coordinate."""
+
+
+def gap_resolution(coordinates: npt.NDArray[np.float64]) -> float:
+    """Return how precisely the gaps between bodies at ``coordinates`` are known.
+
+    A gap is a difference of coordinates of magnitude up to ``X = max |x|``, which are
+    updated every increment: each update rounds them by up to ``eps X / 2``, and a gap
+    evaluation adds a few roundings more. Where bodies abut exactly (the joints of a
+    brick wall) the computed gaps are such roundings, drifting over the increments as
+    a random walk that the contact LCP, which cannot tell them from gaps, would otherwise
+    chase. ``GAP_RESOLUTION_ULPS eps X`` (1024 ulps: the walk of 10,000 increments of
+    eight roundings each) is the resolution handed to the LCP (``atol`` of
+    :func:`~dda_fenicsx.lcp.lemke`); for a 10 m model it is 2.3e-12 m.
+
+    Args:
+        coordinates: The node coordinates (N x gdim or N x 3).
+    """
+    extent = float(np.abs(coordinates).max(initial=0.0))
+    return GAP_RESOLUTION_ULPS * float(np.finfo(float).eps) * extent
+
 
 class PairState(enum.IntEnum):
     """State of a contact pair after an increment."""

@@ -2,7 +2,8 @@
 
 Complex M, q or d raise ``TypeError`` (the imaginary part is never dropped); NaN or inf,
 wrong shapes, a covering vector that is not positive, a basis of the wrong size or a
-non-positive tolerance raise ``ValueError``, each naming the argument.
+non-positive tolerance or a negative resolution ``atol`` raise ``ValueError``, each
+naming the argument.
 """
 
 from __future__ import annotations
@@ -63,6 +64,20 @@ def _check_sparse_matrix(M: Any) -> scipy.sparse.csc_array | scipy.sparse.csr_ar
     if not np.isfinite(M.data).all():
         raise ValueError("M contains NaN or inf")
     return M
+
+
+def _check_resolution(atol: object, n: int) -> npt.NDArray[np.float64] | None:
+    """``atol`` of :func:`~dda_fenicsx.lcp.lemke` as a vector of n entries (or None)."""
+    if atol is None:
+        return None
+    _refuse_complex("atol", atol)
+    try:
+        resolution = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"atol must be a scalar or a vector of length {n}: {exc}") from exc
+    if not (np.isfinite(resolution).all() and np.all(resolution >= 0.0)):
+        raise ValueError("atol must be finite and non-negative (the rows' resolution)")
+    return resolution
 
 
 def _check_inputs(

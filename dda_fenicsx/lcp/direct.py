@@ -62,8 +62,15 @@ class _ActiveColumns:
     (:func:`~dda_fenicsx.lcp.kernels._row_scale_and_columns`).
     """
 
-    def __init__(self, M: SparseMatrix, q: npt.NDArray[np.float64], a: npt.NDArray[np.intp]):
+    def __init__(
+        self,
+        M: SparseMatrix,
+        q: npt.NDArray[np.float64],
+        a: npt.NDArray[np.intp],
+        atol: npt.NDArray[np.float64] | None = None,
+    ):
         self.q = q
+        self.atol = atol
         self.n = q.size
         self.a = a
         self.row_scale, self.columns = _row_scale_and_columns(M, a)
@@ -125,15 +132,16 @@ def _direct_point(
     q: npt.NDArray[np.float64],
     active: npt.NDArray[np.bool_],
     tol: float | None,
+    atol: npt.NDArray[np.float64] | None = None,
 ) -> _Point | None:
     """The polished basic solution of the complementary basis ``active``, or None.
 
     None if ``M_aa`` is singular to working precision. The point is judged by the
-    acceptance test of the full solve (see the module docstring); its ``ok`` tells
-    whether it solves the LCP.
+    acceptance test of the full solve (see the module docstring), with the rows'
+    resolution ``atol``; its ``ok`` tells whether it solves the LCP.
     """
     a = np.flatnonzero(active)
-    columns = cast("_ScaledLCP", _ActiveColumns(M, q, a))  # has what _point reads
+    columns = cast("_ScaledLCP", _ActiveColumns(M, q, a, atol))  # has what _point reads
     if not a.size:
         return _point(columns, np.zeros(q.size), tol)
     block = scipy.sparse.csc_array(cast("_ActiveColumns", columns).columns[a])
@@ -153,3 +161,51 @@ def _direct_point(
             break
         best = refined
     return best
+
+
+_DEGENERATE_ROUNDS = 3  # rounds of degenerate basic variables leaving (_without_degenerate)
+
+
+def _without_degenerate(
+    M: SparseMatrix,
+    q: npt.NDArray[np.float64],
+    point: _Point,
+    active: npt.NDArray[np.bool_],
+    tol: float | None,
+    atol: npt.NDArray[np.float64] | None = None,
+) -> tuple[_Point, npt.NDArray[np.bool_], int]:
+    """Let the basic variables that came out negative leave the basis, if it still solves.
+
+    In a degenerate basis some basic variables are zero, and rounding makes a few of
+    them slightly negative; the point clips them to zero, which moves their share of
+    ``M z`` into the rows of the other basic variables. That error is small (1e-9 of a
+    row's scale in the LCPs of brick walls) but has the same sign every increment: a
+    torque on a resting brick that Shi's scheme integrates into a growing rotation, and
+    penetrations that grow until Lemke's path meets a degenerate basis it cannot leave.
+    A basic variable at zero can leave the basis with a zero step, its complement
+    entering at zero (a degenerate principal pivot). The clipped variables leave, the
+    most negative first: all of them, else the more negative half, and so on (the basis
+    without some of them may be singular, e.g. a slip multiplier without its shear
+    force); a reduced basis is solved directly (:func:`_direct_point`) and kept if it
+    passes the acceptance test and is no worse. At most ``_DEGENERATE_ROUNDS`` rounds.
+
+    Returns:
+        The point, its basis and the number of variables that left.
+    """
+    left = 0
+    for _ in range(_DEGENERATE_ROUNDS):
+        clipped = point.clipped[active[point.clipped]]
+        count = clipped.size
+        reduced: tuple[_Point, npt.NDArray[np.bool_]] | None = None
+        while count and reduced is None:
+            trial = active.copy()
+            trial[clipped[:count]] = False
+            candidate = _direct_point(M, q, trial, tol, atol)
+            if candidate is not None and candidate.ok and _badness(candidate) <= _badness(point):
+                reduced = candidate, trial
+            else:
+                count //= 2
+        if reduced is None:
+            break
+        (point, active), left = reduced, left + count
+    return point, active, left

@@ -17,8 +17,8 @@ import numpy.typing as npt
 import scipy.sparse
 
 from dda_fenicsx.lcp.blas import _one_blas_thread
-from dda_fenicsx.lcp.checks import _check_inputs
-from dda_fenicsx.lcp.direct import _direct_point
+from dda_fenicsx.lcp.checks import _check_inputs, _check_resolution
+from dda_fenicsx.lcp.direct import _direct_point, _without_degenerate
 from dda_fenicsx.lcp.path import MISSED_TOLERANCE, _cold_path, _from_complementary, _repair
 from dda_fenicsx.lcp.polish import _path_point, _Point
 from dda_fenicsx.lcp.scaling import _ScaledLCP
@@ -76,6 +76,7 @@ def lemke(
     basis: LCPBasis | None = None,
     tol: float | None = None,
     max_pivots: int | None = None,
+    atol: npt.ArrayLike | None = None,
 ) -> LCPResult:
     """Solve the LCP ``w = M z + q, z >= 0, w >= 0, z^T w = 0`` by Lemke's method.
 
@@ -112,6 +113,13 @@ def lemke(
             :attr:`~dda_fenicsx.lcp.LCPResult.row_error`.
         max_pivots: Pivot cap over all phases; default
             :func:`~dda_fenicsx.lcp.default_max_pivots` (``max(10_000, 50 n)``).
+        atol: The absolute resolution of each row of ``w`` (a scalar or a vector of
+            length n, in the units of w; default none): how precisely the caller's q
+            is known. Both acceptance tests measure ``w_i`` shrunk towards zero by
+            ``atol_i``, so a violation below the data's own rounding (a gap of 1e-15 m
+            between rigid blocks that abut exactly) is not counted; the result's ``w``
+            is the computed one, and its ``error``/``row_error`` are those of the shrunk
+            w (:mod:`~dda_fenicsx.lcp.polish`).
 
     Returns:
         An :class:`~dda_fenicsx.lcp.LCPResult`. Its status is ``SOLVED`` only if
@@ -130,6 +138,7 @@ def lemke(
     """
     M, q, d = _check_inputs(M, q, d, basis, tol)
     n = q.size
+    resolution = _check_resolution(atol, n)
     cap = default_max_pivots(n) if max_pivots is None else int(max_pivots)
     if cap < 0:
         raise ValueError(f"max_pivots must be >= 0, got {max_pivots!r}")
@@ -140,7 +149,7 @@ def lemke(
         point = _Point(empty, empty, 0.0, tol, 0.0, row_tol)
         return _result(point, LCPStatus.SOLVED, empty.astype(bool), 0, "cold", cap)
     with _one_blas_thread(n):
-        return _solve(M, q, d, basis, tol, cap)
+        return _solve(M, q, d, basis, tol, cap, resolution)
 
 
 def _sparse_direct(
@@ -149,6 +158,7 @@ def _sparse_direct(
     basis: LCPBasis | None,
     tol: float | None,
     cap: int,
+    atol: npt.NDArray[np.float64] | None,
 ) -> LCPResult | None:
     """The result of a sparse M when a basis solves it without pivots, else None.
 
@@ -158,11 +168,32 @@ def _sparse_direct(
     with no pivot).
     """
     active = np.zeros(q.size, dtype=bool) if basis is None else basis.active
-    point = _direct_point(M, q, active, tol)
+    point = _direct_point(M, q, active, tol, atol)
     if point is None or not point.ok:
         return None
     start = "cold" if basis is None else "warm: direct"
-    return _result(point, LCPStatus.SOLVED, active, 0, start, cap)
+    return _solved(M, q, point, active, 0, start, cap, tol, atol)
+
+
+def _solved(
+    M: scipy.sparse.csc_array | scipy.sparse.csr_array | None,
+    q: npt.NDArray[np.float64],
+    point: _Point,
+    active: npt.NDArray[np.bool_],
+    pivots: int,
+    start: str,
+    cap: int,
+    tol: float | None,
+    atol: npt.NDArray[np.float64] | None,
+) -> LCPResult:
+    """The result of a solution; for a sparse M after its degenerate variables left.
+
+    See :func:`~dda_fenicsx.lcp.direct._without_degenerate` (M None: a dense M, as given).
+    """
+    left = 0
+    if M is not None:
+        point, active, left = _without_degenerate(M, q, point, active, tol, atol)
+    return _result(point, LCPStatus.SOLVED, active, pivots, start, cap, degenerate_left=left)
 
 
 def _solve(
@@ -172,20 +203,23 @@ def _solve(
     basis: LCPBasis | None,
     tol: float | None,
     cap: int,
+    atol: npt.NDArray[np.float64] | None = None,
 ) -> LCPResult:
-    """The body of :func:`lemke` for checked, non-empty data."""
+    """The body of :func:`lemke` for checked, non-empty data (rows' resolution ``atol``)."""
     n = q.size
+    sparse = None
     if not isinstance(M, np.ndarray):
-        direct = _sparse_direct(M, q, basis, tol, cap)
+        direct = _sparse_direct(M, q, basis, tol, cap, atol)
         if direct is not None:
             return direct
-        M = scipy.sparse.csc_array(M)  # the full solve reads M by columns
+        M = sparse = scipy.sparse.csc_array(M)  # the full solve reads M by columns
     if isinstance(M, np.ndarray):
         prob = _ScaledLCP.build(M, q, d)
     elif n < SPARSE_CROSSOVER:  # a sparse M (scipy.sparse.csc_array)
         prob = _ScaledLCP.build(M.toarray(), q, d)
     else:
         prob = _SparseScaledLCP.build(M, q, d)
+    prob.atol = atol
 
     pivots = 0
     start = "cold"
@@ -200,7 +234,7 @@ def _solve(
             pivots += used
             note = "repaired" if point is not None else note
         if point is not None:
-            return _result(point, LCPStatus.SOLVED, active, pivots, f"warm: {note}", cap)
+            return _solved(sparse, q, point, active, pivots, f"warm: {note}", cap, tol, atol)
         start = f"warm: fell back to cold ({note})"
 
     tab, end, point, active, why_not, used = _cold_path(prob, tol, cap - pivots)
@@ -213,7 +247,7 @@ def _solve(
         )
         pivots += used
     if not why_not and point is not None:  # a solution (why_not "") has its point
-        return _result(point, LCPStatus.SOLVED, active, pivots, start, cap)
+        return _solved(sparse, q, point, active, pivots, start, cap, tol, atol)
     if end.kind is LCPStatus.SOLVED:
         if point is None:
             point, _ = _path_point(prob, tab, tol)

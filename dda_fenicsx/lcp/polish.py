@@ -16,11 +16,17 @@
   keeps rounding noise (a free gap of 1e-20 beside gaps of 1e-5) from being measured
   against itself. ``SOLVED`` is never returned when either test fails (reported as
   ``error``/``tol`` and ``row_error``/``row_tol``).
+* **Resolution of the data** (``atol``). A caller that knows how precisely q was
+  computed gives each row its absolute resolution ``atol_i`` (in the units of w): both
+  tests then measure ``w_i`` shrunk towards zero by ``atol_i``,
+  ``sign(w_i) max(|w_i| - atol_i, 0)``, so a violation that the data cannot resolve
+  (a gap of rounding size between rigid blocks that abut exactly) is not counted. The
+  returned ``w`` is the computed one.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -47,6 +53,8 @@ class _Point:
     tol: float
     row_error: float = 0.0
     row_tol: float = DEFAULT_ROW_TOL
+    clipped: npt.NDArray[np.intp] = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    """The unknowns that came out negative and were clipped to zero, most negative first."""
 
     @property
     def ok(self) -> bool:
@@ -108,6 +116,15 @@ def _row_error(
     return violation
 
 
+def _resolved(
+    w: npt.NDArray[np.float64], atol: npt.NDArray[np.float64] | None
+) -> npt.NDArray[np.float64]:
+    """``w`` shrunk towards zero by the resolution ``atol`` of each row (None: ``w``)."""
+    if atol is None:
+        return w
+    return np.copysign(np.maximum(np.abs(w) - atol, 0.0), w)
+
+
 def _point(prob: _ScaledLCP, z: npt.NDArray[np.float64], tol: float | None) -> _Point:
     """Clip z to z >= 0, recompute ``w = M z + q`` from the original data, and judge it.
 
@@ -120,19 +137,23 @@ def _point(prob: _ScaledLCP, z: npt.NDArray[np.float64], tol: float | None) -> _
     ``DEFAULT_ROW_TOL`` is looser than ``DEFAULT_TOL`` because the global error is
     absolute for ``||q|| < 1`` (the analysis' LCPs have ``||q|| ~ 1e-6``), while the
     row check is scale-invariant: there the perturbed paths of degenerate walls end on
-    bases that are accurate to about 1e-10 in each row's own scale.
+    bases that are accurate to about 1e-10 in each row's own scale. Both tests read w
+    shrunk by the problem's resolution ``prob.atol`` (see the module docstring).
     """
+    clipped = np.flatnonzero(z < 0.0)
+    clipped = clipped[np.argsort(z[clipped], kind="stable")]  # most negative first
     z = np.maximum(z, 0.0)
     w = prob.original_matvec(z) + prob.q
+    resolved = _resolved(w, prob.atol)
     q_norm = max(1.0, _norm(prob.q))
-    error = _norm(np.minimum(z, w)) / q_norm
+    error = _norm(np.minimum(z, resolved)) / q_norm
     terms = prob.abs_terms(z)
     if tol is None:
         tol = DEFAULT_TOL * max(1.0, _norm(terms) / q_norm)
         row_tol = DEFAULT_ROW_TOL
     else:
         row_tol = max(tol, DEFAULT_ROW_TOL)
-    return _Point(z, w, error, tol, _row_error(prob, z, w, terms), row_tol)
+    return _Point(z, w, error, tol, _row_error(prob, z, resolved, terms), row_tol, clipped)
 
 
 def _badness(point: _Point) -> float:

@@ -120,7 +120,11 @@ class _ScaledLCP:
         row_scale, col_scale: The diagonals of R and C.
         q_scale, d_scale: alpha and beta.
         Ms_norm_inf: Max row sum of ``|M~|``.
+        atol: Absolute resolution of each row of w (see :mod:`~dda_fenicsx.lcp.polish`),
+            or None; set by :func:`~dda_fenicsx.lcp.lemke` after :meth:`build`.
     """
+
+    atol: npt.NDArray[np.float64] | None = None
 
     @property
     def n(self) -> int:

@@ -104,6 +104,9 @@ class LCPResult:
             ``"warm: fell back to cold (...)"``.
         detail: Human-readable cause of a failure, or a note on the solve.
         max_pivots: The pivot cap that was in force.
+        degenerate_left: Basic variables that came out negative by rounding (at zero in
+            a degenerate basis) and left the basis after the solve, their complements
+            entering at zero (a sparse M only: :mod:`~dda_fenicsx.lcp.direct`).
     """
 
     z: npt.NDArray[np.float64]
@@ -120,6 +123,7 @@ class LCPResult:
     max_pivots: int = 0
     row_error: float = 0.0
     row_tol: float = DEFAULT_ROW_TOL
+    degenerate_left: int = 0
 
     @property
     def success(self) -> bool:

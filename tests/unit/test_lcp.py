@@ -601,6 +601,9 @@ def test_basis_of_the_wrong_size_or_type_is_refused():
         (np.eye(2), np.ones(2), {"d": np.array([1.0, np.nan])}, "d contains NaN"),
         (np.eye(2), np.ones(2), {"tol": 0.0}, "tol must be positive"),
         (np.eye(2), np.ones(2), {"max_pivots": -1}, "max_pivots must be >= 0"),
+        (np.eye(2), np.ones(2), {"atol": -1e-12}, "atol must be finite and non-negative"),
+        (np.eye(2), np.ones(2), {"atol": [0.0, np.nan]}, "atol must be finite"),
+        (np.eye(2), np.ones(2), {"atol": np.ones(3)}, "atol must be a scalar or a vector"),
         (np.array([["a", "b"], ["c", "d"]]), np.ones(2), {}, "M must be a real array"),
     ],
 )
@@ -645,6 +648,58 @@ def test_ill_conditioned_problems_never_claim_a_bad_solution():
         for _ in range(3):
             result = solve(hilbert, rng.standard_normal(n))  # invariants checked inside
             assert result.status in (LCPStatus.SOLVED, LCPStatus.NUMERICAL_FAILURE)
+
+
+@pytest.mark.parametrize("sparse", [False, True])
+def test_violation_below_the_rows_resolution_is_not_counted(sparse):
+    """A row whose q is rounding noise: infeasible as given, solved within ``atol``.
+
+    Row 2 has no terms (a gap that no force moves) and q_2 = -1e-14 beside gaps of
+    1e-6 (the scale of a wall's LCP): no z makes w_2 >= 0, and 1e-14 is 1e-8 of the
+    row's unit, so without a resolution the LCP is not solved. With ``atol`` 1e-13 on
+    that row the solution of the other rows is accepted, and the reported w is the
+    computed one; a resolution finer than the violation still refuses it.
+    """
+    n = 600 if sparse else 3  # the sparse path (revised method, direct warm start)
+    M = np.eye(n)
+    M[2, 2] = 0.0
+    q = -np.linspace(1.0, 2.0, n) * 1e-6
+    q[2] = -1e-14
+    data = sp.csc_array(M) if sparse else M
+    infeasible = lemke(data, q)
+    assert infeasible.status is not LCPStatus.SOLVED
+    atol = np.zeros(n)
+    atol[2] = 1e-13
+    solved = lemke(data, q, atol=atol)
+    assert solved.status is LCPStatus.SOLVED
+    assert solved.error == 0.0 and solved.row_error == 0.0
+    expected = -q.copy()
+    expected[2] = 0.0
+    np.testing.assert_allclose(solved.z, expected, rtol=1e-15)
+    assert solved.w[2] == q[2]  # the computed w, not the shrunk one
+    warm = lemke(data, q, atol=atol, basis=solved.basis, max_pivots=0)
+    assert warm.status is LCPStatus.SOLVED and warm.pivots == 0
+    too_fine = lemke(data, q, atol=1e-15, basis=solved.basis)
+    assert too_fine.status is not LCPStatus.SOLVED  # 1e-14 is beyond a 1e-15 resolution
+
+
+def test_degenerate_basic_variable_leaves_the_basis():
+    """A basic variable negative by rounding leaves; its complement enters at zero.
+
+    The basis {z_1, z_2} gives z_2 = -1e-13 (clipped to zero, which leaves rows 1 and 2
+    off by 1e-13: accepted, but the same small error every increment of an analysis).
+    Without z_2 the basis solves row 1 exactly and w_2 = 1e-13 >= 0. Sparse M only.
+    """
+    M = np.array([[1.0, 1.0], [1.0, 2.0]])
+    q = np.array([-1.0, -1.0 + 1e-13])
+    both = LCPBasis(np.array([True, True]))
+    result = lemke(sp.csc_array(M), q, basis=both)
+    assert result.status is LCPStatus.SOLVED and result.pivots == 0
+    assert result.degenerate_left == 1
+    np.testing.assert_array_equal(result.basis.active, [True, False])
+    assert result.z[1] == 0.0 and result.w[0] == 0.0 and result.w[1] > 0.0
+    dense = lemke(M, q, basis=both)
+    assert dense.status is LCPStatus.SOLVED and dense.degenerate_left == 0
 
 
 def test_pivot_cap_is_reported():

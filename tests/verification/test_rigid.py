@@ -406,3 +406,69 @@ def test_tall_rigid_wall_on_a_tilted_base_steps_without_lemke_failures():
     balance = results[-1].energy["balance_error"]
     print(f"tall wall: energy balance error {balance:.1e} after 10 steps")
     assert abs(balance) <= 1e-6
+
+
+def test_tall_rigid_wall_at_rest_stays_at_rest_with_shi():
+    """A 16-row wall of 72 rigid bricks, 100 Shi steps from its static state.
+
+    Its LCPs are degenerate (redundant corner contacts, sticking pairs without shear)
+    and their gaps are roundings of the coordinates. Before the rows' resolution and
+    the degenerate variables leaving the basis, the clipped basic variables put a
+    torque of 1e-9 of the load on the bricks every step: their speed grew 20-fold in 80
+    steps, penetrations grew to 1.7e-13 m and Lemke stalled on step 21. Now every step
+    is solved from the last basis without a pivot, the speed stays at its first
+    step's (rounding) value and penetrations stay at the coordinates' rounding.
+    """
+    layout = dda.geometry.brick_wall(16, 4, brick_width=0.4, brick_height=0.2, mesh_size=0.4)
+    model = rigid_wall(layout)
+    static = dda.StaticAnalysis(model, verbose=False, search_distance=0.05)
+    static.run([1.0])
+    run = dda.DynamicAnalysis(
+        model, 1e-3, newmark="shi", initial=static.state, verbose=False,
+        search_distance=0.05, max_halvings=0,
+    )  # fmt: skip
+    first = list(run.steps(1))[-1]
+    speed_first = float(np.abs(run.state.velocity).max())
+    results = list(run.steps(99))
+    speed_last = float(np.abs(run.state.velocity).max())
+    height = float(np.abs(model.mesh.geometry.x).max())
+    rounding = 16 * np.finfo(float).eps * height  # a few roundings of the coordinates
+    penetration = -min(r.contacts.opening.min() for r in [first, *results])
+    pivots = sum(r.pivots for r in results)
+    print(
+        f"wall at rest, 100 Shi steps: speed {speed_first:.1e} -> {speed_last:.1e} m/s, "
+        f"largest penetration {penetration:.1e} m (rounding {rounding:.1e}), "
+        f"{pivots} pivots after the first step"
+    )
+    assert pivots == 0
+    assert speed_last <= 2.0 * speed_first + 1e-15
+    assert penetration <= rounding
+
+
+def test_400_brick_wall_at_rest_steps_within_the_gap_resolution():
+    """32 rows of 12 rigid bricks (400 blocks), 30 Shi steps from the static state.
+
+    The joints' gaps are roundings of the coordinates (+-1e-15 m, 1e-9 of the rows'
+    scale in the LCP). Measured as given, they made the warm basis fail from step 6 on
+    and Lemke stall on step 14 (a secondary ray after thousands of pivots); given the
+    resolution of the gaps (:func:`dda_fenicsx.contact.gap_resolution`) every step is
+    solved from the last basis without a pivot, and no joint penetrates by more.
+    """
+    layout = dda.geometry.brick_wall(32, 12, brick_width=0.4, brick_height=0.2, mesh_size=0.4)
+    model = rigid_wall(layout)
+    static = dda.StaticAnalysis(model, verbose=False, search_distance=0.05)
+    static.run([1.0])
+    run = dda.DynamicAnalysis(
+        model, 1e-3, newmark="shi", initial=static.state, verbose=False,
+        search_distance=0.05, max_halvings=0,
+    )  # fmt: skip
+    results = list(run.steps(30))
+    resolution = dda.contact.gap_resolution(run.state.coordinates)
+    penetration = -min(r.contacts.opening.min() for r in results)
+    pivots = sum(r.pivots for r in results[1:])
+    print(
+        f"400-brick wall, 30 Shi steps: largest penetration {penetration:.1e} m, gap "
+        f"resolution {resolution:.1e} m, {pivots} pivots after the first step"
+    )
+    assert len(results) == 30 and pivots == 0
+    assert penetration <= resolution
