@@ -29,6 +29,7 @@ per-unknown Python loop.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, cast
 
@@ -78,6 +79,16 @@ class _ActiveColumns:
         self.position = np.full(self.n, -1, dtype=np.intp)
         self.position[a] = np.arange(a.size)
         _, _, self.q_scale = _q_scaling(q, self.row_scale)
+
+    def restricted(self, keep: npt.NDArray[np.bool_]) -> _ActiveColumns:
+        """The columns ``a[keep]``, with the same row scales (no pass over M)."""
+        subset = copy.copy(self)
+        subset.a = self.a[keep]
+        subset.columns = scipy.sparse.csc_array(self.columns[:, np.flatnonzero(keep)])
+        subset.abs_columns = abs(subset.columns)
+        subset.position = np.full(self.n, -1, dtype=np.intp)
+        subset.position[subset.a] = np.arange(subset.a.size)
+        return subset
 
     def original_matvec(self, z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """``M z`` for z that vanish outside ``a``."""
@@ -140,11 +151,16 @@ def _direct_point(
     acceptance test of the full solve (see the module docstring), with the rows'
     resolution ``atol``; its ``ok`` tells whether it solves the LCP.
     """
-    a = np.flatnonzero(active)
-    columns = cast("_ScaledLCP", _ActiveColumns(M, q, a, atol))  # has what _point reads
+    return _basic_point(_ActiveColumns(M, q, np.flatnonzero(active), atol), tol)
+
+
+def _basic_point(active_columns: _ActiveColumns, tol: float | None) -> _Point | None:
+    """:func:`_direct_point` on the columns of its basis (None if singular)."""
+    q, a = active_columns.q, active_columns.a
+    columns = cast("_ScaledLCP", active_columns)  # has what _point reads
     if not a.size:
         return _point(columns, np.zeros(q.size), tol)
-    block = scipy.sparse.csc_array(cast("_ActiveColumns", columns).columns[a])
+    block = scipy.sparse.csc_array(active_columns.columns[a])
     factor = _EquilibratedLU.factor(block, q.size)
     if factor is None:
         return None
@@ -193,19 +209,25 @@ def _without_degenerate(
         The point, its basis and the number of variables that left.
     """
     left = 0
+    columns: _ActiveColumns | None = None
     for _ in range(_DEGENERATE_ROUNDS):
         clipped = point.clipped[active[point.clipped]]
+        if not clipped.size:
+            break
+        if columns is None:
+            columns = _ActiveColumns(M, q, np.flatnonzero(active), atol)
         count = clipped.size
-        reduced: tuple[_Point, npt.NDArray[np.bool_]] | None = None
+        reduced: tuple[_Point, npt.NDArray[np.bool_], _ActiveColumns] | None = None
         while count and reduced is None:
             trial = active.copy()
             trial[clipped[:count]] = False
-            candidate = _direct_point(M, q, trial, tol, atol)
+            subset = columns.restricted(trial[columns.a])
+            candidate = _basic_point(subset, tol)
             if candidate is not None and candidate.ok and _badness(candidate) <= _badness(point):
-                reduced = candidate, trial
+                reduced = candidate, trial, subset
             else:
                 count //= 2
         if reduced is None:
             break
-        (point, active), left = reduced, left + count
+        (point, active, columns), left = reduced, left + count
     return point, active, left

@@ -41,6 +41,7 @@ if TYPE_CHECKING:
     from dda_fenicsx.lcp.sparse import _SparseBasisFactor
 
 _REFINE_STEPS = 3  # at most this many steps of iterative refinement in polishing
+_CLIPPED_SHARE = 64 * float(np.finfo(float).eps)  # a clipping below this is rounding
 
 
 @dataclass(eq=False)
@@ -54,7 +55,9 @@ class _Point:
     row_error: float = 0.0
     row_tol: float = DEFAULT_ROW_TOL
     clipped: npt.NDArray[np.intp] = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
-    """The unknowns that came out negative and were clipped to zero, most negative first."""
+    """The unknowns that came out negative and were clipped to zero, most negative first,
+    if their share in the rows they enter is above ``_CLIPPED_SHARE`` (64 eps: not mere
+    rounding)."""
 
     @property
     def ok(self) -> bool:
@@ -100,11 +103,10 @@ def _row_error(
     is negligible. Both are invariant under positive row and column scalings of the
     LCP. A row whose terms are all zero has ``w_i = 0`` exactly.
     """
-    floor = prob.q_scale / prob.row_scale
-    scale = np.maximum(np.maximum(np.abs(prob.q), terms), floor)
-    positive = scale > 0.0
-    inverse = np.zeros(prob.n)
-    np.divide(1.0, scale, out=inverse, where=positive)
+    inverse = _inverse_row_scales(prob, terms)
+    positive = inverse > 0.0
+    scale = np.zeros(prob.n)
+    np.divide(1.0, inverse, out=scale, where=positive)
     w_rel = np.zeros(prob.n)
     np.divide(w, scale, out=w_rel, where=positive)
     w_rel[~positive & (w != 0.0)] = np.inf
@@ -114,6 +116,17 @@ def _row_error(
         share = np.minimum(z[nz] * prob.weighted_column_max(inverse, nz), 1.0)
         violation = max(violation, float(np.max(np.minimum(share, np.abs(w_rel[nz])))))
     return violation
+
+
+def _inverse_row_scales(
+    prob: _ScaledLCP, terms: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """``1 / s_i`` of every row (0 where ``s_i = 0``); see :func:`_row_error`."""
+    floor = prob.q_scale / prob.row_scale
+    scale = np.maximum(np.maximum(np.abs(prob.q), terms), floor)
+    inverse = np.zeros(prob.n)
+    np.divide(1.0, scale, out=inverse, where=scale > 0.0)
+    return inverse
 
 
 def _resolved(
@@ -142,6 +155,7 @@ def _point(prob: _ScaledLCP, z: npt.NDArray[np.float64], tol: float | None) -> _
     """
     clipped = np.flatnonzero(z < 0.0)
     clipped = clipped[np.argsort(z[clipped], kind="stable")]  # most negative first
+    negative = -z[clipped]
     z = np.maximum(z, 0.0)
     w = prob.original_matvec(z) + prob.q
     resolved = _resolved(w, prob.atol)
@@ -153,6 +167,9 @@ def _point(prob: _ScaledLCP, z: npt.NDArray[np.float64], tol: float | None) -> _
         row_tol = DEFAULT_ROW_TOL
     else:
         row_tol = max(tol, DEFAULT_ROW_TOL)
+    if clipped.size:  # keep those whose share in the rows they enter is above rounding
+        share = negative * prob.weighted_column_max(_inverse_row_scales(prob, terms), clipped)
+        clipped = clipped[share > _CLIPPED_SHARE]
     return _Point(z, w, error, tol, _row_error(prob, z, resolved, terms), row_tol, clipped)
 
 

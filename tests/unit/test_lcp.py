@@ -688,7 +688,8 @@ def test_degenerate_basic_variable_leaves_the_basis():
 
     The basis {z_1, z_2} gives z_2 = -1e-13 (clipped to zero, which leaves rows 1 and 2
     off by 1e-13: accepted, but the same small error every increment of an analysis).
-    Without z_2 the basis solves row 1 exactly and w_2 = 1e-13 >= 0. Sparse M only.
+    Without z_2 the basis solves row 1 exactly and w_2 = 1e-13 >= 0. Sparse M only; a
+    variable clipped by a rounding (1e-15 of its rows' scale) stays.
     """
     M = np.array([[1.0, 1.0], [1.0, 2.0]])
     q = np.array([-1.0, -1.0 + 1e-13])
@@ -700,6 +701,8 @@ def test_degenerate_basic_variable_leaves_the_basis():
     assert result.z[1] == 0.0 and result.w[0] == 0.0 and result.w[1] > 0.0
     dense = lemke(M, q, basis=both)
     assert dense.status is LCPStatus.SOLVED and dense.degenerate_left == 0
+    rounding = lemke(sp.csc_array(M), np.array([-1.0, -1.0 + 1e-15]), basis=both)
+    assert rounding.status is LCPStatus.SOLVED and rounding.degenerate_left == 0
 
 
 def test_pivot_cap_is_reported():
