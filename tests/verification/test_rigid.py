@@ -408,6 +408,21 @@ def test_tall_rigid_wall_on_a_tilted_base_steps_without_lemke_failures():
     assert abs(balance) <= 1e-6
 
 
+def resting_wall(rows: int, bricks_per_row: int):
+    """A rigid brick wall in its static state, and a Shi analysis from it (no halvings)."""
+    layout = dda.geometry.brick_wall(
+        rows, bricks_per_row, brick_width=0.4, brick_height=0.2, mesh_size=0.4
+    )
+    model = rigid_wall(layout)
+    static = dda.StaticAnalysis(model, verbose=False, search_distance=0.05)
+    static.run([1.0])
+    run = dda.DynamicAnalysis(
+        model, 1e-3, newmark="shi", initial=static.state, verbose=False,
+        search_distance=0.05, max_halvings=0,
+    )  # fmt: skip
+    return model, run
+
+
 def test_tall_rigid_wall_at_rest_stays_at_rest_with_shi():
     """A 16-row wall of 72 rigid bricks, 100 Shi steps from its static state.
 
@@ -419,14 +434,7 @@ def test_tall_rigid_wall_at_rest_stays_at_rest_with_shi():
     is solved from the last basis without a pivot, the speed stays at its first
     step's (rounding) value and penetrations stay at the coordinates' rounding.
     """
-    layout = dda.geometry.brick_wall(16, 4, brick_width=0.4, brick_height=0.2, mesh_size=0.4)
-    model = rigid_wall(layout)
-    static = dda.StaticAnalysis(model, verbose=False, search_distance=0.05)
-    static.run([1.0])
-    run = dda.DynamicAnalysis(
-        model, 1e-3, newmark="shi", initial=static.state, verbose=False,
-        search_distance=0.05, max_halvings=0,
-    )  # fmt: skip
+    model, run = resting_wall(16, 4)
     first = list(run.steps(1))[-1]
     speed_first = float(np.abs(run.state.velocity).max())
     results = list(run.steps(99))
@@ -454,14 +462,7 @@ def test_400_brick_wall_at_rest_steps_within_the_gap_resolution():
     resolution of the gaps (:func:`dda_fenicsx.contact.gap_resolution`) every step is
     solved from the last basis without a pivot, and no joint penetrates by more.
     """
-    layout = dda.geometry.brick_wall(32, 12, brick_width=0.4, brick_height=0.2, mesh_size=0.4)
-    model = rigid_wall(layout)
-    static = dda.StaticAnalysis(model, verbose=False, search_distance=0.05)
-    static.run([1.0])
-    run = dda.DynamicAnalysis(
-        model, 1e-3, newmark="shi", initial=static.state, verbose=False,
-        search_distance=0.05, max_halvings=0,
-    )  # fmt: skip
+    _, run = resting_wall(32, 12)
     results = list(run.steps(30))
     resolution = dda.contact.gap_resolution(run.state.coordinates)
     penetration = -min(r.contacts.opening.min() for r in results)
