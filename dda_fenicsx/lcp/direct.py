@@ -25,6 +25,9 @@ per-unknown Python loop.
   or converting M (:func:`~dda_fenicsx.lcp.kernels._row_scale_and_columns`). A point
   that misses them is handed to the full solve, which decides as before (the
   equilibration is exact, in powers of two, so both compute the same scales).
+* **Degenerate variables leave** (:func:`_without_degenerate`): after any solution of
+  a sparse M, the basic variables that came out negative beyond rounding leave the
+  basis, so the returned point solves its basic rows without the error of clipping.
 """
 
 from __future__ import annotations
@@ -202,8 +205,9 @@ def _without_degenerate(
     entering at zero (a degenerate principal pivot). The clipped variables leave, the
     most negative first: all of them, else the more negative half, and so on (the basis
     without some of them may be singular, e.g. a slip multiplier without its shear
-    force); a reduced basis is solved directly (:func:`_direct_point`) and kept if it
-    passes the acceptance test and is no worse. At most ``_DEGENERATE_ROUNDS`` rounds.
+    force); a reduced basis is solved directly (:func:`_basic_point`, with the row
+    scales and columns of the first basis) and kept if it passes the acceptance test
+    and is no worse. At most ``_DEGENERATE_ROUNDS`` rounds.
 
     Returns:
         The point, its basis and the number of variables that left.
