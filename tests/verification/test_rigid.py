@@ -427,12 +427,13 @@ def test_tall_rigid_wall_at_rest_stays_at_rest_with_shi():
     """A 16-row wall of 72 rigid bricks, 100 Shi steps from its static state.
 
     Its LCPs are degenerate (redundant corner contacts, sticking pairs without shear)
-    and their gaps are roundings of the coordinates. Before the rows' resolution and
-    the degenerate variables leaving the basis, the clipped basic variables put a
-    torque of 1e-9 of the load on the bricks every step: their speed grew 20-fold in 80
-    steps, penetrations grew to 1.7e-13 m and Lemke stalled on step 21. Now every step
-    is solved from the last basis without a pivot, the speed stays at its first
-    step's (rounding) value and penetrations stay at the coordinates' rounding.
+    and their gaps are roundings of the coordinates. Without the rows' resolution and
+    the degenerate variables leaving the basis the LCP failed at t = 0.022 s; with the
+    resolution alone, the clipped basic variables put a torque of 1e-9 of the load on
+    the bricks every step: their speed grew 20-fold in 80 steps and penetrations grew
+    to 1.7e-13 m. Now every step is solved from the last basis without a pivot, the
+    speed stays at its first step's (rounding) value and penetrations stay at the
+    coordinates' rounding.
     """
     model, run = resting_wall(16, 4)
     first = list(run.steps(1))[-1]
