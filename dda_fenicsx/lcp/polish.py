@@ -88,7 +88,8 @@ def _row_error(
     prob: _ScaledLCP,
     z: npt.NDArray[np.float64],
     w: npt.NDArray[np.float64],
-    terms: npt.NDArray[np.float64],
+    scale: npt.NDArray[np.float64],
+    inverse: npt.NDArray[np.float64],
 ) -> float:
     """Largest violation of a row of the LCP, each row measured in its own scale.
 
@@ -101,12 +102,10 @@ def _row_error(
     enters. The violation of row i is ``max(-w_i / s_i, min(u_i, |w_i| / s_i))``:
     infeasibility of ``w_i``, or a complementarity gap where neither ``z_i`` nor ``w_i``
     is negligible. Both are invariant under positive row and column scalings of the
-    LCP. A row whose terms are all zero has ``w_i = 0`` exactly.
+    LCP. A row whose terms are all zero has ``w_i = 0`` exactly. ``scale`` and
+    ``inverse`` are s and 1 / s (:func:`_row_scales`).
     """
-    inverse = _inverse_row_scales(prob, terms)
-    positive = inverse > 0.0
-    scale = np.zeros(prob.n)
-    np.divide(1.0, inverse, out=scale, where=positive)
+    positive = scale > 0.0
     w_rel = np.zeros(prob.n)
     np.divide(w, scale, out=w_rel, where=positive)
     w_rel[~positive & (w != 0.0)] = np.inf
@@ -118,15 +117,15 @@ def _row_error(
     return violation
 
 
-def _inverse_row_scales(
+def _row_scales(
     prob: _ScaledLCP, terms: npt.NDArray[np.float64]
-) -> npt.NDArray[np.float64]:
-    """``1 / s_i`` of every row (0 where ``s_i = 0``); see :func:`_row_error`."""
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Every row's scale s_i (see :func:`_row_error`) and ``1 / s_i`` (0 where s_i = 0)."""
     floor = prob.q_scale / prob.row_scale
     scale = np.maximum(np.maximum(np.abs(prob.q), terms), floor)
     inverse = np.zeros(prob.n)
     np.divide(1.0, scale, out=inverse, where=scale > 0.0)
-    return inverse
+    return scale, inverse
 
 
 def _resolved(
@@ -167,10 +166,12 @@ def _point(prob: _ScaledLCP, z: npt.NDArray[np.float64], tol: float | None) -> _
         row_tol = DEFAULT_ROW_TOL
     else:
         row_tol = max(tol, DEFAULT_ROW_TOL)
+    scale, inverse = _row_scales(prob, terms)
     if clipped.size:  # keep those whose share in the rows they enter is above rounding
-        share = negative * prob.weighted_column_max(_inverse_row_scales(prob, terms), clipped)
+        share = negative * prob.weighted_column_max(inverse, clipped)
         clipped = clipped[share > _CLIPPED_SHARE]
-    return _Point(z, w, error, tol, _row_error(prob, z, resolved, terms), row_tol, clipped)
+    row_error = _row_error(prob, z, resolved, scale, inverse)
+    return _Point(z, w, error, tol, row_error, row_tol, clipped)
 
 
 def _badness(point: _Point) -> float:
