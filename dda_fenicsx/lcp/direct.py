@@ -141,24 +141,14 @@ class _EquilibratedLU:
         return self.col * self.lu.solve(self.row * b)
 
 
-def _direct_point(
-    M: SparseMatrix,
-    q: npt.NDArray[np.float64],
-    active: npt.NDArray[np.bool_],
-    tol: float | None,
-    atol: npt.NDArray[np.float64] | None = None,
-) -> _Point | None:
-    """The polished basic solution of the complementary basis ``active``, or None.
+def _direct_point(active_columns: _ActiveColumns, tol: float | None) -> _Point | None:
+    """The polished basic solution of the complementary basis of ``active_columns``.
 
     None if ``M_aa`` is singular to working precision. The point is judged by the
     acceptance test of the full solve (see the module docstring), with the rows'
-    resolution ``atol``; its ``ok`` tells whether it solves the LCP.
+    resolution ``atol`` of ``active_columns``; its ``ok`` tells whether it solves the
+    LCP.
     """
-    return _basic_point(_ActiveColumns(M, q, np.flatnonzero(active), atol), tol)
-
-
-def _basic_point(active_columns: _ActiveColumns, tol: float | None) -> _Point | None:
-    """:func:`_direct_point` on the columns of its basis (None if singular)."""
     q, a = active_columns.q, active_columns.a
     columns = cast("_ScaledLCP", active_columns)  # has what _point reads
     if not a.size:
@@ -192,6 +182,7 @@ def _without_degenerate(
     active: npt.NDArray[np.bool_],
     tol: float | None,
     atol: npt.NDArray[np.float64] | None = None,
+    columns: _ActiveColumns | None = None,
 ) -> tuple[_Point, npt.NDArray[np.bool_], int]:
     """Let the basic variables that came out negative leave the basis, if it still solves.
 
@@ -205,15 +196,15 @@ def _without_degenerate(
     entering at zero (a degenerate principal pivot). The clipped variables leave, the
     most negative first: all of them, else the more negative half, and so on (the basis
     without some of them may be singular, e.g. a slip multiplier without its shear
-    force); a reduced basis is solved directly (:func:`_basic_point`, with the row
-    scales and columns of the first basis) and kept if it passes the acceptance test
-    and is no worse. At most ``_DEGENERATE_ROUNDS`` rounds.
+    force); a reduced basis is solved directly (:func:`_direct_point`, with the row
+    scales and columns of the first basis: ``columns``, the columns of ``active`` if
+    the caller has them) and kept if it passes the acceptance test and is no worse.
+    At most ``_DEGENERATE_ROUNDS`` rounds.
 
     Returns:
         The point, its basis and the number of variables that left.
     """
     left = 0
-    columns: _ActiveColumns | None = None
     for _ in range(_DEGENERATE_ROUNDS):
         clipped = point.clipped[active[point.clipped]]
         if not clipped.size:
@@ -226,7 +217,7 @@ def _without_degenerate(
             trial = active.copy()
             trial[clipped[:count]] = False
             subset = columns.restricted(trial[columns.a])
-            candidate = _basic_point(subset, tol)
+            candidate = _direct_point(subset, tol)
             if candidate is not None and candidate.ok and _badness(candidate) <= _badness(point):
                 reduced = candidate, trial, subset
             else:

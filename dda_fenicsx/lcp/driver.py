@@ -18,7 +18,7 @@ import scipy.sparse
 
 from dda_fenicsx.lcp.blas import _one_blas_thread
 from dda_fenicsx.lcp.checks import _check_inputs, _check_resolution
-from dda_fenicsx.lcp.direct import _direct_point, _without_degenerate
+from dda_fenicsx.lcp.direct import _ActiveColumns, _direct_point, _without_degenerate
 from dda_fenicsx.lcp.path import MISSED_TOLERANCE, _cold_path, _from_complementary, _repair
 from dda_fenicsx.lcp.polish import _path_point, _Point
 from dda_fenicsx.lcp.scaling import _ScaledLCP
@@ -168,11 +168,12 @@ def _sparse_direct(
     with no pivot).
     """
     active = np.zeros(q.size, dtype=bool) if basis is None else basis.active
-    point = _direct_point(M, q, active, tol, atol)
+    columns = _ActiveColumns(M, q, np.flatnonzero(active), atol)
+    point = _direct_point(columns, tol)
     if point is None or not point.ok:
         return None
     start = "cold" if basis is None else "warm: direct"
-    return _solved(M, q, point, active, 0, start, cap, tol, atol)
+    return _solved(M, q, point, active, 0, start, cap, tol, atol, columns)
 
 
 def _solved(
@@ -185,14 +186,16 @@ def _solved(
     cap: int,
     tol: float | None,
     atol: npt.NDArray[np.float64] | None,
+    columns: _ActiveColumns | None = None,
 ) -> LCPResult:
     """The result of a solution; for a sparse M after its degenerate variables left.
 
-    See :func:`~dda_fenicsx.lcp.direct._without_degenerate` (M None: a dense M, as given).
+    See :func:`~dda_fenicsx.lcp.direct._without_degenerate` (M None: a dense M, as given;
+    ``columns``: the columns of ``active`` read already, or None).
     """
     left = 0
     if M is not None:
-        point, active, left = _without_degenerate(M, q, point, active, tol, atol)
+        point, active, left = _without_degenerate(M, q, point, active, tol, atol, columns)
     return _result(point, LCPStatus.SOLVED, active, pivots, start, cap, degenerate_left=left)
 
 
