@@ -3,15 +3,17 @@
 The basis of an increment's LCP is stored by pair identity (point dof, segment body) and
 plane id, and the next increment's LCP starts from the stored entries of the pairs and
 planes it shares with it (step 4 of docs/method.md, section 5.3): an unchanged contact
-state needs no pivot.
+state needs no pivot. With nothing stored (the first increment), the force-based LCP
+starts from its closed pairs sticking, the independent part of them
+(:func:`~dda_fenicsx.condensation.sticking_basis.sticking_basis`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from dda_fenicsx.condensation import CondensedSystem
-from dda_fenicsx.contact import ContactPairs
+from dda_fenicsx.condensation import CondensedSystem, ForceCondensedSystem, sticking_basis
+from dda_fenicsx.contact import ContactPairs, gap_resolution
 from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.lcp import LCPBasis
 
@@ -30,13 +32,15 @@ class WarmStart(AnalysisParts):
         (3 unknowns per pair in the paper's, 4 in the force-based one). ``stored`` is the
         table of pair bases to use (default: the state's increment basis, with the plastic
         planes' one; another table, e.g. the contact-stabilized predictor's, has no planes).
+        With nothing stored, a force-based system starts from the closed-and-sticking
+        basis of its independent pair directions (:meth:`_sticking_basis`).
         """
         if stored is None:
             stored, stored_planes = self.state.basis, self.state.plastic_basis
         else:
             stored_planes = {}
         if not len(stored) and not stored_planes:
-            return None
+            return self._sticking_basis(pairs, system)
         width = system.unknowns_per_pair
         if stored.width == width:
             active = stored.lookup(pairs.key, False)
@@ -45,6 +49,24 @@ class WarmStart(AnalysisParts):
         planes = system.planes
         plastic = np.array([stored_planes.get(int(p), False) for p in planes], dtype=bool)
         return LCPBasis(np.concatenate([active.ravel(), plastic]))
+
+    def _sticking_basis(self, pairs: ContactPairs, system: CondensedSystem) -> LCPBasis | None:
+        """The closed-and-sticking start of a force-based LCP (None for the paper's).
+
+        A pair is closed if its gap is within the gaps' resolution
+        (:func:`~dda_fenicsx.contact.gap_resolution`).
+        """
+        if not isinstance(system, ForceCondensedSystem) or not len(pairs):
+            return None
+        closed = pairs.gap <= gap_resolution(self.model.mesh.geometry.x)
+        return sticking_basis(
+            system.G_free,
+            closed,
+            self.generalized.body_of_dof[self.free],
+            np.column_stack([pairs.point_body, pairs.segment_body]),
+            pairs.tributary,
+            system.unknowns_per_pair,
+        )
 
     def _store_basis(
         self, pairs: ContactPairs, system: CondensedSystem, basis: LCPBasis | None

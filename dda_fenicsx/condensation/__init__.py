@@ -15,7 +15,10 @@
 - :mod:`~dda_fenicsx.condensation.paper`: the paper's condensation, eq. 17-18
   (:func:`condense`, :class:`CondensedSystem`);
 - :mod:`~dda_fenicsx.condensation.force_based`: the contact forces as LCP unknowns, for
-  redundant contacts (:func:`condense_force_based`, :class:`ForceCondensedSystem`).
+  redundant contacts (:func:`condense_force_based`, :class:`ForceCondensedSystem`);
+- :mod:`~dda_fenicsx.condensation.sticking_basis`: the closed-and-sticking starting basis
+  of its LCP, the independent pair directions chosen body by body
+  (:func:`sticking_basis`).
 """
 
 from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse
@@ -38,6 +41,7 @@ from dda_fenicsx.condensation.paper import (
     condense,
 )
 from dda_fenicsx.condensation.rigid_modes import FloatingBody, RigidModeSolver
+from dda_fenicsx.condensation.sticking_basis import sticking_basis
 
 CONDENSATIONS = ("auto", "paper", "force")
 """The condensations an analysis can use (see :class:`~dda_fenicsx.StaticAnalysis`)."""
@@ -59,4 +63,5 @@ __all__ = [
     "available_solver_types",
     "condense",
     "condense_force_based",
+    "sticking_basis",
 ]

@@ -47,11 +47,14 @@ def contact_basis(count: int, state: ContactState = "stick") -> LCPBasis:
     compliance: about ten pairs per block against three or six degrees of freedom)
     the Delassus operator is singular, and so are ``"stick"`` and ``"closed"``:
     :func:`~dda_fenicsx.lcp.lemke` then reports ``"warm: fell back to cold (given
-    basis unusable ...)"`` and solves from the cold start. For such systems start
-    from ``"open"``: on the first static increment of the 1,000-block rigid wall
-    (49,724 unknowns) Lemke's path from it took 4,330 pivots against 9,370 from the
-    cold start (``benchmarks/bench_lcp_warm.py``), because its covering vector is
-    all ones in the equilibrated problem.
+    basis unusable ...)"`` and solves from the cold start. For such systems the
+    analyses start from the independent part of ``"stick"``, chosen from the pairs'
+    kinematics (:func:`~dda_fenicsx.condensation.sticking_basis`: no pivot on the
+    first static increment of a resting wall); of the patterns here, ``"open"`` is the
+    better start: on the first static increment of the 1,000-block rigid wall (49,724
+    unknowns) Lemke's path from it took 4,330 pivots against 9,370 from the cold start
+    (``benchmarks/bench_lcp_warm.py``), because its covering vector is all ones in the
+    equilibrated problem.
 
     Args:
         count: Number of contact pairs; the basis has ``4 * count`` entries.

@@ -163,16 +163,23 @@ def _sparse_direct(
     """The result of a sparse M when a basis solves it without pivots, else None.
 
     With a basis: its basic solution (:func:`~dda_fenicsx.lcp.direct._direct_point`,
-    reading only its columns of M), if it passes the acceptance test. Without one:
-    ``z = 0`` if it passes (``q >= 0`` up to rounding: Lemke's cold start ends there
-    with no pivot).
+    reading only its columns of M), if it passes the acceptance test, or if it does once
+    its degenerate basic variables left (a basis whose zero forces came out negative by
+    rounding: clipping them spoils the other rows, see
+    :func:`~dda_fenicsx.lcp.direct._without_degenerate`). Without one: ``z = 0`` if it
+    passes (``q >= 0`` up to rounding: Lemke's cold start ends there with no pivot).
     """
     active = np.zeros(q.size, dtype=bool) if basis is None else basis.active
     columns = _ActiveColumns(M, q, np.flatnonzero(active), atol)
     point = _direct_point(columns, tol)
-    if point is None or not point.ok:
+    if point is None:
         return None
     start = "cold" if basis is None else "warm: direct"
+    if not point.ok:
+        point, active, left = _without_degenerate(M, q, point, active, tol, atol, columns)
+        if not point.ok:
+            return None
+        return _result(point, LCPStatus.SOLVED, active, 0, start, cap, degenerate_left=left)
     return _solved(M, q, point, active, 0, start, cap, tol, atol, columns)
 
 

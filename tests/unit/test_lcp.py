@@ -705,6 +705,24 @@ def test_degenerate_basic_variable_leaves_the_basis():
     assert rounding.status is LCPStatus.SOLVED and rounding.degenerate_left == 0
 
 
+def test_direct_start_fails_only_through_its_degenerate_variables():
+    """A basis whose clipped zero spoils the other rows beyond the tolerance still solves.
+
+    The basis {z_1, z_2} gives z_2 = -1e-8: clipped, it leaves row 1 off by 1e-8 of its
+    scale (the row tolerance is 1e-9). Without z_2 the basis is the solution, found by
+    the direct start without a pivot (the closed-and-sticking start of a tall wall has
+    thousands of such zero shear forces).
+    """
+    M = sp.csc_array(np.array([[1.0, 1.0], [1.0, 2.0]]))
+    q = np.array([-1.0, -1.0 + 1e-8])
+    result = lemke(M, q, basis=LCPBasis(np.array([True, True])))
+    assert result.status is LCPStatus.SOLVED
+    assert result.pivots == 0 and result.start == "warm: direct"
+    assert result.degenerate_left == 1
+    np.testing.assert_array_equal(result.basis.active, [True, False])
+    np.testing.assert_allclose(result.z, [1.0, 0.0], rtol=0, atol=1e-15)
+
+
 def test_pivot_cap_is_reported():
     U, q = murty(10)
     result = solve(U, q, max_pivots=100)

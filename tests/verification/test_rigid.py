@@ -179,6 +179,12 @@ def rigid_wall(layout, *, phi=30.0, slope=0.0):
     ids=["stack of 10", "brick wall of 55"],
 )
 def test_rigid_walls_stand_under_gravity(layout):
+    """The base carries the weight; the LCP starts from the closed pairs sticking.
+
+    The contacts are redundant, so the start keeps an independent part of them
+    (:func:`dda_fenicsx.condensation.sticking_basis`), which is the solution: no pivot
+    (the cold start took 21 and 510 pivots).
+    """
     model = rigid_wall(layout())
     blocks = len(model.bodies) - 1
     assert blocks >= 10
@@ -186,8 +192,9 @@ def test_rigid_walls_stand_under_gravity(layout):
     result = run.run([1.0])[-1]
     weight = 2000.0 * G * fem.assemble_scalar(fem.form(1.0 * model.measure()))
     error = abs(result.reaction[1::2].sum() - weight) / weight
-    print(f"{blocks} rigid blocks: base reaction / weight - 1 = {error:.1e}")
+    print(f"{blocks} rigid blocks: reaction / weight - 1 = {error:.1e}, {result.pivots} pivots")
     assert error <= 1e-8
+    assert result.pivots == 0
     assert abs(result.reaction[0::2].sum()) <= 1e-8 * weight
     assert result.contacts.states()["slip"] == 0
     motion = max(np.abs(run.generalized_dofs(name)).max() for name in model.bodies)
