@@ -30,6 +30,7 @@ import scipy.sparse
 from dolfinx import fem
 
 from dda_fenicsx._compat import geometry_dofmap
+from dda_fenicsx.sparse_products import structural_product
 
 BODY_KINDS = ("fe", "rigid", "dda")
 """The body kinds: finite-element body, rigid body, DDA first-order block."""
@@ -352,8 +353,14 @@ class GeneralizedCoordinates:
         return vector if self.identity else self._transpose() @ vector
 
     def reduce_columns(self, matrix: scipy.sparse.spmatrix) -> scipy.sparse.csr_matrix:
-        """Return B T for an operator B acting on nodal values (e.g. G, or Y)."""
-        return matrix if self.identity else (matrix @ self._map()).tocsr()
+        """Return B T for an operator B acting on nodal values (e.g. G, or Y).
+
+        The product keeps its zeros (:func:`~dda_fenicsx.sparse_products.structural_product`),
+        so its pattern is that of B and T and the patterns built on it are reused.
+        """
+        if self.identity:
+            return matrix
+        return structural_product(scipy.sparse.csr_matrix(matrix), self._map())
 
     def reduce_rows(self, matrix: scipy.sparse.spmatrix) -> scipy.sparse.csr_matrix:
         """Return T^T C for an operator C producing nodal forces (e.g. C_R, C_p)."""

@@ -56,6 +56,7 @@ from dda_fenicsx.contact import (
     ContactSearch,
     contact_force_elements,
     gap_resolution,
+    work_conjugate,
 )
 from dda_fenicsx.generalized import GeneralizedCoordinates
 from dda_fenicsx.lcp import LCPBasis, LCPStatus, lemke
@@ -393,11 +394,8 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
     def _contact_elements(self, pairs: ContactPairs) -> ContactForceElements:
         """The contact force elements of the pairs on the generalized dofs (G T, T^T C_R)."""
         nodal = contact_force_elements(pairs, self.num_nodal_dofs)
-        return replace(
-            nodal,
-            G=self.generalized.reduce_columns(nodal.G),
-            C_R=self.generalized.reduce_rows(nodal.C_R),
-        )
+        G = self.generalized.reduce_columns(nodal.G)
+        return replace(nodal, G=G, C_R=work_conjugate(G))  # T^T G^T J = (G T)^T J
 
     def _solve_lcp(
         self,

@@ -218,5 +218,5 @@ def force_lcp_matrix(
         W.indptr, W.indices, W.data, float(force_scale), dilation, friction, indptr, indices, data
     )
     M = scipy.sparse.csr_matrix((data, indices, indptr), shape=(4 * count, 4 * count))
-    M.has_sorted_indices = True
+    M.has_canonical_format = True  # sorted, one entry per position: by construction
     return M

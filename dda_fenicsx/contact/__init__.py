@@ -19,11 +19,15 @@ increment. The modules, in the order an increment uses them:
 * :mod:`~dda_fenicsx.contact.pairs`: the pairs of an increment (:class:`ContactPairs`) and
   their states (:class:`PairState`);
 * :mod:`~dda_fenicsx.contact.force_elements`: the contact force element operators G, C_R,
-  H, M^c and K^fc (:func:`contact_force_elements`).
+  H, M^c and K^fc (:func:`contact_force_elements`; C_R of any G by :func:`work_conjugate`).
 """
 
 from dda_fenicsx.contact.boundary import BoundaryGeometry
-from dda_fenicsx.contact.force_elements import ContactForceElements, contact_force_elements
+from dda_fenicsx.contact.force_elements import (
+    ContactForceElements,
+    contact_force_elements,
+    work_conjugate,
+)
 from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.contact.pairs import ContactPairs, PairState, gap_resolution
 from dda_fenicsx.contact.properties import PairProperties, pair_properties
@@ -44,4 +48,5 @@ __all__ = [
     "gap_resolution",
     "pair_properties",
     "search_pairs",
+    "work_conjugate",
 ]

@@ -60,6 +60,24 @@ class ContactForceElements:
     dilation: npt.NDArray[np.float64]
 
 
+def work_conjugate(G: scipy.sparse.spmatrix) -> scipy.sparse.csc_matrix:
+    """Return C_R = G^T J (J = diag(1, -1) per pair), the work conjugate of G (eq. 14).
+
+    Read off G's CSR arrays as the CSC arrays of G^T, with the tangential rows' entries
+    negated: no sparse product.
+
+    Args:
+        G: (2P x N) kinematic operator (rows: n, t per pair), any sparse format.
+
+    Returns:
+        C_R (N x 2P, CSC).
+    """
+    G = scipy.sparse.csr_matrix(G)
+    sign = np.tile([1.0, -1.0], G.shape[0] // 2)
+    data = G.data * np.repeat(sign, np.diff(G.indptr))
+    return scipy.sparse.csc_matrix((data, G.indices, G.indptr), shape=(G.shape[1], G.shape[0]))
+
+
 def contact_force_elements(pairs: ContactPairs, num_dofs: int) -> ContactForceElements:
     """Build G, C_R, H, M^c and K^fc for the pairs (paper eq. 11-16).
 
@@ -86,36 +104,19 @@ def contact_force_elements(pairs: ContactPairs, num_dofs: int) -> ContactForceEl
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
         shape=(2 * count, num_dofs),
     )
-    J = scipy.sparse.diags(np.tile([1.0, -1.0], count))
-    C_R = (G.T @ J).tocsc()
+    C_R = work_conjugate(G)
     tan_psi, tan_phi = pairs.dilation, pairs.friction
-    h_rows = np.concatenate([2 * np.arange(count)] * 3 + [2 * np.arange(count) + 1] * 2)
-    h_cols = np.concatenate(
-        [
-            3 * np.arange(count),
-            3 * np.arange(count) + 1,
-            3 * np.arange(count) + 2,
-            3 * np.arange(count),
-            3 * np.arange(count) + 1,
-        ]
-    )
-    h_vals = np.concatenate([tan_psi, tan_psi, np.ones(count), np.ones(count), -np.ones(count)])
-    H = scipy.sparse.csr_matrix((h_vals, (h_rows, h_cols)), shape=(2 * count, 3 * count))
+    ones = np.ones(count)
+    # H: row n of a pair (tan psi, tan psi, 1), row t (1, -1), on its three flows
+    h_vals = np.column_stack([tan_psi, tan_psi, ones, ones, -ones]).ravel()
+    h_cols = (3 * np.arange(count)[:, None] + np.array([0, 1, 2, 0, 1])).ravel()
+    h_ptr = np.concatenate([[0], np.cumsum(np.tile([3, 2], count))])
+    H = scipy.sparse.csr_matrix((h_vals, h_cols, h_ptr), shape=(2 * count, 3 * count))
     # F1 = tau - p tan phi - c ; F2 = -tau - p tan phi - c ; F3 = -p - T  (R = (p, tau))
-    m_rows = np.concatenate(
-        [3 * np.arange(count)] * 2 + [3 * np.arange(count) + 1] * 2 + [3 * np.arange(count) + 2]
-    )
-    m_cols = np.concatenate(
-        [
-            2 * np.arange(count),
-            2 * np.arange(count) + 1,
-            2 * np.arange(count),
-            2 * np.arange(count) + 1,
-            2 * np.arange(count),
-        ]
-    )
-    m_vals = np.concatenate([-tan_phi, np.ones(count), -tan_phi, -np.ones(count), -np.ones(count)])
-    M_c = scipy.sparse.csr_matrix((m_vals, (m_rows, m_cols)), shape=(3 * count, 2 * count))
+    m_vals = np.column_stack([-tan_phi, ones, -tan_phi, -ones, -ones]).ravel()
+    m_cols = (2 * np.arange(count)[:, None] + np.array([0, 1, 0, 1, 0])).ravel()
+    m_ptr = np.concatenate([[0], np.cumsum(np.tile([2, 2, 1], count))])
+    M_c = scipy.sparse.csr_matrix((m_vals, m_cols, m_ptr), shape=(3 * count, 2 * count))
     K_fc = np.column_stack([pairs.cohesion, pairs.cohesion, pairs.tension]).ravel()
     compliance = np.column_stack([pairs.normal_compliance, pairs.shear_compliance]).ravel()
     gap = np.column_stack([pairs.gap, np.zeros(count)]).ravel()

@@ -54,11 +54,14 @@ def _check_sparse_matrix(M: Any) -> scipy.sparse.csc_array | scipy.sparse.csr_ar
     _refuse_complex("M", M)
     if M.dtype.kind not in "biuf":
         raise ValueError(f"M must be a real array: its dtype is {M.dtype}")
+    canonical = M.format in ("csr", "csc") and M.has_canonical_format  # kept by the copy
     if M.format == "csr":
         M = scipy.sparse.csr_array(M, dtype=float)
     else:
         M = scipy.sparse.csc_array(M, dtype=float)
-    if not M.has_canonical_format:
+    if canonical:
+        M.has_canonical_format = True
+    elif not M.has_canonical_format:
         M = M.copy()
         M.sum_duplicates()
     if not np.isfinite(M.data).all():

@@ -12,8 +12,13 @@ block systems; the columns are copied out during the first one for a CSR M, and
 sliced for a CSC M): no product or conversion of the whole M, no n x n work, no
 per-unknown Python loop.
 
-* **Factorization.** ``M_aa`` is equilibrated on its own (Ruiz,
-  :func:`~dda_fenicsx.lcp.scaling._ruiz_scaling`) and factorized by ``splu``; a
+* **Factorization.** A symmetric ``M_aa`` with a positive diagonal (the sticking
+  basis of a block system) is scaled to a unit diagonal and factorized by ``qdldl``
+  (LDL^T), whose ordering and symbolic factorization are reused while the pattern of
+  ``M_aa`` is unchanged (:class:`_SymmetricLDL`; 1.0 ms against 4.3 ms for ``splu`` on
+  the 1,200 basic columns of the 400-brick wall). Any other ``M_aa``, or one whose LDL^T
+  has a pivot that is not positive, is equilibrated on its own (Ruiz,
+  :func:`~dda_fenicsx.lcp.scaling._ruiz_scaling`) and factorized by ``splu``. A
   factorization with pivot ratio at most ``max(10, n) eps`` counts as singular, as on
   the sparse path (:class:`~dda_fenicsx.lcp.sparse._SparseBasisFactor`).
 * **Polishing** as in :func:`~dda_fenicsx.lcp.polish._polish`: up to ``_REFINE_STEPS``
@@ -50,6 +55,13 @@ from dda_fenicsx.lcp.sparse import (
     _column_codes,
     _segment_reduce,
 )
+
+try:  # LDL^T with a reusable symbolic factorization (a dependency; splu without it)
+    import qdldl
+except ImportError:  # pragma: no cover
+    qdldl = None
+
+_EPS = float(np.finfo(float).eps)
 
 if TYPE_CHECKING:
     from dda_fenicsx.lcp.scaling import _ScaledLCP
@@ -111,6 +123,74 @@ class _ActiveColumns:
         return _segment_reduce(np.maximum, block.data * weights[block.indices], block.indptr)
 
 
+class _SymmetricLDL:
+    """``qdldl`` LDL^T of a symmetric ``M_aa`` with a positive diagonal: solves ``M_aa x = b``.
+
+    The basis of a sticking block system (forces ``p + T l`` and ``tau_1`` basic) is a
+    principal block of ``s P^T W P`` with W symmetric positive definite on the basic
+    pairs: symmetric, and positive definite. It is scaled to a unit diagonal,
+    ``D M_aa D`` with ``D = diag(M_aa)^(-1/2)``, and factorized without pivoting; a pivot
+    of D (the factor's diagonal) that is not positive, or spans more than
+    ``1 / (max(10, n) eps)``, counts as failed (the caller uses ``splu``). The ordering
+    and symbolic factorization of the last pattern are kept (one entry, module-wide) and
+    reused while the pattern of ``M_aa`` is unchanged: in the steady state of an
+    analysis only the numerical factorization is repeated.
+    """
+
+    _kept: tuple[npt.NDArray[np.intp], npt.NDArray[np.intp], object] | None = None
+
+    def __init__(self, solver: object, scale: npt.NDArray[np.float64]) -> None:
+        self.solver = solver
+        self.scale = scale
+
+    @classmethod
+    def factor(cls, block: scipy.sparse.csc_array, n: int) -> _SymmetricLDL | None:
+        """Factorize a symmetric ``block``; None if it is not one, not definite or no qdldl."""
+        if qdldl is None or block.shape[0] == 0:
+            return None
+        diagonal = block.diagonal()
+        if not np.all(diagonal > 0):
+            return None
+        transpose = block.T.tocsc()
+        transpose.sort_indices()
+        block = scipy.sparse.csc_array(block)
+        block.sort_indices()
+        if not (
+            np.array_equal(block.indptr, transpose.indptr)
+            and np.array_equal(block.indices, transpose.indices)
+            and np.array_equal(block.data, transpose.data)
+        ):
+            return None
+        scale = 1.0 / np.sqrt(diagonal)
+        data = block.data * scale[block.indices]
+        data *= scale[_column_codes(block)]
+        scaled = scipy.sparse.csc_array((data, block.indices, block.indptr), shape=block.shape)
+        kept = cls._kept
+        try:
+            if (
+                kept is not None
+                and np.array_equal(kept[0], block.indptr)
+                and np.array_equal(kept[1], block.indices)
+            ):
+                solver = kept[2]
+                solver.update(scaled)  # type: ignore[attr-defined]
+            else:
+                solver = qdldl.Solver(scaled)
+                cls._kept = (block.indptr.copy(), block.indices.copy(), solver)
+            pivots = solver.factors()[1]  # type: ignore[attr-defined]
+        except (ValueError, RuntimeError):
+            cls._kept = None
+            return None
+        if not (np.all(pivots > 0) and pivots.min() > max(10, n) * _EPS * pivots.max()):
+            cls._kept = None  # its numbers are spoiled: the next call starts afresh
+            return None
+        return cls(solver, scale)
+
+    def solve(self, b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """``M_aa^-1 b = D (D M_aa D)^-1 D b``."""
+        return self.scale * self.solver.solve(self.scale * b)  # type: ignore[attr-defined]
+
+
 @dataclass(eq=False)
 class _EquilibratedLU:
     """``splu`` of ``R M_aa C`` (Ruiz scaling of ``M_aa`` alone): solves ``M_aa x = b``."""
@@ -154,7 +234,9 @@ def _direct_point(active_columns: _ActiveColumns, tol: float | None) -> _Point |
     if not a.size:
         return _point(columns, np.zeros(q.size), tol)
     block = scipy.sparse.csc_array(active_columns.columns[a])
-    factor = _EquilibratedLU.factor(block, q.size)
+    factor: _SymmetricLDL | _EquilibratedLU | None = _SymmetricLDL.factor(block, q.size)
+    if factor is None:
+        factor = _EquilibratedLU.factor(block, q.size)
     if factor is None:
         return None
     z = np.zeros(q.size)
