@@ -47,7 +47,14 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from dda_fenicsx.lcp.kernels import _row_scale_and_columns
-from dda_fenicsx.lcp.polish import _REFINE_STEPS, _badness, _Point, _point
+from dda_fenicsx.lcp.polish import (
+    _REFINE_STEPS,
+    _badness,
+    _basic_residual,
+    _Point,
+    _point,
+    _refines,
+)
 from dda_fenicsx.lcp.scaling import _q_scaling, _ruiz_scaling
 from dda_fenicsx.lcp.sparse import (
     _SPLU_ORDERING,
@@ -243,12 +250,12 @@ def _direct_point(active_columns: _ActiveColumns, tol: float | None) -> _Point |
     z[a] = factor.solve(-q[a])
     best = _point(columns, z, tol)
     for _ in range(_REFINE_STEPS):
-        if best.error == 0.0 and best.row_error == 0.0:
+        if not _basic_residual(best, a):
             break
         z = best.z.copy()
         z[a] -= factor.solve(best.w[a])  # M_aa dz_a = -w_a
         refined = _point(columns, z, tol)
-        if not _badness(refined) < _badness(best):
+        if not _refines(refined, best, a):
             break
         best = refined
     return best

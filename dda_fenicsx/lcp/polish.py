@@ -179,6 +179,30 @@ def _badness(point: _Point) -> float:
     return max(point.error / point.tol, point.row_error / point.row_tol)
 
 
+def _basic_residual(point: _Point, active: npt.NDArray[np.intp] | npt.NDArray[np.bool_]) -> float:
+    """``max |w_a|``: how far the basic rows are from their equations ``w_a = 0``.
+
+    Read on the computed w, not shrunk by the rows' resolution: the acceptance does not
+    see a residual below the resolution, but an analysis integrates it (a resting wall's
+    joints closing by 1e-15 m every step), so the refinement goes on while it falls.
+    """
+    basic = point.w[active]
+    return float(np.abs(basic).max()) if basic.size else 0.0
+
+
+def _refines(
+    refined: _Point, best: _Point, active: npt.NDArray[np.intp] | npt.NDArray[np.bool_]
+) -> bool:
+    """True if a refinement step helped.
+
+    It did if it brought the point closer to acceptance, or kept it as close with a
+    smaller basic residual (:func:`_basic_residual`).
+    """
+    closer = _badness(refined) < _badness(best)
+    as_close = _badness(refined) <= _badness(best)
+    return closer or (as_close and _basic_residual(refined, active) < _basic_residual(best, active))
+
+
 def _polish(
     prob: _ScaledLCP,
     active: npt.NDArray[np.bool_],
@@ -190,7 +214,8 @@ def _polish(
     Iterative refinement in working precision (Skeel): ``-M~_aa dz~ = w~_a`` with the
     residual ``w = M z + q`` recomputed from the original data, at most
     ``_REFINE_STEPS`` times while it brings the point closer to acceptance
-    (:func:`_badness`). ``factor`` (made if None) factors the complementary basis in
+    (:func:`_badness`), or keeps it as close and reduces the basic rows' residual
+    (:func:`_refines`). ``factor`` (made if None) factors the complementary basis in
     pair order, whose structural block is ``-M~_aa``.
 
     Raises:
@@ -201,13 +226,13 @@ def _polish(
     y = factor.solve(prob.qs)
     best = _point(prob, prob.z_original(np.where(active, y, 0.0)), tol)
     for _ in range(_REFINE_STEPS if active.any() else 0):
-        if best.error == 0.0 and best.row_error == 0.0:
+        if not _basic_residual(best, active):
             break
         residual = np.zeros(prob.n)
         residual[active] = prob.w_scaled(best.w)[active]  # -M~_aa dz~ = w~_a
         dz = factor.solve(residual)
         refined = _point(prob, best.z + prob.z_original(np.where(active, dz, 0.0)), tol)
-        if not _badness(refined) < _badness(best):
+        if not _refines(refined, best, active):
             break
         best = refined
     return best

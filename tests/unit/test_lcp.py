@@ -723,6 +723,28 @@ def test_direct_start_fails_only_through_its_degenerate_variables():
     np.testing.assert_allclose(result.z, [1.0, 0.0], rtol=0, atol=1e-15)
 
 
+def test_basic_rows_are_refined_below_the_rows_resolution():
+    """The refinement of the basic solution does not stop where the acceptance stops seeing.
+
+    With a resolution far above the rounding, a basic point passes at once; its basic
+    rows are still refined as far as without a resolution (an analysis integrates what
+    is left there: a resting wall's joints closed by 1.9e-15 m a step).
+    """
+    data = np.load(Path(__file__).parent.parent / "data" / "block_lcps.npz")
+    n = data["wall10_static_indptr"].size - 1
+    block = sp.csr_array(
+        (data["wall10_static_data"], data["wall10_static_indices"], data["wall10_static_indptr"]),
+        shape=(n, n),
+    )
+    M, q = sp.csr_array(sp.block_diag([block] * 3)), np.tile(data["wall10_static_q"], 3)
+    basis = lemke(M, q).basis
+    exact = lemke(M, q, basis=basis)
+    resolved = lemke(M, q, basis=basis, atol=1e-9)
+    assert exact.start == resolved.start == "warm: direct"
+    basic = resolved.basis.active
+    assert np.abs(resolved.w[basic]).max() <= np.abs(exact.w[exact.basis.active]).max()
+
+
 def test_pivot_cap_is_reported():
     U, q = murty(10)
     result = solve(U, q, max_pivots=100)

@@ -468,16 +468,23 @@ def test_400_brick_wall_at_rest_steps_within_the_gap_resolution():
     scale in the LCP). Measured as given, they made the warm basis fail from step 6 on
     and Lemke stall on step 14 (a secondary ray after thousands of pivots); given the
     resolution of the gaps (:func:`dda_fenicsx.contact.gap_resolution`) every step is
-    solved from the last basis without a pivot, and no joint penetrates by more.
+    solved from the last basis without a pivot. The basic rows are refined to their
+    rounding although the acceptance does not see below the resolution: a residual left
+    there closed the joints by 1.9e-15 m every step (5.7e-14 m after 30 steps, 1.5e-12 m,
+    the resolution, after 800, when Lemke stalled again); now no joint penetrates by
+    more than a few roundings of the coordinates.
     """
-    _, run = resting_wall(32, 12)
+    model, run = resting_wall(32, 12)
     results = list(run.steps(30))
     resolution = dda.contact.gap_resolution(run.state.coordinates)
+    height = float(np.abs(model.mesh.geometry.x).max())
+    rounding = 16 * np.finfo(float).eps * height
     penetration = -min(r.contacts.opening.min() for r in results)
     pivots = sum(r.pivots for r in results[1:])
     print(
-        f"400-brick wall, 30 Shi steps: largest penetration {penetration:.1e} m, gap "
-        f"resolution {resolution:.1e} m, {pivots} pivots after the first step"
+        f"400-brick wall, 30 Shi steps: largest penetration {penetration:.1e} m (rounding "
+        f"{rounding:.1e} m, gap resolution {resolution:.1e} m), {pivots} pivots after the "
+        "first step"
     )
     assert len(results) == 30 and pivots == 0
-    assert penetration <= resolution
+    assert penetration <= rounding < resolution
