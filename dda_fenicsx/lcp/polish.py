@@ -214,8 +214,9 @@ def _polish(
     Iterative refinement in working precision (Skeel): ``-M~_aa dz~ = w~_a`` with the
     residual ``w = M z + q`` recomputed from the original data, at most
     ``_REFINE_STEPS`` times while it brings the point closer to acceptance
-    (:func:`_badness`), or keeps it as close and reduces the basic rows' residual
-    (:func:`_refines`). ``factor`` (made if None) factors the complementary basis in
+    (:func:`_badness`). (The direct warm start of sparse LCPs refines further, while the
+    basic rows' residual falls: :func:`_refines`; the steps of an analysis are solved
+    there.) ``factor`` (made if None) factors the complementary basis in
     pair order, whose structural block is ``-M~_aa``.
 
     Raises:
@@ -226,13 +227,13 @@ def _polish(
     y = factor.solve(prob.qs)
     best = _point(prob, prob.z_original(np.where(active, y, 0.0)), tol)
     for _ in range(_REFINE_STEPS if active.any() else 0):
-        if not _basic_residual(best, active):
+        if best.error == 0.0 and best.row_error == 0.0:
             break
         residual = np.zeros(prob.n)
         residual[active] = prob.w_scaled(best.w)[active]  # -M~_aa dz~ = w~_a
         dz = factor.solve(residual)
         refined = _point(prob, best.z + prob.z_original(np.where(active, dz, 0.0)), tol)
-        if not _refines(refined, best, active):
+        if not _badness(refined) < _badness(best):
             break
         best = refined
     return best
