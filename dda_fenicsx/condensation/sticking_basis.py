@@ -40,6 +40,7 @@ import scipy.linalg
 import scipy.sparse
 from scipy.sparse import csgraph
 
+from dda_fenicsx.arrays import concatenated_ranges
 from dda_fenicsx.lcp import LCPBasis
 
 RANK_TOLERANCE = 1e-8
@@ -173,9 +174,7 @@ def _local_rows(
     rows = np.stack([2 * pairs, 2 * pairs + 1])  # (2, k)
     begin, end = G.indptr[rows], G.indptr[rows + 1]
     lengths = (end - begin).ravel()
-    entry = np.repeat(begin.ravel() - np.cumsum(lengths) + lengths, lengths) + np.arange(
-        lengths.sum()
-    )
+    entry = concatenated_ranges(begin.ravel(), lengths)
     row = np.repeat(np.arange(rows.size), lengths)
     column = G.indices[entry]
     mine = dof_group[column] == body

@@ -24,6 +24,7 @@ from collections.abc import Mapping
 import numpy as np
 import numpy.typing as npt
 
+from dda_fenicsx.arrays import concatenated_ranges
 from dda_fenicsx.contact import kernels
 from dda_fenicsx.contact.boundary import (
     BoundaryGeometry,
@@ -379,8 +380,7 @@ class ContactSearch:
         left = np.searchsorted(corner_point, corner, side="left")
         counts = np.searchsorted(corner_point, corner, side="right") - left
         row = np.repeat(np.arange(len(corner)), counts)
-        entry = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-        entry += np.repeat(left, counts)
+        entry = concatenated_ranges(left, counts)
         row_pair = corner_pair[entry]
         paired = _contains(regular, other[row] * num_pairs + row_pair)
         offset = geometry.point_coordinates[corner[row]] - geometry.point_coordinates[other[row]]
@@ -412,8 +412,7 @@ class ContactSearch:
             """The candidate (facet, segment) pairs of the needed codes, exact radii."""
             left = np.searchsorted(code, needed, side="left")
             counts = np.searchsorted(code, needed, side="right") - left
-            rows = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-            rows += np.repeat(left, counts)
+            rows = concatenated_ranges(left, counts)
             facet, segment = first[rows], second[rows]
             offset = midpoint[facet] - midpoint[segment]
             squared = offset[:, 0] ** 2 + offset[:, 1] ** 2

@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
+from dda_fenicsx.arrays import concatenated_ranges
 from dda_fenicsx.contact import kernels
 from dda_fenicsx.contact.boundary import _FACING, BoundaryGeometry
 
@@ -247,8 +248,7 @@ def _covered_lengths(
     right = np.searchsorted(merged_code, entry_code, side="right")
     counts = right - left
     owner = np.repeat(np.arange(len(entry_code)), counts)
-    interval = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    interval += np.repeat(left, counts)
+    interval = concatenated_ranges(left, counts)
     overlap = np.maximum(
         0.0,
         np.minimum(hi[owner], merged_finish[interval])

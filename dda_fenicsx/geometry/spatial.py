@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from dda_fenicsx.arrays import concatenated_ranges
+
 _ENTRIES_PER_BOX = 8  # grid entries per box allowed before the cells are made coarser
 
 
@@ -116,8 +118,7 @@ def points_in_boxes(
     end = np.searchsorted(key, point_key, side="right")
     counts = end - begin
     point = np.repeat(candidates, counts)
-    entry = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    box = box[np.repeat(begin, counts) + entry]
+    box = box[concatenated_ranges(begin, counts)]
     keep = np.all((lo[box] <= points[point]) & (points[point] <= hi[box]), axis=1)
     pair = np.unique(box[keep] * np.int64(len(points)) + point[keep])
     return pair // len(points), pair % len(points)

@@ -1,10 +1,11 @@
-"""Sparse products whose pattern does not depend on the values, and C_R = G^T J."""
+"""Sparse products whose pattern does not depend on the values, C_R = G^T J, and ranges."""
 
 import numpy as np
 import pytest
 import scipy.sparse
 
 import dda_fenicsx.compiled
+from dda_fenicsx.arrays import concatenated_ranges
 from dda_fenicsx.contact import work_conjugate
 from dda_fenicsx.sparse_products import structural_product
 
@@ -50,3 +51,9 @@ def test_work_conjugate_is_G_transposed_times_J():
     R = rng.standard_normal(6)
     dU = rng.standard_normal(9)
     assert R @ (J @ (G @ dU)) == pytest.approx((C_R @ R) @ dU, rel=1e-14)
+
+
+def test_concatenated_ranges():
+    positions = concatenated_ranges(np.array([5, 0, 9]), np.array([2, 0, 3]))
+    np.testing.assert_array_equal(positions, [5, 6, 9, 10, 11])
+    assert concatenated_ranges(np.zeros(0, int), np.zeros(0, int)).size == 0
