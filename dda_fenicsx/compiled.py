@@ -14,7 +14,9 @@ import importlib.util
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["HAVE_NUMBA", "USE_NUMBA", "enabled", "jit"]
+import numpy as np
+
+__all__ = ["HAVE_NUMBA", "USE_NUMBA", "enabled", "index_type", "jit"]
 
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 """Whether numba can be imported."""
@@ -40,3 +42,8 @@ def jit(**options: Any) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     import numba
 
     return numba.njit(cache=True, **options)
+
+
+def index_type(size: int) -> type[np.signedinteger]:
+    """The CSR index type SciPy keeps for arrays of this size (int32 where it fits)."""
+    return np.int32 if size < np.iinfo(np.int32).max else np.int64

@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse
 
-from dda_fenicsx.compiled import enabled, jit
+from dda_fenicsx.compiled import enabled, index_type, jit
 
 __all__ = ["structural_product"]
 
@@ -54,7 +54,7 @@ def structural_product(
     data = np.empty(int(indptr[-1]))
     marker[:] = -1
     _fill(A.indptr, A.indices, A.data, B.indptr, B.indices, B.data, marker, indptr, indices, data)
-    integer = np.int32 if max(columns, indices.size) < np.iinfo(np.int32).max else np.int64
+    integer = index_type(max(columns, indices.size))
     product = scipy.sparse.csr_matrix(
         (data, indices.astype(integer), indptr.astype(integer)), shape=(rows, columns)
     )

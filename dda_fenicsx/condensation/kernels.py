@@ -11,9 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
-
-from dda_fenicsx.compiled import enabled, jit
+from dda_fenicsx.compiled import enabled, index_type, jit
 
 __all__ = ["compiled", "enabled", "index_type"]
 
@@ -21,8 +19,3 @@ __all__ = ["compiled", "enabled", "index_type"]
 def compiled(**options: Any) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``numba.njit(cache=True, **options)``, or the function as it is without numba."""
     return jit(**options)
-
-
-def index_type(size: int) -> type[np.signedinteger]:
-    """The CSR index type SciPy keeps for arrays of this size (int32 where it fits)."""
-    return np.int32 if size < np.iinfo(np.int32).max else np.int64

@@ -174,13 +174,11 @@ def _sparse_direct(
     point = _direct_point(columns, tol)
     if point is None:
         return None
-    start = "cold" if basis is None else "warm: direct"
+    point, active, left = _without_degenerate(M, q, point, active, tol, atol, columns)
     if not point.ok:
-        point, active, left = _without_degenerate(M, q, point, active, tol, atol, columns)
-        if not point.ok:
-            return None
-        return _result(point, LCPStatus.SOLVED, active, 0, start, cap, degenerate_left=left)
-    return _solved(M, q, point, active, 0, start, cap, tol, atol, columns)
+        return None
+    start = "cold" if basis is None else "warm: direct"
+    return _result(point, LCPStatus.SOLVED, active, 0, start, cap, degenerate_left=left)
 
 
 def _solved(
@@ -193,16 +191,14 @@ def _solved(
     cap: int,
     tol: float | None,
     atol: npt.NDArray[np.float64] | None,
-    columns: _ActiveColumns | None = None,
 ) -> LCPResult:
     """The result of a solution; for a sparse M after its degenerate variables left.
 
-    See :func:`~dda_fenicsx.lcp.direct._without_degenerate` (M None: a dense M, as given;
-    ``columns``: the columns of ``active`` read already, or None).
+    See :func:`~dda_fenicsx.lcp.direct._without_degenerate` (M None: a dense M, as given).
     """
     left = 0
     if M is not None:
-        point, active, left = _without_degenerate(M, q, point, active, tol, atol, columns)
+        point, active, left = _without_degenerate(M, q, point, active, tol, atol)
     return _result(point, LCPStatus.SOLVED, active, pivots, start, cap, degenerate_left=left)
 
 
