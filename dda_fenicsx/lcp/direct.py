@@ -46,7 +46,7 @@ import numpy.typing as npt
 import scipy.sparse
 import scipy.sparse.linalg
 
-from dda_fenicsx.lcp.kernels import _row_scale_and_columns
+from dda_fenicsx.lcp.kernels import _row_scale_and_columns, _symmetric_block
 from dda_fenicsx.lcp.polish import (
     _REFINE_STEPS,
     _badness,
@@ -151,39 +151,31 @@ class _SymmetricLDL:
         self.scale = scale
 
     @classmethod
-    def factor(cls, block: scipy.sparse.csc_array, n: int) -> _SymmetricLDL | None:
-        """Factorize a symmetric ``block``; None if it is not one, not definite or no qdldl."""
-        if qdldl is None or block.shape[0] == 0:
+    def factor(
+        cls,
+        unit: tuple[npt.NDArray[np.float64], scipy.sparse.csc_array] | None,
+        n: int,
+    ) -> _SymmetricLDL | None:
+        """Factorize ``D M_aa D``; None if there is none, it is not definite or no qdldl.
+
+        ``unit`` is ``(D, D M_aa D)`` of a symmetric ``M_aa`` with a positive diagonal
+        (:func:`~dda_fenicsx.lcp.kernels._symmetric_block`), None for any other.
+        """
+        if qdldl is None or unit is None or unit[1].shape[0] == 0:
             return None
-        diagonal = block.diagonal()
-        if not np.all(diagonal > 0):
-            return None
-        transpose = block.T.tocsc()
-        transpose.sort_indices()
-        block = scipy.sparse.csc_array(block)
-        block.sort_indices()
-        if not (
-            np.array_equal(block.indptr, transpose.indptr)
-            and np.array_equal(block.indices, transpose.indices)
-            and np.array_equal(block.data, transpose.data)
-        ):
-            return None
-        scale = 1.0 / np.sqrt(diagonal)
-        data = block.data * scale[block.indices]
-        data *= scale[_column_codes(block)]
-        scaled = scipy.sparse.csc_array((data, block.indices, block.indptr), shape=block.shape)
+        scale, scaled = unit
         kept = cls._kept
         try:
             if (
                 kept is not None
-                and np.array_equal(kept[0], block.indptr)
-                and np.array_equal(kept[1], block.indices)
+                and np.array_equal(kept[0], scaled.indptr)
+                and np.array_equal(kept[1], scaled.indices)
             ):
                 solver = kept[2]
                 solver.update(scaled)  # type: ignore[attr-defined]
             else:
                 solver = qdldl.Solver(scaled)
-                cls._kept = (block.indptr.copy(), block.indices.copy(), solver)
+                cls._kept = (scaled.indptr.copy(), scaled.indices.copy(), solver)
             pivots = solver.factors()[1]  # type: ignore[attr-defined]
         except (ValueError, RuntimeError):
             cls._kept = None
@@ -240,8 +232,8 @@ def _direct_point(active_columns: _ActiveColumns, tol: float | None) -> _Point |
     columns = cast("_ScaledLCP", active_columns)  # has what _point reads
     if not a.size:
         return _point(columns, np.zeros(q.size), tol)
-    block = scipy.sparse.csc_array(active_columns.columns[a])
-    factor: _SymmetricLDL | _EquilibratedLU | None = _SymmetricLDL.factor(block, q.size)
+    block, unit = _symmetric_block(active_columns.columns, active_columns.position)
+    factor: _SymmetricLDL | _EquilibratedLU | None = _SymmetricLDL.factor(unit, q.size)
     if factor is None:
         factor = _EquilibratedLU.factor(block, q.size)
     if factor is None:

@@ -8,6 +8,11 @@ the other index, in one pass over the stored entries. It is compiled with numba
 wall's LCP (5.4 million entries), 25 ms per sweep against 70 ms for the numpy
 reductions, which need a second pass and an unbuffered scatter ``np.maximum.at``.
 The numpy fallback gives the same maxima (a maximum is exact in any order).
+
+:func:`_symmetric_block` takes the principal block ``M_aa`` out of the columns ``a`` of
+M and, when it is symmetric with a positive diagonal, scales it to a unit diagonal, in
+two passes over its entries (the scipy form: a row slice, a transpose, two sorts and
+three comparisons, some thousand Python calls per increment on a 10-block stack).
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ import scipy.sparse
 
 from dda_fenicsx.compiled import enabled, jit
 from dda_fenicsx.lcp.scaling import _ruiz_scaling
+from dda_fenicsx.lcp.sparse import _column_codes
 
 _Sweep = Callable[
     [
@@ -123,6 +129,144 @@ def _gathering_sweep_compiled(
                 count += 1
         outer_max[outer] = largest
     return count
+
+
+def _principal_block_compiled(
+    indptr: npt.NDArray[np.integer],
+    indices: npt.NDArray[np.integer],
+    data: npt.NDArray[np.float64],
+    position: npt.NDArray[np.intp],
+    block_indptr: npt.NDArray[np.intp],
+    block_indices: npt.NDArray[np.intp],
+    block_data: npt.NDArray[np.float64],
+) -> tuple[int, bool]:  # pragma: no cover - compiled
+    """The rows i with ``position[i] >= 0`` of CSC columns, renumbered ``position[i]``.
+
+    Returns the number of entries written and whether every column's rows are
+    increasing (the entries are copied in their order).
+    """
+    count = 0
+    increasing = True
+    block_indptr[0] = 0
+    for column in range(indptr.size - 1):
+        last = -1
+        for k in range(indptr[column], indptr[column + 1]):
+            row = position[indices[k]]
+            if row >= 0:
+                if row <= last:
+                    increasing = False
+                last = row
+                block_indices[count] = row
+                block_data[count] = data[k]
+                count += 1
+        block_indptr[column + 1] = count
+    return count, increasing
+
+
+def _unit_diagonal_compiled(
+    indptr: npt.NDArray[np.intp],
+    indices: npt.NDArray[np.intp],
+    data: npt.NDArray[np.float64],
+    scale: npt.NDArray[np.float64],
+    scaled: npt.NDArray[np.float64],
+) -> bool:  # pragma: no cover - compiled
+    """Whether a CSC matrix with increasing rows is symmetric with a positive diagonal.
+
+    If it is, ``scale = diag^(-1/2)`` and ``scaled`` the entries of ``D M D``. The
+    mirror of entry (i, j) is the next unvisited entry of column i when the columns are
+    walked in order (the classic transpose walk): equal pattern and equal values.
+    """
+    n = indptr.size - 1
+    for column in range(n):
+        diagonal = 0.0
+        for k in range(indptr[column], indptr[column + 1]):
+            if indices[k] == column:
+                diagonal += data[k]
+        if not diagonal > 0.0:
+            return False
+        scale[column] = 1.0 / np.sqrt(diagonal)
+    mirror = indptr[:-1].copy()
+    for column in range(n):
+        for k in range(indptr[column], indptr[column + 1]):
+            row = indices[k]
+            m = mirror[row]
+            if m >= indptr[row + 1] or indices[m] != column or data[m] != data[k]:
+                return False
+            mirror[row] = m + 1
+    for column in range(n):
+        if mirror[column] != indptr[column + 1]:
+            return False
+        for k in range(indptr[column], indptr[column + 1]):
+            scaled[k] = data[k] * scale[indices[k]] * scale[column]
+    return True
+
+
+_BLOCK_KERNELS: list[Any] = []  # the principal block and unit-diagonal kernels, once made
+
+
+def _symmetric_block(
+    columns: scipy.sparse.csc_array, position: npt.NDArray[np.intp]
+) -> tuple[scipy.sparse.csc_array, tuple[npt.NDArray[np.float64], scipy.sparse.csc_array] | None]:
+    """The principal block ``M_aa`` of the columns ``a`` of M, and its unit-diagonal form.
+
+    Args:
+        columns: The columns ``a`` of M (CSC, n x |a|).
+        position: The position in ``a`` of every row of M, -1 for the rows outside it.
+
+    Returns:
+        ``M_aa`` (CSC, sorted rows), and ``(D, D M_aa D)`` with ``D = diag(M_aa)^(-1/2)``
+        if ``M_aa`` is symmetric (equal pattern and values) with a positive diagonal,
+        else None.
+    """
+    size = columns.shape[1]
+    if not enabled():
+        block = scipy.sparse.csc_array(columns[np.flatnonzero(position >= 0)])
+        return block, _unit_diagonal_numpy(block)
+    if not _BLOCK_KERNELS:
+        compile_kernel = jit(nogil=True)
+        _BLOCK_KERNELS.extend(
+            [compile_kernel(_principal_block_compiled), compile_kernel(_unit_diagonal_compiled)]
+        )
+    principal, unit_diagonal = _BLOCK_KERNELS
+    indptr = np.empty(size + 1, dtype=np.intp)
+    indices = np.empty(columns.nnz, dtype=np.intp)
+    data = np.empty(columns.nnz)
+    count, increasing = principal(
+        columns.indptr, columns.indices, columns.data, position, indptr, indices, data
+    )
+    block = scipy.sparse.csc_array(
+        (data[:count], indices[:count], indptr), shape=(size, size), copy=False
+    )
+    if not increasing:
+        block.sort_indices()
+        return block, _unit_diagonal_numpy(block)
+    scale, scaled = np.empty(size), np.empty(count)
+    if not unit_diagonal(block.indptr, block.indices, block.data, scale, scaled):
+        return block, None
+    unit = scipy.sparse.csc_array((scaled, block.indices, block.indptr), shape=block.shape)
+    return block, (scale, unit)
+
+
+def _unit_diagonal_numpy(
+    block: scipy.sparse.csc_array,
+) -> tuple[npt.NDArray[np.float64], scipy.sparse.csc_array] | None:
+    """Numpy form of :func:`_unit_diagonal_compiled` (``block`` is sorted in place)."""
+    diagonal = block.diagonal()
+    if not np.all(diagonal > 0):
+        return None
+    transpose = block.T.tocsc()
+    transpose.sort_indices()
+    block.sort_indices()
+    if not (
+        np.array_equal(block.indptr, transpose.indptr)
+        and np.array_equal(block.indices, transpose.indices)
+        and np.array_equal(block.data, transpose.data)
+    ):
+        return None
+    scale = 1.0 / np.sqrt(diagonal)
+    data = block.data * scale[block.indices]
+    data *= scale[_column_codes(block)]
+    return scale, scipy.sparse.csc_array((data, block.indices, block.indptr), shape=block.shape)
 
 
 _COMPILED: list[Any] = []  # the sweep and the gathering sweep (None without numba), once made
