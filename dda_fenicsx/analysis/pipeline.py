@@ -56,7 +56,6 @@ from dda_fenicsx.contact import (
     ContactSearch,
     contact_force_elements,
     gap_resolution,
-    work_conjugate,
 )
 from dda_fenicsx.generalized import GeneralizedCoordinates
 from dda_fenicsx.lcp import LCPBasis, LCPStatus, lemke
@@ -393,9 +392,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
 
     def _contact_elements(self, pairs: ContactPairs) -> ContactForceElements:
         """The contact force elements of the pairs on the generalized dofs (G T, T^T C_R)."""
-        nodal = contact_force_elements(pairs, self.num_nodal_dofs)
-        G = self.generalized.reduce_columns(nodal.G)
-        return replace(nodal, G=G, C_R=work_conjugate(G))  # T^T G^T J = (G T)^T J
+        return contact_force_elements(pairs, self.num_nodal_dofs, self.generalized.reduce_columns)
 
     def _solve_lcp(
         self,

@@ -24,6 +24,7 @@ its opposite on body j. Per pair, :func:`contact_force_elements` builds
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,12 +79,20 @@ def work_conjugate(G: scipy.sparse.spmatrix) -> scipy.sparse.csc_matrix:
     return scipy.sparse.csc_matrix((data, G.indices, G.indptr), shape=(G.shape[1], G.shape[0]))
 
 
-def contact_force_elements(pairs: ContactPairs, num_dofs: int) -> ContactForceElements:
+def contact_force_elements(
+    pairs: ContactPairs,
+    num_dofs: int,
+    reduce_columns: Callable[[scipy.sparse.csr_matrix], scipy.sparse.spmatrix] | None = None,
+) -> ContactForceElements:
     """Build G, C_R, H, M^c and K^fc for the pairs (paper eq. 11-16).
 
     Args:
         pairs: The increment's contact pairs.
         num_dofs: Number of scalar displacement dofs (2 x dof blocks).
+        reduce_columns: The map ``B -> B T`` to generalized dofs (e.g.
+            :meth:`~dda_fenicsx.generalized.GeneralizedCoordinates.reduce_columns`):
+            G is then G T and C_R its work conjugate (G T)^T J = T^T C_R, each formed
+            once, on the generalized dofs. None (default): on the nodal dofs.
 
     Returns:
         The operators; the virtual-work identity R . (J G dU) = (C_R R) . dU holds exactly.
@@ -104,6 +113,8 @@ def contact_force_elements(pairs: ContactPairs, num_dofs: int) -> ContactForceEl
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
         shape=(2 * count, num_dofs),
     )
+    if reduce_columns is not None:
+        G = scipy.sparse.csr_matrix(reduce_columns(G))
     C_R = work_conjugate(G)
     tan_psi, tan_phi = pairs.dilation, pairs.friction
     ones = np.ones(count)
