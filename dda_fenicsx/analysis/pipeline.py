@@ -42,12 +42,14 @@ from dda_fenicsx.condensation import (
     CONDENSATIONS,
     CondensationCache,
     CondensedSystem,
+    ForceCondensedSystem,
     RedundantContactError,
     RigidModeSolver,
     SparseCholesky,
     apply_J,
     condense,
     condense_force_based,
+    solve_basis,
 )
 from dda_fenicsx.contact import (
     BoundaryTopology,
@@ -436,8 +438,12 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         if not len(q):
             empty = np.zeros(0)
             return Solution(system, displacement_load, empty, empty, empty, None)
-        resolution = gap_resolution(self.model.mesh.geometry.x)
-        solution = lemke(system.M, q, basis=basis, atol=system.gap_tolerance(resolution))
+        atol = system.gap_tolerance(gap_resolution(self.model.mesh.geometry.x))
+        solution = None
+        if basis is not None and isinstance(system, ForceCondensedSystem) and system.deferred:
+            solution = solve_basis(system, q, basis, atol)  # the warm basis, without M
+        if solution is None:
+            solution = lemke(system.lcp_matrix(), q, basis=basis, atol=atol)
         if solution.status is not LCPStatus.SOLVED:
             raise LCPFailure(
                 f"{where}: the LCP of {len(q)} unknowns was not solved: {solution.message}",
@@ -518,6 +524,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
                 factor=factor,
                 cache=self._condensation_cache,
                 normal_only=normal_only,
+                deferred=plastic is None,
                 **self._block_structure(pair_bodies),
                 **self._solver,
             )

@@ -18,9 +18,12 @@
   redundant contacts (:func:`condense_force_based`, :class:`ForceCondensedSystem`);
 - :mod:`~dda_fenicsx.condensation.sticking_basis`: the closed-and-sticking starting basis
   of its LCP, the independent pair directions chosen body by body
-  (:func:`sticking_basis`).
+  (:func:`sticking_basis`);
+- :mod:`~dda_fenicsx.condensation.basis_solution`: a warm basis of that LCP solved
+  through its own rows of W, without forming M (:func:`solve_basis`).
 """
 
+from dda_fenicsx.condensation.basis_solution import solve_basis
 from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse
 from dda_fenicsx.condensation.cache import CondensationCache
 from dda_fenicsx.condensation.factorization import (
@@ -63,5 +66,6 @@ __all__ = [
     "available_solver_types",
     "condense",
     "condense_force_based",
+    "solve_basis",
     "sticking_basis",
 ]

@@ -8,7 +8,8 @@ and each is rebuilt when its pattern changes (compared entry by entry):
 
 - the block structure of A (:class:`~dda_fenicsx.condensation.block_inverse.BlockPattern`);
 - the incidences of G's rows on the blocks and the slots of W
-  (:class:`~dda_fenicsx.condensation.delassus.DelassusPattern`);
+  (:class:`~dda_fenicsx.condensation.delassus.DelassusPattern`), and those of the basic
+  rows of a warm basis (:func:`~dda_fenicsx.condensation.solve_basis`);
 - the PETSc factorization of the FE bodies' part of A (or of all of A): its matrix, KSP
   and PC, configured once, refactorized numerically only
   (:meth:`~dda_fenicsx.condensation.SparseCholesky.refactorize`) once the systems that
@@ -39,11 +40,13 @@ class CondensationCache:
     Attributes:
         blocks: The block structure of A on the free dofs, or None.
         delassus: The incidences of G's rows on the blocks and W's slots, or None.
+        basic_delassus: The same for the basic rows of the last warm basis, or None.
         factorization: The factorization of A's FE bodies (or of all of A), or None.
     """
 
     blocks: BlockPattern | None = None
     delassus: DelassusPattern | None = None
+    basic_delassus: DelassusPattern | None = None
     factorization: SparseCholesky | None = None
     _holders: list[weakref.ReferenceType[Any]] = field(default_factory=list, repr=False)
 
@@ -72,5 +75,5 @@ class CondensationCache:
 
     def clear(self) -> None:
         """Forget everything (the next condensation starts afresh)."""
-        self.blocks = self.delassus = self.factorization = None
+        self.blocks = self.delassus = self.basic_delassus = self.factorization = None
         self._holders = []

@@ -518,6 +518,20 @@ def _influence_matrix(
     )
 
 
+def delassus_diagonal(
+    G_free: scipy.sparse.csr_matrix,
+    inverse: BlockDiagonalInverse,
+    compliance: npt.NDArray[np.float64],
+) -> npt.NDArray[np.float64]:
+    """diag(W) = diag(G A^{-1} G^T) + D_k on the small blocks, without forming W.
+
+    Row r of G gives ``g_r . (A^{-1} g_r)``: the entries of G times those of G A^{-1}
+    (A^{-1} block diagonal, so G A^{-1} has G's block pattern), summed by row.
+    """
+    product = G_free.multiply(G_free @ inverse.inverse)
+    return np.asarray(product.sum(axis=1)).ravel() + compliance
+
+
 def _scipy_delassus(
     G_free: scipy.sparse.csr_matrix,
     inverse: BlockDiagonalInverse,

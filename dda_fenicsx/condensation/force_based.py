@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
@@ -18,7 +18,7 @@ import scipy.sparse
 
 from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse, block_pattern, prepared
 from dda_fenicsx.condensation.cache import CondensationCache
-from dda_fenicsx.condensation.delassus import block_delassus
+from dda_fenicsx.condensation.delassus import block_delassus, delassus_diagonal
 from dda_fenicsx.condensation.factorization import SparseCholesky, factorize_free
 from dda_fenicsx.condensation.force_matrix import force_lcp_matrix
 from dda_fenicsx.condensation.paper import CondensedSystem, apply_J
@@ -53,35 +53,73 @@ class ForceCondensedSystem(CondensedSystem):
     entries (a false secondary ray).
 
     Attributes:
-        delassus: Sparse W = G A^{-1} G^T + D_k (2P x 2P).
+        delassus: Sparse W = G A^{-1} G^T + D_k (2P x 2P), None while deferred.
         force_scale: The force unit s of the LCP unknowns.
+        blocks: A^{-1} by blocks of a deferred system (W applied through it).
+        cache: The condensation cache that W's patterns are kept in when it is formed.
     """
 
     delassus: scipy.sparse.csr_matrix | None = None
     force_scale: float = 1.0
+    blocks: BlockDiagonalInverse | None = None
+    cache: CondensationCache | None = field(default=None, repr=False)
 
     condensation: ClassVar[str] = "force"
     unknowns_per_pair: ClassVar[int] = 4  # p + T l, tau_1, tau_2 and lam
 
     @property
-    def _delassus(self) -> scipy.sparse.csr_matrix:
-        """W, which :func:`condense_force_based` sets (ValueError if it is missing)."""
-        if self.delassus is None:
+    def deferred(self) -> bool:
+        """True while W and M are not formed (see ``deferred`` of :func:`condense_force_based`)."""
+        return self.M is None
+
+    def lcp_matrix(self) -> scipy.sparse.csr_matrix:
+        """M of the force-based LCP, formed with W (and A^{-1} G^T) if it was deferred."""
+        if self.M is None:
+            start = time.perf_counter()
+            if self.blocks is None:
+                raise ValueError("a deferred force-based system needs A^{-1} by blocks")
+            influence, W, _ = _block_delassus(
+                self.G_free, self.blocks, self.elements.compliance, self.cache
+            )
+            self.influence, self.delassus = influence, W
+            self.M = force_lcp_matrix(
+                W, self.force_scale, self.elements.dilation, self.elements.friction
+            )
+            self.timings["schur"] = self.timings.get("schur", 0.0) + time.perf_counter() - start
+        return self.M
+
+    def apply_delassus(self, x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """W x = G A^{-1} G^T x + D_k x: by the formed W, or by A^{-1} if W is deferred."""
+        if self.delassus is not None:
+            return self.delassus @ x
+        if self.blocks is None:
             raise ValueError(
                 "the force-based system has no Delassus operator W: build it with "
                 "condense_force_based"
             )
-        return self.delassus
+        return self.G_free @ self.blocks.solve(self.G_free.T @ x) + self.elements.compliance * x
+
+    def displacement(
+        self,
+        displacement_free_load: npt.NDArray[np.float64],
+        R: npt.NDArray[np.float64],
+        multipliers: npt.NDArray[np.float64] | None = None,
+    ) -> npt.NDArray[np.float64]:
+        """Return Delta U_free = A^{-1} (F + C_R R), given A^{-1} F (16a)."""
+        if self.delassus is not None:
+            return super().displacement(displacement_free_load, R, multipliers)
+        assert self.blocks is not None
+        return displacement_free_load + self.blocks.solve(self.G_free.T @ apply_J(R))
 
     def _loaded_gap(
         self, free_gap: npt.NDArray[np.float64], acting: npt.NDArray[np.float64] | None
     ) -> npt.NDArray[np.float64]:
         """The gap b + W J (-T l, 0) with only p = -T l acting (b = e - W J R_0 with R_0)."""
         if acting is not None:
-            free_gap = free_gap - self._delassus @ apply_J(acting)
+            free_gap = free_gap - self.apply_delassus(apply_J(acting))
         shift = np.zeros(free_gap.size)
         shift[0::2] = -self.elements.K_fc[2::3]
-        return free_gap + self._delassus @ shift
+        return free_gap + self.apply_delassus(shift)
 
     def gap_tolerance(self, resolution: float) -> npt.NDArray[np.float64]:
         """Return the resolution of each row of q when every gap is known to ``resolution``.
@@ -130,7 +168,7 @@ class ForceCondensedSystem(CondensedSystem):
         R = np.empty(2 * count)
         R[0::2] = z[:, 0] - self.elements.K_fc[2::3]
         R[1::2] = z[:, 1] - z[:, 2]
-        gap = free_gap + self._delassus @ apply_J(R if acting is None else R - acting)
+        gap = free_gap + self.apply_delassus(apply_J(R if acting is None else R - acting))
         delta = np.empty((count, 3))
         delta[:, 0] = np.maximum(gap[1::2], 0.0)
         delta[:, 1] = np.maximum(-gap[1::2], 0.0)
@@ -192,6 +230,7 @@ def condense_force_based(
     pair_bodies: npt.NDArray[np.int64] | None = None,
     cache: CondensationCache | None = None,
     normal_only: bool = False,
+    deferred: bool = False,
 ) -> ForceCondensedSystem:
     """Factorize A and form the Delassus operator W and the force-based LCP matrix.
 
@@ -219,6 +258,12 @@ def condense_force_based(
             condensation and reused while unchanged (:class:`CondensationCache`), or None.
         normal_only: Frictionless pairs (no friction, cohesion or dilation): the LCP of
             the normal forces alone (:class:`NormalForceCondensedSystem`).
+        deferred: Where A has small blocks only (rigid bodies and DDA blocks), form
+            neither W nor M: the system applies W through A^{-1} and forms both at its
+            first :meth:`~ForceCondensedSystem.lcp_matrix`, so that a warm basis can be
+            solved through its own rows of W alone
+            (:func:`~dda_fenicsx.condensation.solve_basis`). The force scale s comes
+            from diag(W) = diag(G A^{-1} G^T) + D_k, formed without W.
 
     Returns:
         The condensed system (see :class:`ForceCondensedSystem`), with a sparse M
@@ -235,6 +280,28 @@ def condense_force_based(
     inverse = factor if isinstance(factor, BlockDiagonalInverse) else None
     if not isinstance(factor, BlockDiagonalInverse) and count:
         inverse = _given_blocks(A, free, factor, dof_body, cache)  # its small blocks from A
+    small_only = isinstance(inverse, BlockDiagonalInverse) and not inverse.pattern.large.size
+    if deferred and count and small_only and not normal_only:
+        assert inverse is not None
+        diagonal = np.abs(delassus_diagonal(G_free, inverse, elements.compliance))
+        positive = diagonal[diagonal > 0]
+        system = ForceCondensedSystem(
+            free,
+            factor,
+            elements.G,
+            G_free,
+            None,
+            np.zeros((0, 0)),
+            None,
+            elements,
+            timings={**timings, "schur": time.perf_counter() - start},
+            force_scale=1.0 / float(np.median(positive)) if positive.size else 1.0,
+            blocks=inverse,
+            cache=cache,
+        )
+        if cache is not None:
+            cache.hold(system)
+        return system
     if not count:
         influence = scipy.sparse.csc_matrix((len(free), 0))
         W = scipy.sparse.csr_matrix((0, 0))

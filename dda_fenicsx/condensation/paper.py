@@ -74,9 +74,11 @@ class CondensedSystem(FactorizationReport):
         factor: The factorization of A restricted to the free dofs.
         G: Contact kinematic operator on all dofs.
         G_free: Its columns of the free dofs.
-        influence: Dense A^{-1} G_free^T (free dofs x 2P).
+        influence: A^{-1} G_free^T (free dofs x 2P): dense, or sparse in the
+            force-based condensation (None while it is deferred).
         K_R: Dense S^{-1} (2P x 2P).
-        M: The LCP matrix of eq. (18), (3P + m) x (3P + m).
+        M: The LCP matrix of eq. (18), (3P + m) x (3P + m) (sparse in the force-based
+            condensation; None while it is deferred: read it by :meth:`lcp_matrix`).
         elements: The contact force elements.
         plastic: The candidate yield planes' operators, or None.
         plastic_influence: Dense Phi = A^{-1} C_p on the free dofs (free dofs x m).
@@ -89,9 +91,9 @@ class CondensedSystem(FactorizationReport):
     factor: SparseCholesky | RigidModeSolver | BlockDiagonalInverse
     G: scipy.sparse.csr_matrix
     G_free: scipy.sparse.csr_matrix
-    influence: npt.NDArray[np.float64]
+    influence: Any
     K_R: npt.NDArray[np.float64]
-    M: npt.NDArray[np.float64]
+    M: Any
     elements: ContactForceElements
     plastic: PlasticOperators | None = None
     plastic_influence: npt.NDArray[np.float64] | None = None
@@ -113,6 +115,10 @@ class CondensedSystem(FactorizationReport):
     def planes(self) -> npt.NDArray[np.integer]:
         """Global ids of the candidate yield planes (the last entries of z)."""
         return self.plastic.planes if self.plastic is not None else np.zeros(0, dtype=np.int64)
+
+    def lcp_matrix(self) -> Any:
+        """M of the increment's LCP (eq. 18), formed by the condensation."""
+        return self.M
 
     def solve(self, force_free: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return A^{-1} f on the free dofs."""

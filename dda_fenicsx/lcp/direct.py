@@ -220,6 +220,23 @@ class _EquilibratedLU:
         return self.col * self.lu.solve(self.row * b)
 
 
+def _basis_factor(
+    block: scipy.sparse.csc_array,
+    unit: tuple[npt.NDArray[np.float64], scipy.sparse.csc_array] | None,
+    n: int,
+) -> _SymmetricLDL | _EquilibratedLU | None:
+    """The factorization of a basis block ``M_aa``: LDL^T if it can, else LU; None if singular.
+
+    Args:
+        block: ``M_aa`` (CSC).
+        unit: Its unit-diagonal form (:func:`~dda_fenicsx.lcp.kernels._unit_diagonal`),
+            None if it is not symmetric with a positive diagonal.
+        n: The size of the LCP (for the singularity threshold ``max(10, n) eps``).
+    """
+    factor = _SymmetricLDL.factor(unit, n)
+    return factor if factor is not None else _EquilibratedLU.factor(block, n)
+
+
 def _direct_point(active_columns: _ActiveColumns, tol: float | None) -> _Point | None:
     """The polished basic solution of the complementary basis of ``active_columns``.
 
@@ -232,10 +249,9 @@ def _direct_point(active_columns: _ActiveColumns, tol: float | None) -> _Point |
     columns = cast("_ScaledLCP", active_columns)  # has what _point reads
     if not a.size:
         return _point(columns, np.zeros(q.size), tol)
-    block, unit = _symmetric_block(active_columns.columns, active_columns.position)
-    factor: _SymmetricLDL | _EquilibratedLU | None = _SymmetricLDL.factor(unit, q.size)
-    if factor is None:
-        factor = _EquilibratedLU.factor(block, q.size)
+    factor = _basis_factor(
+        *_symmetric_block(active_columns.columns, active_columns.position), q.size
+    )
     if factor is None:
         return None
     z = np.zeros(q.size)

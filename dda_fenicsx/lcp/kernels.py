@@ -204,6 +204,16 @@ def _unit_diagonal_compiled(
 _BLOCK_KERNELS: list[Any] = []  # the principal block and unit-diagonal kernels, once made
 
 
+def _block_kernels() -> list[Any]:
+    """The principal block and unit-diagonal kernels, compiled (or loaded) at the first use."""
+    if not _BLOCK_KERNELS:
+        compile_kernel = jit(nogil=True)
+        _BLOCK_KERNELS.extend(
+            [compile_kernel(_principal_block_compiled), compile_kernel(_unit_diagonal_compiled)]
+        )
+    return _BLOCK_KERNELS
+
+
 def _symmetric_block(
     columns: scipy.sparse.csc_array, position: npt.NDArray[np.intp]
 ) -> tuple[scipy.sparse.csc_array, tuple[npt.NDArray[np.float64], scipy.sparse.csc_array] | None]:
@@ -214,20 +224,13 @@ def _symmetric_block(
         position: The position in ``a`` of every row of M, -1 for the rows outside it.
 
     Returns:
-        ``M_aa`` (CSC, sorted rows), and ``(D, D M_aa D)`` with ``D = diag(M_aa)^(-1/2)``
-        if ``M_aa`` is symmetric (equal pattern and values) with a positive diagonal,
-        else None.
+        ``M_aa`` (CSC, sorted rows), and its :func:`_unit_diagonal` form.
     """
     size = columns.shape[1]
     if not enabled():
         block = scipy.sparse.csc_array(columns[np.flatnonzero(position >= 0)])
         return block, _unit_diagonal_numpy(block)
-    if not _BLOCK_KERNELS:
-        compile_kernel = jit(nogil=True)
-        _BLOCK_KERNELS.extend(
-            [compile_kernel(_principal_block_compiled), compile_kernel(_unit_diagonal_compiled)]
-        )
-    principal, unit_diagonal = _BLOCK_KERNELS
+    principal = _block_kernels()[0]
     indptr = np.empty(size + 1, dtype=np.intp)
     indices = np.empty(columns.nnz, dtype=np.intp)
     data = np.empty(columns.nnz)
@@ -239,12 +242,24 @@ def _symmetric_block(
     )
     if not increasing:
         block.sort_indices()
-        return block, _unit_diagonal_numpy(block)
-    scale, scaled = np.empty(size), np.empty(count)
-    if not unit_diagonal(block.indptr, block.indices, block.data, scale, scaled):
-        return block, None
+    return block, _unit_diagonal(block)
+
+
+def _unit_diagonal(
+    block: scipy.sparse.csc_array,
+) -> tuple[npt.NDArray[np.float64], scipy.sparse.csc_array] | None:
+    """``(D, D M_aa D)`` with ``D = diag(M_aa)^(-1/2)`` for a CSC ``M_aa`` with sorted rows.
+
+    None unless ``M_aa`` is symmetric (equal pattern and values) with a positive diagonal.
+    """
+    if not enabled():
+        return _unit_diagonal_numpy(block)
+    size = block.shape[0]
+    scale, scaled = np.empty(size), np.empty(block.nnz)
+    if not _block_kernels()[1](block.indptr, block.indices, block.data, scale, scaled):
+        return None
     unit = scipy.sparse.csc_array((scaled, block.indices, block.indptr), shape=block.shape)
-    return block, (scale, unit)
+    return scale, unit
 
 
 def _unit_diagonal_numpy(

@@ -284,3 +284,62 @@ def test_without_numba_the_sparse_products_give_the_same_system(increment, monke
     assert _relative(products.delassus, compiled.delassus.toarray()) <= TOLERANCE
     assert _relative(products.M, compiled.M.toarray()) <= TOLERANCE
     assert products.force_scale == pytest.approx(compiled.force_scale, rel=TOLERANCE)
+
+
+def test_a_deferred_system_forms_the_same_lcp_when_asked(increment):
+    """Deferred: no W or M until lcp_matrix(); W applied through A^-1; the same s, q and M."""
+    name, (A, elements, free, structure) = increment
+    eager = condense_force_based(A, elements, free, **structure)
+    deferred = condense_force_based(A, elements, free, deferred=True, **structure)
+    blocks_only = name not in SOLVERS  # FE bodies' larger blocks: formed at once
+    assert deferred.deferred is blocks_only and eager.deferred is False
+    assert deferred.force_scale == pytest.approx(eager.force_scale, rel=TOLERANCE)
+    x = np.random.default_rng(5).standard_normal(2 * elements.friction.size)
+    assert _relative(deferred.apply_delassus(x), eager.delassus @ x) <= TOLERANCE
+    load = -np.abs(np.random.default_rng(6).standard_normal(len(free)))
+    free_gap = elements.gap + eager.G_free @ eager.solve(load)
+    assert _relative(deferred.lcp_vector(free_gap), eager.lcp_vector(free_gap)) <= TOLERANCE
+    R = np.random.default_rng(7).standard_normal(2 * elements.friction.size)
+    assert (
+        _relative(
+            deferred.displacement(np.zeros(len(free)), R),
+            eager.displacement(np.zeros(len(free)), R),
+        )
+        <= TOLERANCE
+    )
+    assert _relative(deferred.lcp_matrix(), eager.M.toarray()) <= TOLERANCE
+    assert deferred.deferred is False and deferred.delassus is not None
+
+
+def test_a_warm_basis_is_solved_through_its_own_rows_of_w(increment):
+    """solve_basis gives lemke's solution on its basis, and it solves the formed LCP."""
+    from dda_fenicsx.condensation import solve_basis
+    from dda_fenicsx.lcp import LCPBasis
+
+    name, (A, elements, free, structure) = increment
+    system = condense_force_based(A, elements, free, deferred=True, **structure)
+    load = -np.abs(np.random.default_rng(4).standard_normal(len(free)))
+    q = system.lcp_vector(elements.gap + system.G_free @ system.solve(load))
+    atol = system.gap_tolerance(1e-14)
+    cold = lemke(condense_force_based(A, elements, free, **structure).M, q)
+    solved = solve_basis(system, q, cold.basis, atol)
+    if name in SOLVERS:  # FE bodies: formed at once, and left to lemke
+        assert solved is None and not system.deferred
+        return
+    assert solved is not None and system.deferred  # M was not formed
+    assert solved.status is LCPStatus.SOLVED and solved.start == "warm: basic rows"
+    assert solved.pivots == 0 and solved.error <= solved.tol and solved.row_error <= 1e-12
+    M = system.lcp_matrix()
+    reference = lemke(M, q, basis=solved.basis, atol=atol)
+    assert reference.start == "warm: direct"
+    assert _relative(solved.z, reference.z) <= 1e-10
+    w = M @ solved.z + q
+    assert _relative(solved.w, w) <= 1e-10
+    scale = np.abs(M).max() * np.abs(solved.z).max() + np.abs(q).max()
+    assert solved.z.min() >= 0.0 and w.min() >= -atol.max() - 1e-12 * scale
+    assert abs(np.minimum(solved.z, np.maximum(w, 0.0)) @ np.ones(q.size)) <= 1e-10 * scale
+    # a basis that does not solve it is left to lemke: nothing basic under a load that
+    # closes pairs (w = q < 0), and every unknown basic (singular)
+    assert q.min() < -atol.max()
+    assert solve_basis(system, q, LCPBasis(np.zeros(q.size, dtype=bool)), atol) is None
+    assert solve_basis(system, q, LCPBasis(np.ones(q.size, dtype=bool)), atol) is None

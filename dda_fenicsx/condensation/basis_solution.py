@@ -1,0 +1,227 @@
+"""A warm basis of the force-based LCP solved through its own rows of W (docs/method.md, section 7).
+
+In the steady state of a block system the basis of the last increment still solves the
+increment's LCP, with no pivot. Lemke's direct start (:mod:`dda_fenicsx.lcp.direct`)
+verifies it from the columns ``a`` of M, but M = s P^T W P + E must first be formed whole
+and equilibrated: 4P rows of about 48 entries on a brick wall, most of the step's time.
+Here only the basic rows are formed,
+
+    M_aa = s (P_a^T G) A^{-1} (P_a^T G)^T + s P_a^T D_k P_a + E_aa,
+
+by the block Delassus kernel (:func:`~dda_fenicsx.condensation.delassus.block_delassus`)
+on the |a| signed rows of G (800 of the 8,992 unknowns of a resting 400-brick wall), and
+every row of ``w = M z + q`` is evaluated through the operators,
+
+    w = s P^T (W P z) + E z + q,    W P z = G A^{-1} G^T (P z) + D_k P z,
+
+with A^{-1} by blocks. The basic rows are refined against that w while their residual
+falls, as the direct start does.
+
+**Acceptance without M.** Lemke's acceptance (:mod:`dda_fenicsx.lcp.polish`) reads
+``|M|`` and the equilibration of the whole M; this test reads only z, w and q. With
+``atol`` the rows' resolution, ``w~`` the computed w shrunk towards zero by it, and
+every row's rounding ``r_i = 64 eps max(|q_i|, |(M z)_i|, max |q|)`` (its terms, with
+``max |q|`` as the floor, the unit of a row of rounding size: the force scale s makes
+the Delassus rows of a block system about one in size, and the LCP's unknowns gaps):
+
+* basic unknowns that come out negative by at most 64 eps of the largest are rounding
+  of a degenerate basis, and are clipped to zero (w recomputed); any other negative
+  one fails the test;
+* every row outside the basis is feasible up to its rounding, ``w~_i >= -r_i``;
+* every basic row holds up to its rounding, ``|w~_i| <= r_i``;
+* the global error ``||min(z, w~)|| / max(1, ||q||)`` is within lemke's default
+  tolerance computed with ``|M z|`` (at most the one with ``|M| z``).
+
+The reported ``row_error`` is the largest ``|w~_i| / (r_i / (64 eps))`` of the rows that
+miss exact feasibility or complementarity (at most 64 eps). A point that misses the test
+is left to lemke, which forms M (None is returned).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+import scipy.sparse
+
+from dda_fenicsx.arrays import concatenated_ranges
+from dda_fenicsx.condensation.delassus import block_delassus
+from dda_fenicsx.condensation.force_based import ForceCondensedSystem
+from dda_fenicsx.lcp import LCPBasis, LCPResult, LCPStatus, default_max_pivots
+from dda_fenicsx.lcp.direct import _basis_factor
+from dda_fenicsx.lcp.kernels import _unit_diagonal
+from dda_fenicsx.lcp.polish import _REFINE_STEPS, _norm
+from dda_fenicsx.lcp.types import DEFAULT_ROW_TOL, DEFAULT_TOL
+
+__all__ = ["solve_basis"]
+
+_ROUNDING = 64 * float(np.finfo(float).eps)  # a basic row's residual below this is rounding
+_SIGNS = np.array([1.0, -1.0, 1.0, 0.0])  # P^T: rows n, -t, t of a pair; none for lam
+
+
+def solve_basis(
+    system: ForceCondensedSystem,
+    q: npt.NDArray[np.float64],
+    basis: LCPBasis,
+    atol: npt.NDArray[np.float64] | None = None,
+) -> LCPResult | None:
+    """Solve a deferred force-based system's LCP on ``basis``, without forming M.
+
+    Args:
+        system: A force-based system whose W and M are deferred
+            (:func:`~dda_fenicsx.condensation.condense_force_based` with ``deferred``).
+        q: The LCP's q (:meth:`~dda_fenicsx.condensation.ForceCondensedSystem.lcp_vector`).
+        basis: The warm basis (4 unknowns per pair: p + T l, tau_1, tau_2, lam).
+        atol: The resolution of each row of w
+            (:meth:`~dda_fenicsx.condensation.ForceCondensedSystem.gap_tolerance`).
+
+    Returns:
+        Lemke's :class:`~dda_fenicsx.lcp.LCPResult` of the basic solution (no pivot,
+        start ``"warm: basic rows"``) if it passes the acceptance test of the module
+        docstring, else None (the caller solves the LCP with lemke).
+    """
+    if system.blocks is None or basis.active.size != q.size or q.size != system.contact_unknowns:
+        return None
+    resolution = np.zeros(q.size) if atol is None else np.broadcast_to(atol, q.size)
+    a = np.flatnonzero(basis.active)
+    factor = None
+    if a.size:
+        block = _basic_block(system, a)
+        factor = _basis_factor(block, _unit_diagonal(block), q.size)
+        if factor is None:
+            return None
+    z = np.zeros(q.size)
+    if factor is not None:
+        z[a] = factor.solve(-q[a])
+    product = _lcp_product(system, z)
+    residual = float(np.abs(product[a] + q[a]).max(initial=0.0))
+    for _ in range(_REFINE_STEPS if factor is not None else 0):
+        if residual == 0.0:
+            break
+        trial = z.copy()
+        trial[a] -= factor.solve(product[a] + q[a])  # type: ignore[union-attr]
+        trial_product = _lcp_product(system, trial)
+        trial_residual = float(np.abs(trial_product[a] + q[a]).max(initial=0.0))
+        if not trial_residual < residual:
+            break
+        z, product, residual = trial, trial_product, trial_residual
+    return _accepted(system, z, product, q, basis, a, resolution)
+
+
+def _basic_block(system: ForceCondensedSystem, a: npt.NDArray[np.intp]) -> scipy.sparse.csc_array:
+    """``M_aa = s W_aa + E_aa`` from the signed rows ``P_a^T G`` of the basic unknowns."""
+    pair, kind = a // 4, a % 4
+    G = system.G_free
+    row = np.where(kind == 0, 2 * pair, 2 * pair + 1)
+    sign = _SIGNS[kind]
+    lengths = np.where(kind == 3, 0, np.diff(G.indptr)[row])
+    entries = concatenated_ranges(G.indptr[row], lengths)
+    basic_rows = scipy.sparse.csr_matrix(
+        (
+            G.data[entries] * np.repeat(sign, lengths),
+            G.indices[entries],
+            np.concatenate([[0], np.cumsum(lengths)]),
+        ),
+        shape=(a.size, G.shape[1]),
+    )
+    basic_rows.has_sorted_indices = True  # rows of G_free, whose indices are sorted
+    compliance = system.elements.compliance[row] * (kind != 3)
+    cache = system.cache
+    assert system.blocks is not None
+    W, _, _, pattern = block_delassus(
+        basic_rows,
+        system.blocks,
+        compliance,
+        cache.basic_delassus if cache is not None else None,
+    )
+    if cache is not None:
+        cache.basic_delassus = pattern
+    M = system.force_scale * W
+    lam = np.flatnonzero(kind == 3)
+    if lam.size:  # E_aa: each pair's slip multiplier couples its four rows
+        M = M + _coupling_block(system, a, pair[lam])
+    block = scipy.sparse.csc_array(M)
+    block.sort_indices()
+    return block
+
+
+def _coupling_block(
+    system: ForceCondensedSystem, a: npt.NDArray[np.intp], pairs: npt.NDArray[np.intp]
+) -> scipy.sparse.csr_matrix:
+    """E restricted to the unknowns ``a``, for the pairs whose lam is basic."""
+    position = np.full(system.contact_unknowns, -1, dtype=np.intp)
+    position[a] = np.arange(a.size)
+    first = 4 * pairs
+    dilation, friction = system.elements.dilation[pairs], system.elements.friction[pairs]
+    ones = np.ones(pairs.size)
+    rows = np.column_stack([first, first + 1, first + 2] + [first + 3] * 3).ravel()
+    cols = np.column_stack([first + 3] * 3 + [first, first + 1, first + 2]).ravel()
+    values = np.column_stack([-dilation, ones, ones, friction, -ones, -ones]).ravel()
+    keep = (position[rows] >= 0) & (position[cols] >= 0)
+    return scipy.sparse.csr_matrix(
+        (values[keep], (position[rows[keep]], position[cols[keep]])), shape=(a.size, a.size)
+    )
+
+
+def _lcp_product(
+    system: ForceCondensedSystem, z: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """``M z = s P^T (W P z) + E z`` through A^{-1}, without M."""
+    per_pair = z.reshape(-1, 4)
+    force = np.empty(2 * per_pair.shape[0])
+    force[0::2] = per_pair[:, 0]
+    force[1::2] = per_pair[:, 2] - per_pair[:, 1]  # P z: (p + T l, -(tau_1 - tau_2))
+    gap = system.force_scale * system.apply_delassus(force)
+    slip = per_pair[:, 3]
+    product = np.empty_like(per_pair)
+    product[:, 0] = gap[0::2] - system.elements.dilation * slip
+    product[:, 1] = slip - gap[1::2]
+    product[:, 2] = slip + gap[1::2]
+    product[:, 3] = system.elements.friction * per_pair[:, 0] - per_pair[:, 1] - per_pair[:, 2]
+    return product.ravel()
+
+
+def _accepted(
+    system: ForceCondensedSystem,
+    z: npt.NDArray[np.float64],
+    product: npt.NDArray[np.float64],
+    q: npt.NDArray[np.float64],
+    basis: LCPBasis,
+    a: npt.NDArray[np.intp],
+    resolution: npt.NDArray[np.float64],
+) -> LCPResult | None:
+    """The result of the basic point ``z`` if it passes the test of the module docstring."""
+    basic = z[a]
+    if basic.size and basic.min() < 0.0:
+        if basic.min() < -_ROUNDING * basic.max(initial=0.0):
+            return None
+        z = np.maximum(z, 0.0)  # rounding of a degenerate basis
+        product = _lcp_product(system, z)
+    w = product + q
+    resolved = np.copysign(np.maximum(np.abs(w) - resolution, 0.0), w)
+    q_max = float(np.abs(q).max(initial=0.0))
+    unit = np.maximum(np.maximum(np.abs(q), np.abs(product)), q_max)
+    outside = np.ones(q.size, dtype=bool)
+    outside[a] = False
+    violation = np.where(outside, np.maximum(-resolved, 0.0), np.abs(resolved))
+    if np.any(violation > _ROUNDING * unit):
+        return None
+    q_norm = max(1.0, _norm(q))
+    error = _norm(np.minimum(z, resolved)) / q_norm
+    tol = DEFAULT_TOL * max(1.0, _norm(product) / q_norm)
+    if not error <= tol:
+        return None
+    missed = violation > 0.0
+    row_error = float((violation[missed] / unit[missed]).max(initial=0.0))
+    return LCPResult(
+        z=z,
+        w=w,
+        status=LCPStatus.SOLVED,
+        pivots=0,
+        error=error,
+        tol=tol,
+        basis=LCPBasis(basis.active.copy()),
+        start="warm: basic rows",
+        max_pivots=default_max_pivots(q.size),
+        row_error=row_error,
+        row_tol=DEFAULT_ROW_TOL,
+    )
