@@ -142,7 +142,11 @@ def facing_sides(
     """
     node_sides = facet_normal[sides]  # (k, 2, 2)
     own_sides = facet_normal[point_sides]  # (k, 2, 2)
-    dots = np.einsum("kic,kjc->kij", node_sides, own_sides).min(axis=2)  # (k, 2)
+    nx, ny = node_sides[..., 0], node_sides[..., 1]  # (k, 2): the node's two sides
+    # each node side against the point's first and second side, and the more anti-parallel
+    first = nx * own_sides[:, None, 0, 0] + ny * own_sides[:, None, 0, 1]
+    second = nx * own_sides[:, None, 1, 0] + ny * own_sides[:, None, 1, 1]
+    dots = np.minimum(first, second)  # (k, 2)
     best = np.argmin(dots, axis=1)
     chosen = node_sides[np.arange(len(sides)), best]
     return dots.min(axis=1) < -math.cos(_CORNER_ANGLE), chosen

@@ -88,10 +88,7 @@ def pair_properties(
         ]
     ).astype(np.int64)
     if count:
-        unique, first, inverse = np.unique(
-            signature, axis=0, return_index=True, return_inverse=True
-        )
-        inverse = inverse.reshape(-1)
+        unique, first, inverse = _unique_rows(signature)
     else:
         unique, first, inverse = signature, np.zeros(0, dtype=np.int64), np.zeros(0, np.int64)
     joint_index = _joint_indices(model, unique)
@@ -174,6 +171,28 @@ def _compliance(
     return compliance
 
 
+def _unique_rows(
+    rows: npt.NDArray[np.int64],
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    """``np.unique(rows, axis=0, return_index=True, return_inverse=True)``, by 1-D codes.
+
+    The columns are read as the digits of one integer (mixed radix, each shifted to
+    start at 0), whose order is the rows' lexicographic order: a sort of integers
+    instead of numpy's sort of the rows as opaque bytes. Rows whose code would not fit
+    in 62 bits go through ``np.unique(axis=0)``.
+    """
+    low = rows.min(axis=0)
+    radix = rows.max(axis=0) - low + 1
+    if float(np.prod(radix.astype(float))) >= 2.0**62:
+        unique, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        return unique, first, inverse.reshape(-1)
+    code = np.zeros(len(rows), dtype=np.int64)
+    for column in range(rows.shape[1]):
+        code = code * radix[column] + (rows[:, column] - low[column])
+    _, first, inverse = np.unique(code, return_index=True, return_inverse=True)
+    return rows[first], first, inverse.reshape(-1)
+
+
 def _point_tag(
     geometry: BoundaryGeometry, point: npt.NDArray[np.integer], normal: npt.NDArray[np.float64]
 ) -> npt.NDArray[np.integer]:
@@ -186,5 +205,7 @@ def _point_tag(
     own = topology.point_facets[point]  # (P, 2)
     tangent = geometry.facet_end[own] - geometry.facet_start[own]  # (P, 2, 2)
     own_normal = np.stack([tangent[..., 1], -tangent[..., 0]], axis=-1)
-    facing = np.argmin(np.einsum("pkc,pc->pk", own_normal, normal), axis=1)
+    facing = np.argmin(
+        own_normal[..., 0] * normal[:, None, 0] + own_normal[..., 1] * normal[:, None, 1], axis=1
+    )
     return topology.facet_tag[own[np.arange(len(point)), facing]]
