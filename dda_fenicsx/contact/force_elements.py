@@ -100,19 +100,29 @@ def contact_force_elements(
     count = len(pairs)
     n, t = pairs.normal, pairs.tangent
     k = pairs.segment_dofs.shape[1]
-    # each local row (n or t) has 2 entries for the point and 2 k for the segment
+    # each local row (n or t) has 2 entries for the point and 2 k for the segment, on the
+    # same columns (the two bodies' dofs differ): laid out in CSR, sorted by column
     blocks = np.column_stack([pairs.point_dof[:, None], pairs.segment_dofs])  # (P, 1 + k)
     coefficient = np.column_stack([np.ones(count), -pairs.weights])  # (P, 1 + k)
-    rows, cols, vals = [], [], []
-    for local, direction in enumerate((n, t)):
-        for component in (0, 1):
-            rows.append(np.repeat(2 * np.arange(count) + local, 1 + k))
-            cols.append((2 * blocks + component).ravel())
-            vals.append((coefficient * direction[:, component][:, None]).ravel())
+    width = 2 * (1 + k)
+    columns = (2 * blocks[:, :, None] + np.arange(2)).reshape(count, width)
+    order = np.argsort(columns, axis=1, kind="stable")
+    columns = np.take_along_axis(columns, order, axis=1)
+    values = [
+        np.take_along_axis(
+            (coefficient[:, :, None] * direction[:, None, :]).reshape(count, width), order, axis=1
+        )
+        for direction in (n, t)
+    ]
     G = scipy.sparse.csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        (
+            np.stack(values, axis=1).ravel(),
+            np.repeat(columns[:, None, :], 2, axis=1).ravel(),
+            np.arange(0, 2 * count * width + 1, width),
+        ),
         shape=(2 * count, num_dofs),
     )
+    G.has_sorted_indices = True
     if reduce_columns is not None:
         G = scipy.sparse.csr_matrix(reduce_columns(G))
     C_R = work_conjugate(G)
