@@ -27,6 +27,7 @@ import scipy.sparse
 
 from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse
 from dda_fenicsx.condensation.kernels import compiled, enabled, index_type
+from dda_fenicsx.sparse_products import structural_product
 
 
 @dataclass(eq=False)
@@ -525,10 +526,24 @@ def delassus_diagonal(
 ) -> npt.NDArray[np.float64]:
     """diag(W) = diag(G A^{-1} G^T) + D_k on the small blocks, without forming W.
 
-    Row r of G gives ``g_r . (A^{-1} g_r)``: the entries of G times those of G A^{-1}
-    (A^{-1} block diagonal, so G A^{-1} has G's block pattern), summed by row.
+    Row r of G gives ``g_r . (A^{-1} g_r)``: the entries of G times those of G A^{-1},
+    summed by row. A^{-1} is block diagonal, so G A^{-1} has G's pattern where G's rows
+    hold every dof of the blocks they touch (rigid bodies and DDA blocks: G T keeps its
+    structural zeros, and so does this product,
+    :func:`~dda_fenicsx.sparse_products.structural_product`); the entries are then
+    multiplied in place, else by SciPy.
     """
-    product = G_free.multiply(G_free @ inverse.inverse)
+    applied = structural_product(G_free, inverse.inverse)
+    if np.array_equal(applied.indptr, G_free.indptr) and np.array_equal(
+        applied.indices, G_free.indices
+    ):
+        terms = G_free.data * applied.data
+        sums = np.zeros(G_free.shape[0])
+        rows = np.flatnonzero(np.diff(G_free.indptr))
+        if rows.size:
+            sums[rows] = np.add.reduceat(terms, G_free.indptr[rows])
+        return sums + compliance
+    product = G_free.multiply(applied)
     return np.asarray(product.sum(axis=1)).ravel() + compliance
 
 
