@@ -111,18 +111,29 @@ class PairTable(Mapping[tuple[int, int], Any]):
         return self._find(keys)[1]
 
     def merged(self, keys: npt.ArrayLike, values: npt.ArrayLike) -> PairTable:
-        """A new table with ``values`` for ``keys`` (replaced or added), the rest kept."""
-        keys = np.asarray(keys).reshape(-1, 2)
+        """A new table with ``values`` for ``keys`` (replaced or added), the rest kept.
+
+        Merged on the key codes: the new keys sorted once, the kept ones are already (an
+        analysis' steady state, the same keys every increment, only sorts the new ones).
+        """
+        codes = pair_codes(np.asarray(keys).reshape(-1, 2))
         values = np.asarray(values, dtype=self._values.dtype)
-        _, found = self._find(keys)
-        keep = np.ones(self._codes.size, dtype=bool)
-        where, _ = self._find(keys[found])
-        keep[where] = False
-        old = self.keys_array[keep]
-        return PairTable(
-            np.concatenate([old, keys.astype(np.int64)]),
-            np.concatenate([self._values[keep], values]),
-        )
+        if values.shape[:1] != codes.shape:
+            raise ValueError(f"{codes.size} pair keys but {values.shape[0]} rows of values")
+        order = np.argsort(codes, kind="stable")
+        codes, values = codes[order], values[order]
+        if codes.size > 1 and np.any(codes[1:] == codes[:-1]):
+            raise ValueError("the pair keys of a PairTable must be unique")
+        if not np.array_equal(codes, self._codes):
+            where = np.minimum(np.searchsorted(codes, self._codes), max(codes.size - 1, 0))
+            keep = codes[where] != self._codes if codes.size else np.ones(len(self), bool)
+            codes = np.concatenate([self._codes[keep], codes])
+            values = np.concatenate([self._values[keep], values])
+            order = np.argsort(codes, kind="stable")
+            codes, values = codes[order], values[order]
+        table = PairTable.__new__(PairTable)
+        table._codes, table._values = codes, values
+        return table
 
     def copy(self) -> PairTable:
         """A copy sharing no arrays with this table."""
