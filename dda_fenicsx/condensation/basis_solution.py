@@ -75,11 +75,16 @@ def solve_basis(
             (:meth:`~dda_fenicsx.condensation.ForceCondensedSystem.gap_tolerance`).
 
     Returns:
-        Lemke's :class:`~dda_fenicsx.lcp.LCPResult` of the basic solution (no pivot,
-        start ``"warm: basic rows"``) if it passes the acceptance test of the module
-        docstring, else None (the caller solves the LCP with lemke).
+        The :class:`~dda_fenicsx.lcp.LCPResult` of the basic solution, as lemke reports
+        one (no pivot, start ``"warm: basic rows"``), if it passes the acceptance test of
+        the module docstring; else None (the caller solves the LCP with lemke).
     """
-    if system.blocks is None or basis.active.size != q.size or q.size != system.contact_unknowns:
+    if (
+        system.blocks is None
+        or system.unknowns_per_pair != 4  # not the normal-force LCP of projections
+        or basis.active.size != q.size
+        or q.size != system.contact_unknowns
+    ):
         return None
     resolution = np.zeros(q.size) if atol is None else np.broadcast_to(atol, q.size)
     a = np.flatnonzero(basis.active)
