@@ -12,7 +12,9 @@ Each increment (paper, steps 1-5), run on a trial copy of the analysis' state
    (:mod:`dda_fenicsx.condensation`, eq. 17-18, or the force-based condensation
    where the contacts are redundant) (:meth:`~IncrementalAnalysis._condense`);
 4. solves it with :func:`dda_fenicsx.lcp.lemke`, warm-started from the previous
-   increment's basis, and recovers the flows and forces (eq. 17), growing the set of
+   increment's basis (for block systems that basis is first solved on its own rows of W,
+   without forming M: :func:`~dda_fenicsx.condensation.solve_basis`), and recovers the
+   flows and forces (eq. 17), growing the set of
    candidate yield planes until no cell violates its yield surface
    (:meth:`~IncrementalAnalysis._solve_coupled`);
 5. updates stress, geometry, contact forces and pair states
