@@ -70,7 +70,8 @@ def solve_basis(
         system: A force-based system whose W and M are deferred
             (:func:`~dda_fenicsx.condensation.condense_force_based` with ``deferred``).
         q: The LCP's q (:meth:`~dda_fenicsx.condensation.ForceCondensedSystem.lcp_vector`).
-        basis: The warm basis (4 unknowns per pair: p + T l, tau_1, tau_2, lam).
+        basis: The warm basis (4 unknowns per pair: p + T l, tau_1, tau_2, lam; 1 for the
+            normal-force LCP, :class:`~dda_fenicsx.condensation.NormalForceCondensedSystem`).
         atol: The resolution of each row of w
             (:meth:`~dda_fenicsx.condensation.ForceCondensedSystem.gap_tolerance`).
 
@@ -81,7 +82,7 @@ def solve_basis(
     """
     if (
         system.blocks is None
-        or system.unknowns_per_pair != 4  # not the normal-force LCP of projections
+        or system.unknowns_per_pair not in (1, 4)
         or basis.active.size != q.size
         or q.size != system.contact_unknowns
     ):
@@ -114,7 +115,7 @@ def solve_basis(
 
 def _basic_block(system: ForceCondensedSystem, a: npt.NDArray[np.intp]) -> scipy.sparse.csc_array:
     """``M_aa = s W_aa + E_aa`` from the signed rows ``P_a^T G`` of the basic unknowns."""
-    pair, kind = a // 4, a % 4
+    pair, kind = _pairs_and_kinds(system, a)
     G = system.G_free
     row = np.where(kind == 0, 2 * pair, 2 * pair + 1)
     sign = _SIGNS[kind]
@@ -149,6 +150,18 @@ def _basic_block(system: ForceCondensedSystem, a: npt.NDArray[np.intp]) -> scipy
     return block
 
 
+def _pairs_and_kinds(
+    system: ForceCondensedSystem, a: npt.NDArray[np.intp]
+) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    """The pair of each unknown of ``a`` and its kind: 0 p + T l, 1 tau_1, 2 tau_2, 3 lam.
+
+    The normal-force LCP (one unknown per pair) has only the first kind.
+    """
+    if system.unknowns_per_pair == 1:
+        return a, np.zeros_like(a)
+    return a // 4, a % 4
+
+
 def _coupling_block(
     system: ForceCondensedSystem, a: npt.NDArray[np.intp], pairs: npt.NDArray[np.intp]
 ) -> scipy.sparse.csr_matrix:
@@ -170,10 +183,12 @@ def _coupling_block(
 def _lcp_product(
     system: ForceCondensedSystem, z: npt.NDArray[np.float64]
 ) -> npt.NDArray[np.float64]:
-    """``M z = s P^T (W P z) + E z`` through A^{-1}, without M."""
-    per_pair = z.reshape(-1, 4)
-    force = np.empty(2 * per_pair.shape[0])
+    """``M z = s P^T (W P z) + E z`` through A^{-1}, without M (``s W_nn z``, one per pair)."""
+    per_pair = z.reshape(-1, system.unknowns_per_pair)
+    force = np.zeros(2 * per_pair.shape[0])
     force[0::2] = per_pair[:, 0]
+    if system.unknowns_per_pair == 1:
+        return system.force_scale * system.apply_delassus(force)[0::2]
     force[1::2] = per_pair[:, 2] - per_pair[:, 1]  # P z: (p + T l, -(tau_1 - tau_2))
     gap = system.force_scale * system.apply_delassus(force)
     slip = per_pair[:, 3]

@@ -82,11 +82,13 @@ class ForceCondensedSystem(CondensedSystem):
                 self.G_free, self.blocks, self.elements.compliance, self.cache
             )
             self.influence, self.delassus = influence, W
-            self.M = force_lcp_matrix(
-                W, self.force_scale, self.elements.dilation, self.elements.friction
-            )
+            self.M = self._laid_out(W, self.force_scale)
             self.timings["schur"] = self.timings.get("schur", 0.0) + time.perf_counter() - start
         return self.M
+
+    def _laid_out(self, W: scipy.sparse.csr_matrix, force_scale: float) -> scipy.sparse.csr_matrix:
+        """M = P^T s W P + E laid out from W (:func:`force_lcp_matrix`)."""
+        return force_lcp_matrix(W, force_scale, self.elements.dilation, self.elements.friction)
 
     def apply_delassus(self, x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """W x = G A^{-1} G^T x + D_k x: by the formed W, or by A^{-1} if W is deferred."""
@@ -193,6 +195,10 @@ class NormalForceCondensedSystem(ForceCondensedSystem):
 
     unknowns_per_pair: ClassVar[int] = 1  # p + T l
 
+    def _laid_out(self, W: scipy.sparse.csr_matrix, force_scale: float) -> scipy.sparse.csr_matrix:
+        """M = s W_nn: the normal rows and columns of s W."""
+        return (force_scale * W[0::2][:, 0::2]).tocsr()
+
     def gap_tolerance(self, resolution: float) -> npt.NDArray[np.float64]:
         """Return the resolution of each row of q: every row is a normal gap."""
         return np.full(self.elements.friction.size, float(resolution))
@@ -259,8 +265,9 @@ def condense_force_based(
         normal_only: Frictionless pairs (no friction, cohesion or dilation): the LCP of
             the normal forces alone (:class:`NormalForceCondensedSystem`).
         deferred: Where A has small blocks only (rigid bodies and DDA blocks), form
-            neither W nor M: the system applies W through A^{-1} and forms both at its
-            first :meth:`~ForceCondensedSystem.lcp_matrix`, so that a warm basis can be
+            neither W nor M (of either LCP, ``normal_only`` or not): the system applies
+            W through A^{-1} and forms both at its first
+            :meth:`~ForceCondensedSystem.lcp_matrix`, so that a warm basis can be
             solved through its own rows of W alone
             (:func:`~dda_fenicsx.condensation.solve_basis`). The force scale s comes
             from diag(W) = diag(G A^{-1} G^T) + D_k, formed without W.
@@ -280,12 +287,20 @@ def condense_force_based(
     inverse = factor if isinstance(factor, BlockDiagonalInverse) else None
     if not isinstance(factor, BlockDiagonalInverse) and count:
         inverse = _given_blocks(A, free, factor, dof_body, cache)  # its small blocks from A
+    if normal_only and (
+        np.any(elements.friction) or np.any(elements.dilation) or np.any(elements.K_fc[0::3])
+    ):
+        raise ValueError(
+            "normal_only=True takes frictionless pairs only (no friction, cohesion or "
+            "dilation): use the full force-based LCP"
+        )
+    kind = NormalForceCondensedSystem if normal_only else ForceCondensedSystem
     small_only = isinstance(inverse, BlockDiagonalInverse) and not inverse.pattern.large.size
-    if deferred and count and small_only and not normal_only:
+    if deferred and count and small_only:
         assert inverse is not None
         diagonal = np.abs(delassus_diagonal(G_free, inverse, elements.compliance))
         positive = diagonal[diagonal > 0]
-        system = ForceCondensedSystem(
+        system = kind(
             free,
             factor,
             elements.G,
@@ -313,29 +328,21 @@ def condense_force_based(
         diagonal = W.diagonal()
     diagonal = np.abs(diagonal)
     force_scale = 1.0 / float(np.median(diagonal[diagonal > 0])) if (diagonal > 0).any() else 1.0
-    if normal_only:
-        if np.any(elements.friction) or np.any(elements.dilation) or np.any(elements.K_fc[0::3]):
-            raise ValueError(
-                "normal_only=True takes frictionless pairs only (no friction, cohesion or "
-                "dilation): use the full force-based LCP"
-            )
-        M = (force_scale * W[0::2][:, 0::2]).tocsr()
-    else:
-        M = force_lcp_matrix(W, force_scale, elements.dilation, elements.friction)
-    timings["schur"] = time.perf_counter() - start
-    system = (NormalForceCondensedSystem if normal_only else ForceCondensedSystem)(
+    system = kind(
         free,
         factor,
         elements.G,
         G_free,
         influence,
         np.zeros((0, 0)),
-        M,
+        None,
         elements,
         timings=timings,
         delassus=W,
         force_scale=force_scale,
     )
+    system.M = system._laid_out(W, force_scale)
+    timings["schur"] = time.perf_counter() - start
     if cache is not None:
         cache.hold(system)
     return system

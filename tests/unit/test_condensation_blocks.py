@@ -343,3 +343,42 @@ def test_a_warm_basis_is_solved_through_its_own_rows_of_w(increment):
     assert q.min() < -atol.max()
     assert solve_basis(system, q, LCPBasis(np.zeros(q.size, dtype=bool)), atol) is None
     assert solve_basis(system, q, LCPBasis(np.ones(q.size, dtype=bool)), atol) is None
+
+
+def test_the_normal_force_lcp_is_deferred_and_solved_on_its_basis_too(increment):
+    """Frictionless pairs: the deferred normal-force LCP, solved on its basis as by lemke.
+
+    It forms s W_nn when asked; frictional pairs are refused as by the eager path.
+    """
+    from dda_fenicsx.condensation import NormalForceCondensedSystem, solve_basis
+
+    name, (A, elements, free, structure) = increment
+    count = elements.friction.size
+    frictionless = replace(
+        elements, friction=np.zeros(count), dilation=np.zeros(count), K_fc=np.zeros(3 * count)
+    )
+    eager = condense_force_based(A, frictionless, free, normal_only=True, **structure)
+    deferred = condense_force_based(
+        A, frictionless, free, normal_only=True, deferred=True, **structure
+    )
+    assert isinstance(deferred, NormalForceCondensedSystem)
+    load = -np.abs(np.random.default_rng(8).standard_normal(len(free)))
+    q = deferred.lcp_vector(frictionless.gap + deferred.G_free @ deferred.solve(load))
+    assert q.size == count
+    assert _relative(q, eager.lcp_vector(frictionless.gap + eager.G_free @ eager.solve(load))) <= (
+        TOLERANCE
+    )
+    atol = deferred.gap_tolerance(1e-14)
+    cold = lemke(eager.M, q, atol=atol)
+    solved = solve_basis(deferred, q, cold.basis, atol)
+    if name in SOLVERS:  # FE bodies: formed at once, and left to lemke
+        assert solved is None and not deferred.deferred
+        return
+    assert solved is not None and deferred.deferred
+    assert solved.status is LCPStatus.SOLVED and solved.start == "warm: basic rows"
+    assert _relative(solved.z, lemke(eager.M, q, basis=solved.basis, atol=atol).z) <= 1e-10
+    assert _relative(deferred.lcp_matrix(), eager.M.toarray()) <= TOLERANCE
+    w = eager.M @ solved.z + q
+    assert w.min() >= -atol.max() - 1e-12 * np.abs(q).max()
+    with pytest.raises(ValueError, match="frictionless pairs only"):
+        condense_force_based(A, elements, free, normal_only=True, deferred=True, **structure)
