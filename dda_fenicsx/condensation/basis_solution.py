@@ -46,6 +46,7 @@ import scipy.sparse
 from dda_fenicsx.arrays import concatenated_ranges
 from dda_fenicsx.condensation.delassus import block_delassus
 from dda_fenicsx.condensation.force_based import ForceCondensedSystem
+from dda_fenicsx.condensation.force_matrix import coupling_entries
 from dda_fenicsx.lcp import LCPBasis, LCPResult, LCPStatus, default_max_pivots
 from dda_fenicsx.lcp.direct import _basis_factor
 from dda_fenicsx.lcp.kernels import _unit_diagonal
@@ -168,12 +169,9 @@ def _coupling_block(
     """E restricted to the unknowns ``a``, for the pairs whose lam is basic."""
     position = np.full(system.contact_unknowns, -1, dtype=np.intp)
     position[a] = np.arange(a.size)
-    first = 4 * pairs
-    dilation, friction = system.elements.dilation[pairs], system.elements.friction[pairs]
-    ones = np.ones(pairs.size)
-    rows = np.column_stack([first, first + 1, first + 2] + [first + 3] * 3).ravel()
-    cols = np.column_stack([first + 3] * 3 + [first, first + 1, first + 2]).ravel()
-    values = np.column_stack([-dilation, ones, ones, friction, -ones, -ones]).ravel()
+    rows, cols, values = coupling_entries(
+        pairs, system.elements.dilation[pairs], system.elements.friction[pairs]
+    )
     keep = (position[rows] >= 0) & (position[cols] >= 0)
     return scipy.sparse.csr_matrix(
         (values[keep], (position[rows[keep]], position[cols[keep]])), shape=(a.size, a.size)

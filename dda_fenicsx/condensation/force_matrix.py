@@ -17,6 +17,29 @@ import scipy.sparse
 from dda_fenicsx.condensation.kernels import compiled, enabled, index_type
 
 
+def coupling_entries(
+    pairs: npt.NDArray[np.integer],
+    dilation: npt.NDArray[np.float64],
+    friction: npt.NDArray[np.float64],
+) -> tuple[npt.NDArray[np.integer], npt.NDArray[np.integer], npt.NDArray[np.float64]]:
+    """The entries (rows, columns, values) of E, the coupling of the given pairs' rows.
+
+    Rows 4i, 4i + 1, 4i + 2 get -tan(psi), 1, 1 in column 4i + 3 (the slip multiplier),
+    and row 4i + 3 gets (tan(phi), -1, -1) in columns 4i, 4i + 1, 4i + 2.
+
+    Args:
+        pairs: The pairs i.
+        dilation: tan(psi) of each of them.
+        friction: tan(phi) of each of them.
+    """
+    first = 4 * np.asarray(pairs)
+    ones = np.ones(first.size)
+    rows = np.column_stack([first, first + 1, first + 2] + [first + 3] * 3).ravel()
+    columns = np.column_stack([first + 3] * 3 + [first, first + 1, first + 2]).ravel()
+    values = np.column_stack([-dilation, ones, ones, friction, -ones, -ones]).ravel()
+    return rows, columns, values
+
+
 def _scipy_force_lcp_matrix(
     W: scipy.sparse.csr_matrix,
     force_scale: float,
@@ -36,21 +59,8 @@ def _scipy_force_lcp_matrix(
         ),
         shape=(2 * count, 4 * count),
     )
-    ones = np.ones(count)
-    E = scipy.sparse.csr_matrix(
-        (
-            np.column_stack([-dilation, ones, ones, friction, -ones, -ones]).ravel(),
-            (
-                np.column_stack(
-                    [4 * pairs, 4 * pairs + 1, 4 * pairs + 2] + [4 * pairs + 3] * 3
-                ).ravel(),
-                np.column_stack(
-                    [4 * pairs + 3] * 3 + [4 * pairs, 4 * pairs + 1, 4 * pairs + 2]
-                ).ravel(),
-            ),
-        ),
-        shape=(4 * count, 4 * count),
-    )
+    rows, columns, values = coupling_entries(pairs, dilation, friction)
+    E = scipy.sparse.csr_matrix((values, (rows, columns)), shape=(4 * count, 4 * count))
     M = (P.T @ (force_scale * W) @ P + E).tocsr()
     M.sort_indices()
     return M
