@@ -39,6 +39,23 @@ def pair_codes(keys: npt.ArrayLike) -> npt.NDArray[np.int64]:
     return (keys[:, 0] << _BODY_BITS) | keys[:, 1]
 
 
+def _sorted_unique(
+    codes: npt.NDArray[np.int64], values: npt.NDArray[Any]
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[Any]]:
+    """Key codes and their value rows sorted by code.
+
+    Raises:
+        ValueError: If the rows do not match the codes, or a code repeats.
+    """
+    if values.shape[:1] != codes.shape:
+        raise ValueError(f"{codes.size} pair keys but {values.shape[0]} rows of values")
+    order = np.argsort(codes, kind="stable")
+    codes = codes[order]
+    if codes.size > 1 and np.any(codes[1:] == codes[:-1]):
+        raise ValueError("the pair keys of a PairTable must be unique")
+    return codes, values[order]
+
+
 class PairTable(Mapping[tuple[int, int], Any]):
     """Values per pair key, with vectorized :meth:`lookup` and :meth:`merged`.
 
@@ -56,16 +73,7 @@ class PairTable(Mapping[tuple[int, int], Any]):
     __slots__ = ("_codes", "_values")
 
     def __init__(self, keys: npt.ArrayLike, values: npt.ArrayLike) -> None:
-        codes = pair_codes(keys)
-        values = np.asarray(values)
-        if values.shape[:1] != codes.shape:
-            raise ValueError(f"{codes.size} pair keys but {values.shape[0]} rows of values")
-        order = np.argsort(codes, kind="stable")
-        codes = codes[order]
-        if codes.size > 1 and np.any(codes[1:] == codes[:-1]):
-            raise ValueError("the pair keys of a PairTable must be unique")
-        self._codes = codes
-        self._values = values[order]
+        self._codes, self._values = _sorted_unique(pair_codes(keys), np.asarray(values))
 
     @classmethod
     def empty(cls, dtype: npt.DTypeLike = float, width: int | None = None) -> PairTable:
@@ -116,14 +124,10 @@ class PairTable(Mapping[tuple[int, int], Any]):
         Merged on the key codes: the new keys sorted once, the kept ones are already (an
         analysis' steady state, the same keys every increment, only sorts the new ones).
         """
-        codes = pair_codes(np.asarray(keys).reshape(-1, 2))
-        values = np.asarray(values, dtype=self._values.dtype)
-        if values.shape[:1] != codes.shape:
-            raise ValueError(f"{codes.size} pair keys but {values.shape[0]} rows of values")
-        order = np.argsort(codes, kind="stable")
-        codes, values = codes[order], values[order]
-        if codes.size > 1 and np.any(codes[1:] == codes[:-1]):
-            raise ValueError("the pair keys of a PairTable must be unique")
+        codes, values = _sorted_unique(
+            pair_codes(np.asarray(keys).reshape(-1, 2)),
+            np.asarray(values, dtype=self._values.dtype),
+        )
         if not np.array_equal(codes, self._codes):
             where = np.minimum(np.searchsorted(codes, self._codes), max(codes.size - 1, 0))
             keep = codes[where] != self._codes if codes.size else np.ones(len(self), bool)
