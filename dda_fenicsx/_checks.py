@@ -239,7 +239,7 @@ def tangled_cells(
         base = xy[p]
         direction = xy[q] - base
 
-        def side(node: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        def side(node: npt.NDArray[np.integer]) -> npt.NDArray[np.float64]:
             offset = xy[node] - base
             return np.sign(direction[:, 0] * offset[:, 1] - direction[:, 1] * offset[:, 0])
 

@@ -544,7 +544,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         self.factorization = system.solver_type
         return system
 
-    def _surely_redundant(self, elements, pair_bodies: npt.NDArray[np.int64] | None) -> bool:
+    def _surely_redundant(self, elements, pair_bodies: npt.NDArray[np.integer] | None) -> bool:
         """True if S is singular by counting: more rigid constraint rows than rigid dofs.
 
         The rows of pairs between rigid bodies and DDA blocks with rigid joints get no
@@ -560,7 +560,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         rigid_dofs = np.isin(self.generalized.body_of_dof[self.free], reduced).sum()
         return 2 * int(rigid_pairs.sum()) > int(rigid_dofs)
 
-    def _block_structure(self, pair_bodies: npt.NDArray[np.int64] | None) -> dict[str, Any]:
+    def _block_structure(self, pair_bodies: npt.NDArray[np.integer] | None) -> dict[str, Any]:
         """The bodies of the free dofs and of the pairs, for a sparse Delassus operator."""
         if pair_bodies is None:
             return {}

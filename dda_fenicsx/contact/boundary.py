@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from dda_fenicsx.contact import kernels
 from dda_fenicsx.contact.topology import BoundaryTopology
 
 _CORNER_ANGLE = math.radians(30.0)
@@ -49,6 +50,12 @@ class BoundaryGeometry:
     @classmethod
     def build(cls, topology: BoundaryTopology, x: npt.NDArray[np.float64]) -> BoundaryGeometry:
         """The boundary at the geometry node coordinates ``x`` (N, 2)."""
+        if kernels.enabled():
+            arrays = (topology.facet_nodes, topology.point_facets, topology.point_position)
+            start, end, length, normal, xy, point_normal, convex = kernels.boundary_geometry(
+                x, *arrays, _CORNER_ANGLE
+            )
+            return cls(topology, start, end, length, normal, xy, point_normal, convex)
         start, end = x[topology.facet_nodes[:, 0]], x[topology.facet_nodes[:, 1]]
         tangent = end - start
         length = np.linalg.norm(tangent, axis=1)
@@ -122,6 +129,8 @@ def averaged_normals(
 
     The boundary is smooth where the two facets turn by less than 30 degrees.
     """
+    if kernels.enabled():
+        return kernels.averaged_normals(facet_normal, outgoing, incoming, math.cos(_CORNER_ANGLE))
     n_out, n_in = facet_normal[outgoing], facet_normal[incoming]
     averaged = n_out + n_in
     averaged /= np.linalg.norm(averaged, axis=1)[:, None]
@@ -140,6 +149,8 @@ def facing_sides(
         (mask, normal): True where a facet of ``sides`` is anti-parallel (within the corner
         angle) to one of ``point_sides``, and the normal of the most anti-parallel one.
     """
+    if kernels.enabled():
+        return kernels.facing_sides(facet_normal, sides, point_sides, -math.cos(_CORNER_ANGLE))
     node_sides = facet_normal[sides]  # (k, 2, 2)
     own_sides = facet_normal[point_sides]  # (k, 2, 2)
     nx, ny = node_sides[..., 0], node_sides[..., 1]  # (k, 2): the node's two sides

@@ -8,8 +8,15 @@ two passes, with the same floating-point operations in the same order (no fast-m
 it chooses the same segments and gives the same gaps.
 
 The tributary lengths' coverage of a facet by the facing segments of another body
-(:mod:`~dda_fenicsx.contact.tributary`) is a second kernel: it merges the few intervals of
-each facet in place instead of sorting all of them.
+(:mod:`~dda_fenicsx.contact.tributary`) is a second kernel: it takes the broad phase's
+candidates as they are (checking their exact radius itself) and merges the few intervals
+of each facet in place instead of sorting all of them.
+
+The boundary in the current configuration (facet ends, lengths and normals, point
+normals, convex corners), the averaged node normals, the facing sides at segment ends
+and the corner pairs coinciding with a regular point are kernels too, each one or two
+passes in place of five to fifteen numpy calls and their temporaries: with them, the
+search of the 400-brick wall went from 16-17 ms to 12-13 ms a step.
 
 The kernels are used when numba can be imported and
 :data:`dda_fenicsx.compiled.USE_NUMBA` is True (:func:`~dda_fenicsx.compiled.enabled`);
@@ -28,7 +35,21 @@ import numpy.typing as npt
 
 from dda_fenicsx.compiled import enabled, jit
 
-__all__ = ["closest_candidates", "covered_lengths", "enabled", "within_reach"]
+__all__ = [
+    "averaged_normals",
+    "boundary_geometry",
+    "closest_candidates",
+    "coincident_corners",
+    "covered_lengths",
+    "enabled",
+    "facing_sides",
+    "point_bodies",
+    "within_reach",
+]
+
+
+_Array = npt.NDArray[np.float64]
+_Boundary = tuple[_Array, _Array, _Array, _Array, _Array, _Array, npt.NDArray[np.bool_]]
 
 
 @functools.cache
@@ -111,6 +132,8 @@ def _covered_lengths(
     code: npt.NDArray[np.int64],
     facet: npt.NDArray[np.int64],
     segment: npt.NDArray[np.int64],
+    midpoint: npt.NDArray[np.float64],
+    reach: npt.NDArray[np.float64],
     start: npt.NDArray[np.float64],
     end: npt.NDArray[np.float64],
     facet_normal: npt.NDArray[np.float64],
@@ -120,8 +143,9 @@ def _covered_lengths(
 
     The rules of :func:`~dda_fenicsx.contact.tributary._coverage` and ``_covered``: the
     parameter intervals of the facet lying over the facing segments of its group (the
-    candidate rows of the entry's code; ``code`` sorted), sorted, merged across gaps up to
-    1e-12, intersected with the share.
+    candidate rows of the entry's code, ``code`` sorted, whose facet midpoints are within
+    ``reach[segment]`` of each other), sorted, merged across gaps up to 1e-12,
+    intersected with the share.
     """
     count = len(entry_code)
     covered = np.zeros(count)
@@ -138,6 +162,9 @@ def _covered_lengths(
         size = 0
         for r in range(first, last):
             f, m = facet[r], segment[r]
+            dx, dy = midpoint[f, 0] - midpoint[m, 0], midpoint[f, 1] - midpoint[m, 1]
+            if not dx**2 + dy**2 <= reach[m] ** 2:
+                continue
             dot = facet_normal[m, 0] * facet_normal[f, 0] + facet_normal[m, 1] * facet_normal[f, 1]
             if not dot < facing_limit:
                 continue
@@ -196,6 +223,216 @@ def _within_reach(
         within[c] = squared <= (r + 1e-12) ** 2
         near[c] = squared < r**2
     return within, near
+
+
+def _boundary_geometry(
+    x: npt.NDArray[np.float64],
+    facet_nodes: npt.NDArray[np.integer],
+    point_facets: npt.NDArray[np.integer],
+    point_position: npt.NDArray[np.float64],
+    corner_angle: float,
+) -> _Boundary:
+    """Facet ends, lengths and normals, point coordinates and normals, convex corners.
+
+    The formulas of :meth:`~dda_fenicsx.contact.boundary.BoundaryGeometry.build`, in one
+    pass over the facets and one over the points: ``n = (t_y, -t_x) / |t|`` with
+    ``t = b - a``, a point's normal the normalized sum of its two facets' normals, a
+    convex corner where they turn left by more than ``corner_angle``.
+    """
+    facets, points = facet_nodes.shape[0], point_facets.shape[0]
+    start, end = np.empty((facets, 2)), np.empty((facets, 2))
+    length, normal = np.empty(facets), np.empty((facets, 2))
+    for f in range(facets):
+        a, b = facet_nodes[f, 0], facet_nodes[f, 1]
+        start[f, 0], start[f, 1], end[f, 0], end[f, 1] = x[a, 0], x[a, 1], x[b, 0], x[b, 1]
+        tx, ty = x[b, 0] - x[a, 0], x[b, 1] - x[a, 1]
+        size = np.sqrt(tx * tx + ty * ty)
+        length[f], normal[f, 0], normal[f, 1] = size, ty / size, -tx / size
+    coordinates, point_normal = np.empty((points, 2)), np.empty((points, 2))
+    convex = np.empty(points, dtype=np.bool_)
+    for p in range(points):
+        first, second = point_facets[p, 0], point_facets[p, 1]
+        sx, sy = normal[first, 0] + normal[second, 0], normal[first, 1] + normal[second, 1]
+        size = np.sqrt(sx * sx + sy * sy)
+        point_normal[p, 0], point_normal[p, 1] = sx / size, sy / size
+        t = point_position[p]
+        for k in range(2):
+            coordinates[p, k] = start[first, k] + t * (end[first, k] - start[first, k])
+        dot = normal[first, 0] * normal[second, 0] + normal[first, 1] * normal[second, 1]
+        turn = np.arccos(min(max(dot, -1.0), 1.0))
+        cross = normal[second, 0] * normal[first, 1] - normal[second, 1] * normal[first, 0]
+        convex[p] = turn > corner_angle and cross > 0
+    return start, end, length, normal, coordinates, point_normal, convex
+
+
+def _averaged_normals(
+    facet_normal: npt.NDArray[np.float64],
+    outgoing: npt.NDArray[np.integer],
+    incoming: npt.NDArray[np.integer],
+    smooth_limit: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+    """The normalized sum of each node's two facet normals, and ``n_out . n_in > limit``.
+
+    The rule of :func:`~dda_fenicsx.contact.boundary.averaged_normals` (an index -1, a
+    node without that facet, is the last facet, as in numpy).
+    """
+    count = outgoing.shape[0]
+    averaged, smooth = np.empty((count, 2)), np.empty(count, dtype=np.bool_)
+    for node in range(count):
+        o, i = outgoing[node], incoming[node]
+        sx, sy = facet_normal[o, 0] + facet_normal[i, 0], facet_normal[o, 1] + facet_normal[i, 1]
+        size = np.sqrt(sx * sx + sy * sy)
+        averaged[node, 0], averaged[node, 1] = sx / size, sy / size
+        dot = facet_normal[o, 0] * facet_normal[i, 0] + facet_normal[o, 1] * facet_normal[i, 1]
+        smooth[node] = dot > smooth_limit
+    return averaged, smooth
+
+
+def _facing_sides(
+    facet_normal: npt.NDArray[np.float64],
+    sides: npt.NDArray[np.integer],
+    point_sides: npt.NDArray[np.integer],
+    facing_limit: float,
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
+    """Whether one of the two ``sides`` faces one of the two ``point_sides``, and its normal.
+
+    The rule of :func:`~dda_fenicsx.contact.boundary.facing_sides`: each side's smaller
+    dot product with the point's sides, the side with the smaller one (the first on a
+    tie), facing where it is below ``facing_limit``.
+    """
+    count = sides.shape[0]
+    mask, chosen = np.empty(count, dtype=np.bool_), np.empty((count, 2))
+    for k in range(count):
+        best, best_dot = 0, np.inf
+        own, mate = point_sides[k, 0], point_sides[k, 1]
+        for side in range(2):
+            nx, ny = facet_normal[sides[k, side], 0], facet_normal[sides[k, side], 1]
+            first = nx * facet_normal[own, 0] + ny * facet_normal[own, 1]
+            second = nx * facet_normal[mate, 0] + ny * facet_normal[mate, 1]
+            dot = min(first, second)
+            if dot < best_dot or side == 0:
+                best, best_dot = side, dot
+        mask[k] = best_dot < facing_limit
+        chosen[k, 0] = facet_normal[sides[k, best], 0]
+        chosen[k, 1] = facet_normal[sides[k, best], 1]
+    return mask, chosen
+
+
+def _coincident_corners(
+    regular: npt.NDArray[np.int64],
+    corner_point: npt.NDArray[np.int64],
+    corner_pair: npt.NDArray[np.int64],
+    candidate_corner: npt.NDArray[np.int64],
+    candidate_other: npt.NDArray[np.int64],
+    point_xy: npt.NDArray[np.float64],
+    threshold: npt.NDArray[np.float64],
+    num_pairs: int,
+) -> npt.NDArray[np.bool_]:
+    """Mask of the corner pairs whose corner coincides with a regular point of the same pair.
+
+    The rule of :meth:`~dda_fenicsx.contact.search.ContactSearch._coincides`: a corner
+    pair (``corner_point``, ``corner_pair``; sorted by point) coincides if a candidate
+    (corner, other) point pair has ``other`` paired regularly in that body pair (its code
+    ``other * num_pairs + pair`` in the sorted ``regular``) within ``threshold[corner]``.
+    """
+    result = np.zeros(corner_point.size, dtype=np.bool_)
+    for c in range(candidate_corner.size):
+        corner, other = candidate_corner[c], candidate_other[c]
+        dx = point_xy[corner, 0] - point_xy[other, 0]
+        dy = point_xy[corner, 1] - point_xy[other, 1]
+        if not np.sqrt(dx**2 + dy**2) <= threshold[corner]:
+            continue
+        first = np.searchsorted(corner_point, corner, side="left")
+        last = np.searchsorted(corner_point, corner, side="right")
+        for e in range(first, last):
+            code = other * num_pairs + corner_pair[e]
+            where = np.searchsorted(regular, code)
+            if where < regular.size and regular[where] == code:
+                result[e] = True
+    return result
+
+
+def _point_bodies(
+    pairs_code: npt.NDArray[np.int64],
+    near_point: npt.NDArray[np.int64],
+    near_other: npt.NDArray[np.int64],
+    point_body: npt.NDArray[np.integer],
+    point_facets: npt.NDArray[np.integer],
+    facet_length: npt.NDArray[np.float64],
+    facet_count: npt.NDArray[np.integer],
+    num_bodies: int,
+) -> npt.NDArray[np.int64]:
+    """The body giving the points of each body pair ``low * B + high`` (B bodies).
+
+    The rule of :meth:`~dda_fenicsx.contact.search.ContactSearch._point_bodies`: the body
+    whose points near the other have the smaller mean facet length (5 % apart), else the
+    one with fewer facets. The lengths are summed per direction (body, other) in the
+    order of the near points, as ``numpy.bincount`` does.
+    """
+    count = near_point.size
+    direction = np.empty(count, dtype=np.int64)
+    lengths = np.empty(count)
+    for i in range(count):
+        p = near_point[i]
+        direction[i] = point_body[p] * num_bodies + near_other[i]
+        lengths[i] = facet_length[point_facets[p, 0]] + facet_length[point_facets[p, 1]]
+    order = np.argsort(direction, kind="mergesort")
+    directions = np.empty(count, dtype=np.int64)
+    size_of = np.empty(count)
+    found = -1
+    members = 0
+    for i in range(count):
+        d = direction[order[i]]
+        if found < 0 or directions[found] != d:
+            if found >= 0:
+                size_of[found] /= 2.0 * members
+            found += 1
+            directions[found], size_of[found], members = d, 0.0, 0
+        size_of[found] += lengths[order[i]]
+        members += 1
+    if found >= 0:
+        size_of[found] /= 2.0 * members
+    directions, size_of = directions[: found + 1], size_of[: found + 1]
+    giver = np.empty(pairs_code.size, dtype=np.int64)
+    for k in range(pairs_code.size):
+        low, high = pairs_code[k] // num_bodies, pairs_code[k] % num_bodies
+        sizes = np.empty(2)
+        for side in range(2):
+            code = low * num_bodies + high if side == 0 else high * num_bodies + low
+            where = np.searchsorted(directions, code)
+            present = where < directions.size and directions[where] == code
+            sizes[side] = size_of[where] if present else np.inf
+        if abs(sizes[0] - sizes[1]) > 0.05 * min(sizes[0], sizes[1]):
+            low_gives = sizes[0] < sizes[1]
+        else:
+            low_gives = facet_count[low] <= facet_count[high]
+        giver[k] = low if low_gives else high
+    return giver
+
+
+def point_bodies(*args: Any) -> npt.NDArray[np.int64]:
+    """The compiled :func:`_point_bodies`."""
+    return _compiled(_point_bodies)(*args)
+
+
+def boundary_geometry(*args: Any) -> _Boundary:
+    """The compiled :func:`_boundary_geometry`."""
+    return _compiled(_boundary_geometry)(*args)
+
+
+def averaged_normals(*args: Any) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+    """The compiled :func:`_averaged_normals`."""
+    return _compiled(_averaged_normals)(*args)
+
+
+def facing_sides(*args: Any) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
+    """The compiled :func:`_facing_sides`."""
+    return _compiled(_facing_sides)(*args)
+
+
+def coincident_corners(*args: Any) -> npt.NDArray[np.bool_]:
+    """The compiled :func:`_coincident_corners`."""
+    return _compiled(_coincident_corners)(*args)
 
 
 def within_reach(*args: Any) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:

@@ -38,7 +38,7 @@ from dda_fenicsx.contact.overlap import _check_enclosed, check_penetration
 from dda_fenicsx.contact.pairs import ContactPairs, FoundPairs, assemble_pairs
 from dda_fenicsx.contact.search_reference import search_pairs_reference
 from dda_fenicsx.contact.topology import BoundaryTopology
-from dda_fenicsx.contact.tributary import grouped_tributary_lengths
+from dda_fenicsx.contact.tributary import CoverageCandidates, grouped_tributary_lengths
 from dda_fenicsx.model import Model
 
 __all__ = ["ContactSearch", "search_pairs", "search_pairs_reference"]
@@ -332,6 +332,17 @@ class ContactSearch:
         with fewer facets.
         """
         num_bodies = len(self.bodies)
+        if kernels.enabled():
+            return kernels.point_bodies(
+                pairs_code,
+                near_point,
+                near_other,
+                self._point_body,
+                geometry.topology.point_facets,
+                geometry.facet_length,
+                self._facet_count,
+                num_bodies,
+            )
         low, high = pairs_code // num_bodies, pairs_code % num_bodies
         lengths = geometry.facet_length[geometry.topology.point_facets[near_point]].sum(axis=1)
         direction = self._point_body[near_point] * num_bodies + near_other
@@ -377,6 +388,19 @@ class ContactSearch:
         # each coincidence candidate, once per body pair where its first point is a corner
         order = np.argsort(found.point[is_corner], kind="stable")
         corner_point, corner_pair = found.point[is_corner][order], found_pair[is_corner][order]
+        if kernels.enabled():
+            result = np.zeros(len(found), dtype=bool)
+            result[np.flatnonzero(is_corner)[order]] = kernels.coincident_corners(
+                regular.astype(np.int64),
+                corner_point.astype(np.int64),
+                corner_pair.astype(np.int64),
+                corner.astype(np.int64),
+                other.astype(np.int64),
+                geometry.point_coordinates,
+                1e-6 * shortest[self._point_body],
+                num_pairs,
+            )
+            return result
         left = np.searchsorted(corner_point, corner, side="left")
         counts = np.searchsorted(corner_point, corner, side="right") - left
         row = np.repeat(np.arange(len(corner)), counts)
@@ -404,22 +428,13 @@ class ContactSearch:
     ) -> npt.NDArray[np.float64]:
         """The tributary lengths of the regular pairs (:func:`grouped_tributary_lengths`)."""
         first, second = candidates.facet_facet
-        code = candidates.facet_facet_code
-
-        def coverage(
-            needed: npt.NDArray[np.int64],
-        ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
-            """The candidate (facet, segment) pairs of the needed codes, exact radii."""
-            left = np.searchsorted(code, needed, side="left")
-            counts = np.searchsorted(code, needed, side="right") - left
-            rows = concatenated_ranges(left, counts)
-            facet, segment = first[rows], second[rows]
-            offset = midpoint[facet] - midpoint[segment]
-            squared = offset[:, 0] ** 2 + offset[:, 1] ** 2
-            reach = self.search_distance + 2.0 * half[self._facet_body[segment]]
-            within = squared <= reach**2
-            return facet[within], segment[within]
-
+        coverage = CoverageCandidates(
+            code=candidates.facet_facet_code,
+            facet=first,
+            segment=second,
+            midpoint=midpoint,
+            reach=self.search_distance + 2.0 * half[self._facet_body],
+        )
         return grouped_tributary_lengths(
             point,
             self._facet_body[segment_facet],

@@ -8,7 +8,7 @@ to its contact length exactly.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -119,13 +119,48 @@ def _covered(intervals: list[tuple[float, float]], lo: float, hi: float) -> floa
     return sum(max(0.0, min(hi, b) - max(lo, a)) for a, b in intervals)
 
 
+@dataclass(frozen=True, eq=False)
+class CoverageCandidates:
+    """The candidate (facet, segment) pairs of the coverage of facets by other bodies.
+
+    A facet of one body is covered by the segments of another within the search
+    distance plus that body's largest facet length of it (midpoint to midpoint); the
+    broad phase gives a superset of them, sorted by ``facet * B + body`` (B bodies, the
+    body of the segment), and the exact radius is checked here.
+
+    Attributes:
+        code: (C,) ``facet * B + body`` of each candidate, sorted.
+        facet: (C,) the covered facet.
+        segment: (C,) the covering segment (a facet of the other body).
+        midpoint: (F, 2) the facets' midpoints.
+        reach: (F,) per segment facet, the largest midpoint distance of its coverage.
+    """
+
+    code: npt.NDArray[np.int64]
+    facet: npt.NDArray[np.integer]
+    segment: npt.NDArray[np.integer]
+    midpoint: npt.NDArray[np.float64]
+    reach: npt.NDArray[np.float64]
+
+    def rows(
+        self, needed: npt.NDArray[np.int64]
+    ) -> tuple[npt.NDArray[np.integer], npt.NDArray[np.integer]]:
+        """The (facet, segment) pairs of the sorted codes ``needed`` within the exact reach."""
+        left = np.searchsorted(self.code, needed, side="left")
+        counts = np.searchsorted(self.code, needed, side="right") - left
+        rows = concatenated_ranges(left, counts)
+        facet, segment = self.facet[rows], self.segment[rows]
+        offset = self.midpoint[facet] - self.midpoint[segment]
+        squared = offset[:, 0] ** 2 + offset[:, 1] ** 2
+        within = squared <= self.reach[segment] ** 2
+        return facet[within], segment[within]
+
+
 def grouped_tributary_lengths(
     points: npt.NDArray[np.integer],
     segment_body: npt.NDArray[np.integer],
     body_pair: npt.NDArray[np.integer],
-    coverage_candidates: Callable[
-        [npt.NDArray[np.int64]], tuple[npt.NDArray[np.integer], npt.NDArray[np.integer]]
-    ],
+    coverage: CoverageCandidates,
     segment_body_of_facet: npt.NDArray[np.integer],
     geometry: BoundaryGeometry,
     point_of_node: npt.NDArray[np.integer],
@@ -144,10 +179,8 @@ def grouped_tributary_lengths(
         segment_body: (K,) the segment body (an index) of each pair.
         body_pair: (K,) the body pair (an index) of each pair: a P1 facet whose other end
             is not paired in the same body pair is represented by this point alone.
-        coverage_candidates: Sorted codes ``facet * B + body`` (B bodies) -> the candidate
-            (facet, segment) pairs of the coverage of those facets by those bodies: the
-            segments of the body within the search distance plus the body's largest
-            facet length of the facet (midpoint to midpoint).
+        coverage: The candidate (facet, segment) pairs of the coverage of facets by other
+            bodies, with their codes ``facet * B + body`` (B bodies).
         segment_body_of_facet: (F,) the body (an index) of each facet.
         geometry: The boundary in the current configuration.
         point_of_node: Geometry node -> its vertex boundary point (-1 if none).
@@ -193,24 +226,25 @@ def grouped_tributary_lengths(
     entry_code = entry_facet.astype(np.int64) * num_bodies + segment_body[entry_pair]
 
     # the coverage intervals of the (facet, segment body) groups the entries need
-    needed = np.unique(entry_code)
-    facet, segment = coverage_candidates(needed)
-    code = facet.astype(np.int64) * num_bodies + segment_body_of_facet[segment]
     start, end, facet_normal = geometry.facet_start, geometry.facet_end, geometry.facet_normal
     if kernels.enabled():
         covered = kernels.covered_lengths(
             entry_code,
             lo,
             hi,
-            code,
-            facet.astype(np.int64),
-            segment.astype(np.int64),
+            coverage.code,
+            coverage.facet.astype(np.int64),
+            coverage.segment.astype(np.int64),
+            coverage.midpoint,
+            coverage.reach,
             start,
             end,
             facet_normal,
             _FACING,
         )
     else:
+        facet, segment = coverage.rows(np.unique(entry_code))
+        code = facet.astype(np.int64) * num_bodies + segment_body_of_facet[segment]
         covered = _covered_lengths(entry_code, lo, hi, code, facet, segment, geometry)
     share = part * geometry.facet_length[entry_facet] * (covered / (hi - lo))
     return np.bincount(entry_pair, weights=share, minlength=count)

@@ -158,8 +158,10 @@ class _SymmetricLDL:
     ) -> _SymmetricLDL | None:
         """Factorize ``D M_aa D``; None if there is none, it is not definite or no qdldl.
 
-        ``unit`` is ``(D, D M_aa D)`` of a symmetric ``M_aa`` with a positive diagonal
-        (:func:`~dda_fenicsx.lcp.kernels._symmetric_block`), None for any other.
+        ``unit`` is ``(D, triu(D M_aa D))`` of a symmetric ``M_aa`` with a positive
+        diagonal (:func:`~dda_fenicsx.lcp.kernels._symmetric_block`), None for any other.
+        The upper triangle is what qdldl reads: given the whole matrix, it takes the
+        triangle itself through SciPy, some 0.7 ms a call on a 20 x 20 block.
         """
         if qdldl is None or unit is None or unit[1].shape[0] == 0:
             return None
@@ -172,9 +174,9 @@ class _SymmetricLDL:
                 and np.array_equal(kept[1], scaled.indices)
             ):
                 solver = kept[2]
-                solver.update(scaled)  # type: ignore[attr-defined]
+                solver.update(scaled, upper=True)  # type: ignore[attr-defined]
             else:
-                solver = qdldl.Solver(scaled)
+                solver = qdldl.Solver(scaled, upper=True)
                 cls._kept = (scaled.indptr.copy(), scaled.indices.copy(), solver)
             pivots = solver.factors()[1]  # type: ignore[attr-defined]
         except (ValueError, RuntimeError):

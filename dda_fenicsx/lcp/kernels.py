@@ -168,13 +168,16 @@ def _unit_diagonal_compiled(
     indices: npt.NDArray[np.intp],
     data: npt.NDArray[np.float64],
     scale: npt.NDArray[np.float64],
-    scaled: npt.NDArray[np.float64],
+    upper_indptr: npt.NDArray[np.intp],
+    upper_indices: npt.NDArray[np.intp],
+    upper_data: npt.NDArray[np.float64],
 ) -> bool:  # pragma: no cover - compiled
     """Whether a CSC matrix with increasing rows is symmetric with a positive diagonal.
 
-    If it is, ``scale = diag^(-1/2)`` and ``scaled`` the entries of ``D M D``. The
-    mirror of entry (i, j) is the next unvisited entry of column i when the columns are
-    walked in order (the classic transpose walk): equal pattern and equal values.
+    If it is, ``scale = diag^(-1/2)`` and ``upper_*`` the upper triangle (rows <= column)
+    of ``D M D`` in CSC, increasing rows. The mirror of entry (i, j) is the next
+    unvisited entry of column i when the columns are walked in order (the classic
+    transpose walk): equal pattern and equal values.
     """
     n = indptr.size - 1
     for column in range(n):
@@ -193,11 +196,19 @@ def _unit_diagonal_compiled(
             if m >= indptr[row + 1] or indices[m] != column or data[m] != data[k]:
                 return False
             mirror[row] = m + 1
+    count = 0
+    upper_indptr[0] = 0
     for column in range(n):
         if mirror[column] != indptr[column + 1]:
             return False
         for k in range(indptr[column], indptr[column + 1]):
-            scaled[k] = data[k] * scale[indices[k]] * scale[column]
+            row = indices[k]
+            if row > column:
+                break
+            upper_indices[count] = row
+            upper_data[count] = data[k] * scale[row] * scale[column]
+            count += 1
+        upper_indptr[column + 1] = count
     return True
 
 
@@ -248,18 +259,25 @@ def _symmetric_block(
 def _unit_diagonal(
     block: scipy.sparse.csc_array,
 ) -> tuple[npt.NDArray[np.float64], scipy.sparse.csc_array] | None:
-    """``(D, D M_aa D)`` with ``D = diag(M_aa)^(-1/2)`` for a CSC ``M_aa`` with sorted rows.
+    """``(D, triu(D M_aa D))``, ``D = diag(M_aa)^(-1/2)``, for a CSC ``M_aa`` with sorted rows.
 
-    None unless ``M_aa`` is symmetric (equal pattern and values) with a positive diagonal.
+    The second is the upper triangle (rows <= column, sorted rows) of the unit-diagonal
+    matrix, which is what the LDL^T factorization reads. None unless ``M_aa`` is
+    symmetric (equal pattern and values) with a positive diagonal.
     """
     if not enabled():
         return _unit_diagonal_numpy(block)
     size = block.shape[0]
-    scale, scaled = np.empty(size), np.empty(block.nnz)
-    if not _block_kernels()[1](block.indptr, block.indices, block.data, scale, scaled):
+    scale, indptr = np.empty(size), np.empty(size + 1, dtype=block.indptr.dtype)
+    indices, data = np.empty(block.nnz, dtype=block.indices.dtype), np.empty(block.nnz)
+    unit_diagonal = _block_kernels()[1]
+    if not unit_diagonal(block.indptr, block.indices, block.data, scale, indptr, indices, data):
         return None
-    unit = scipy.sparse.csc_array((scaled, block.indices, block.indptr), shape=block.shape)
-    return scale, unit
+    count = indptr[-1]
+    upper = scipy.sparse.csc_array(
+        (data[:count], indices[:count], indptr), shape=block.shape, copy=False
+    )
+    return scale, upper
 
 
 def _unit_diagonal_numpy(
@@ -281,7 +299,8 @@ def _unit_diagonal_numpy(
     scale = 1.0 / np.sqrt(diagonal)
     data = block.data * scale[block.indices]
     data *= scale[_column_codes(block)]
-    return scale, scipy.sparse.csc_array((data, block.indices, block.indptr), shape=block.shape)
+    unit = scipy.sparse.csc_array((data, block.indices, block.indptr), shape=block.shape)
+    return scale, scipy.sparse.triu(unit, format="csc")
 
 
 _COMPILED: list[Any] = []  # the sweep and the gathering sweep (None without numba), once made

@@ -483,10 +483,17 @@ def test_end_of_degenerate_path_is_no_false_ray(monkeypatch):
     monkeypatch.setattr(lcp.rules, "_Z0_RTOL", 0.0)
     completed = solve(M, q)
     assert completed.status is LCPStatus.SOLVED  # the completion alone
-    # The trap is real: where the completion cannot be accepted (tol), the same path is
-    # reported as it ended, on a secondary ray at a point that solves the LCP up to z0.
+    # The trap is a matter of rounding: with some numpy/BLAS builds (those this suite was
+    # first run with) z0 stays basic at ~1e-18 and the path ends on a secondary ray; with
+    # others (numpy 2.5.5) it leaves the basis at its ratio test, one pivot later. Where
+    # the completion cannot be accepted (tol), the path is reported as it ended.
     trapped = solve(M, q, tol=1e-300)
-    assert trapped.status is LCPStatus.SECONDARY_RAY and trapped.ray is not None
+    if trapped.status is not LCPStatus.SECONDARY_RAY:  # no trap: z0 left the basis
+        assert trapped.status is LCPStatus.NUMERICAL_FAILURE
+        assert trapped.z0 == 0.0 and trapped.pivots == completed.pivots + 1
+        return
+    # on the ray, at a point that solves the LCP up to z0
+    assert trapped.ray is not None
     assert trapped.pivots == completed.pivots
     assert 0.0 < trapped.z0 <= 1e-15 * np.abs(q).max()
     assert trapped.error <= 1e-15
