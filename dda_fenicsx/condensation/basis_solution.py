@@ -139,6 +139,7 @@ def _basic_block(system: ForceCondensedSystem, a: npt.NDArray[np.intp]) -> scipy
         system.blocks,
         compliance,
         cache.basic_delassus if cache is not None else None,
+        influence=False,
     )
     if cache is not None:
         cache.basic_delassus = pattern

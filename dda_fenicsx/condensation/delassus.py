@@ -433,10 +433,12 @@ def block_delassus(
     inverse: BlockDiagonalInverse,
     compliance: npt.NDArray[np.float64],
     pattern: DelassusPattern | None = None,
+    *,
+    influence: bool = True,
 ) -> tuple[
     scipy.sparse.csr_matrix,
     npt.NDArray[np.float64],
-    scipy.sparse.csc_matrix,
+    scipy.sparse.csc_matrix | None,
     DelassusPattern | None,
 ]:
     """Return W = G A^{-1} G^T + D_k on the small blocks, its diagonal, A^{-1} G^T, the pattern.
@@ -449,13 +451,15 @@ def block_delassus(
         inverse: A^{-1} by blocks.
         compliance: D_k's diagonal (2P,).
         pattern: The pattern of an earlier condensation, reused if G's and A's are the same.
+        influence: False: A^{-1} G^T is not laid out (None in its place).
 
     Without numba (:data:`dda_fenicsx.compiled.USE_NUMBA`) W is formed by
     SciPy's sparse products, and the pattern is returned as it was given.
     """
     if not enabled():
         W, diagonal = _scipy_delassus(G_free, inverse, compliance)
-        return W, diagonal, (inverse.inverse @ G_free.T).tocsc(), pattern
+        small = (inverse.inverse @ G_free.T).tocsc() if influence else None
+        return W, diagonal, small, pattern
     if pattern is None or not pattern.matches(G_free, inverse.pattern.labels):
         pattern = delassus_pattern(G_free, inverse)
     rows = G_free.shape[0]
@@ -464,7 +468,7 @@ def block_delassus(
     flat[pattern.slot] = G_free.data[pattern.entry]
     local = flat.reshape(-1, width)
     inverses = _padded_inverses(inverse, width)
-    influence = np.einsum("ikl,il->ik", inverses[pattern.block], local)
+    product = np.einsum("ikl,il->ik", inverses[pattern.block], local)
     size = int(pattern.bound[-1])
     integer = index_type(size)
     indptr = np.empty(rows + 1, dtype=integer)
@@ -479,7 +483,7 @@ def block_delassus(
         pattern.row_incidences,
         pattern.row_start,
         local,
-        influence,
+        product,
         np.ascontiguousarray(compliance, dtype=float),
         indptr,
         indices,
@@ -489,7 +493,8 @@ def block_delassus(
     nnz = int(indptr[-1])
     W = scipy.sparse.csr_matrix((data[:nnz], indices[:nnz], indptr), shape=(rows, rows))
     W.has_sorted_indices = True
-    return W, diagonal, _influence_matrix(pattern, inverse, influence), pattern
+    small = _influence_matrix(pattern, inverse, product) if influence else None
+    return W, diagonal, small, pattern
 
 
 def _influence_matrix(

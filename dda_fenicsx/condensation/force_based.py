@@ -391,6 +391,7 @@ def _block_delassus(
         cache.delassus = pattern
     large = inverse.pattern.large
     if not large.size:
+        assert small is not None
         return small, W, diagonal
     influence = inverse.solve_sparse(G_free.T)
     part = (G_free[:, large] @ influence[large]).tocsr()
