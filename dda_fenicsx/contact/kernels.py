@@ -13,10 +13,13 @@ candidates as they are (checking their exact radius itself) and merges the few i
 of each facet in place instead of sorting all of them.
 
 The boundary in the current configuration (facet ends, lengths and normals, point
-normals, convex corners), the averaged node normals, the facing sides at segment ends
-and the corner pairs coinciding with a regular point are kernels too, each one or two
-passes in place of five to fifteen numpy calls and their temporaries: with them, the
-search of the 400-brick wall went from 16-17 ms to 12-13 ms a step.
+normals, convex corners), the averaged node normals, the body giving the points of each
+body pair, the normals and gaps of the pairs on segment end nodes (with the facing sides
+there), the corner pairs coinciding with a regular point and the boundary part of each
+pair's point are kernels too, each one or two passes in place of five to fifteen numpy
+calls and their temporaries. With all but the last two, the search of the 400-brick
+wall went from 23.7 to 14.7 ms a step (``benchmarks/bench_blocks.py``, both codes in one
+run); the last two took it some 15 % further, relative to the unchanged phases.
 
 The kernels are used when numba can be imported and
 :data:`dda_fenicsx.compiled.USE_NUMBA` is True (:func:`~dda_fenicsx.compiled.enabled`);
@@ -42,8 +45,10 @@ __all__ = [
     "coincident_corners",
     "covered_lengths",
     "enabled",
+    "end_normals",
     "facing_sides",
     "point_bodies",
+    "point_tags",
     "within_reach",
 ]
 
@@ -288,6 +293,32 @@ def _averaged_normals(
     return averaged, smooth
 
 
+@jit(inline="always")
+def _facing_side(
+    facet_normal: npt.NDArray[np.float64],
+    first: int,
+    second: int,
+    own: int,
+    mate: int,
+    facing_limit: float,
+) -> tuple[bool, int]:  # pragma: no cover - compiled
+    """Whether facet ``first`` or ``second`` faces facet ``own`` or ``mate``, and which.
+
+    Each side's smaller dot product with the two point sides; the side with the smaller
+    one (the first on a tie) faces where it is below ``facing_limit``.
+    """
+    best, best_dot = first, np.inf
+    for side in (first, second):
+        nx, ny = facet_normal[side, 0], facet_normal[side, 1]
+        dot = min(
+            nx * facet_normal[own, 0] + ny * facet_normal[own, 1],
+            nx * facet_normal[mate, 0] + ny * facet_normal[mate, 1],
+        )
+        if dot < best_dot or side == first:
+            best, best_dot = side, dot
+    return best_dot < facing_limit, best
+
+
 def _facing_sides(
     facet_normal: npt.NDArray[np.float64],
     sides: npt.NDArray[np.integer],
@@ -296,26 +327,82 @@ def _facing_sides(
 ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
     """Whether one of the two ``sides`` faces one of the two ``point_sides``, and its normal.
 
-    The rule of :func:`~dda_fenicsx.contact.boundary.facing_sides`: each side's smaller
-    dot product with the point's sides, the side with the smaller one (the first on a
-    tie), facing where it is below ``facing_limit``.
+    The rule of :func:`~dda_fenicsx.contact.boundary.facing_sides` (:func:`_facing_side`
+    per row).
     """
     count = sides.shape[0]
     mask, chosen = np.empty(count, dtype=np.bool_), np.empty((count, 2))
     for k in range(count):
-        best, best_dot = 0, np.inf
-        own, mate = point_sides[k, 0], point_sides[k, 1]
-        for side in range(2):
-            nx, ny = facet_normal[sides[k, side], 0], facet_normal[sides[k, side], 1]
-            first = nx * facet_normal[own, 0] + ny * facet_normal[own, 1]
-            second = nx * facet_normal[mate, 0] + ny * facet_normal[mate, 1]
-            dot = min(first, second)
-            if dot < best_dot or side == 0:
-                best, best_dot = side, dot
-        mask[k] = best_dot < facing_limit
-        chosen[k, 0] = facet_normal[sides[k, best], 0]
-        chosen[k, 1] = facet_normal[sides[k, best], 1]
+        mask[k], best = _facing_side(
+            facet_normal,
+            sides[k, 0],
+            sides[k, 1],
+            point_sides[k, 0],
+            point_sides[k, 1],
+            facing_limit,
+        )
+        chosen[k, 0], chosen[k, 1] = facet_normal[best, 0], facet_normal[best, 1]
     return mask, chosen
+
+
+def _end_normals(
+    xi: npt.NDArray[np.float64],
+    point: npt.NDArray[np.integer],
+    facet: npt.NDArray[np.integer],
+    gap: npt.NDArray[np.float64],
+    facet_nodes: npt.NDArray[np.integer],
+    node_normal: npt.NDArray[np.float64],
+    node_smooth: npt.NDArray[np.bool_],
+    outgoing: npt.NDArray[np.integer],
+    incoming: npt.NDArray[np.integer],
+    convex_corner: npt.NDArray[np.bool_],
+    point_normal: npt.NDArray[np.float64],
+    point_facets: npt.NDArray[np.integer],
+    facet_normal: npt.NDArray[np.float64],
+    start: npt.NDArray[np.float64],
+    end: npt.NDArray[np.float64],
+    point_xy: npt.NDArray[np.float64],
+    tolerance: float,
+    facing_limit: float,
+) -> npt.NDArray[np.float64]:
+    """The normal of each chosen pair; at a segment end node, its gap too (in place).
+
+    The rules of :func:`~dda_fenicsx.contact.narrow_phase.closest_facing_segments`: the
+    segment's normal inside it; on an end node (``xi`` within ``tolerance`` of 0 or 1) the
+    node's averaged normal if the boundary is smooth there, else minus the point's normal
+    if the point is not a convex corner, else the normal of the node side facing a side
+    of the point (:func:`_facing_side`), else the node's normal; the gap is then taken
+    from the node along that normal.
+    """
+    count = xi.size
+    normal = np.empty((count, 2))
+    for k in range(count):
+        f, p = facet[k], point[k]
+        nx, ny = facet_normal[f, 0], facet_normal[f, 1]
+        if tolerance < xi[k] < 1 - tolerance:
+            normal[k, 0], normal[k, 1] = nx, ny
+            continue
+        near_start = xi[k] <= 0.5
+        node = facet_nodes[f, 0] if near_start else facet_nodes[f, 1]
+        nx, ny = node_normal[node, 0], node_normal[node, 1]
+        if not node_smooth[node]:
+            if not convex_corner[p]:
+                nx, ny = -point_normal[p, 0], -point_normal[p, 1]
+            else:
+                aligned, side = _facing_side(
+                    facet_normal,
+                    outgoing[node],
+                    incoming[node],
+                    point_facets[p, 0],
+                    point_facets[p, 1],
+                    facing_limit,
+                )
+                if aligned:
+                    nx, ny = facet_normal[side, 0], facet_normal[side, 1]
+        normal[k, 0], normal[k, 1] = nx, ny
+        ax, ay = (start[f, 0], start[f, 1]) if near_start else (end[f, 0], end[f, 1])
+        gap[k] = (point_xy[p, 0] - ax) * nx + (point_xy[p, 1] - ay) * ny
+    return normal
 
 
 def _coincident_corners(
@@ -415,6 +502,38 @@ def point_bodies(*args: Any) -> npt.NDArray[np.int64]:
     return _compiled(_point_bodies)(*args)
 
 
+def _point_tags(
+    point: npt.NDArray[np.integer],
+    normal: npt.NDArray[np.float64],
+    point_facets: npt.NDArray[np.integer],
+    start: npt.NDArray[np.float64],
+    end: npt.NDArray[np.float64],
+    facet_tag: npt.NDArray[np.integer],
+) -> npt.NDArray[np.int64]:
+    """The tag of the facet of each pair's point that faces the segment (the first on a tie).
+
+    The rule of :func:`~dda_fenicsx.contact.properties._point_tag`: of the point's two
+    facets, the one whose normal ``(t_y, -t_x)`` (unnormalized) has the smaller dot
+    product with the pair's normal.
+    """
+    tags = np.empty(point.size, dtype=np.int64)
+    for k in range(point.size):
+        best, best_dot = 0, np.inf
+        for side in range(2):
+            f = point_facets[point[k], side]
+            tx, ty = end[f, 0] - start[f, 0], end[f, 1] - start[f, 1]
+            dot = ty * normal[k, 0] + -tx * normal[k, 1]
+            if dot < best_dot or side == 0:
+                best, best_dot = f, dot
+        tags[k] = facet_tag[best]
+    return tags
+
+
+def point_tags(*args: Any) -> npt.NDArray[np.int64]:
+    """The compiled :func:`_point_tags`."""
+    return _compiled(_point_tags)(*args)
+
+
 def boundary_geometry(*args: Any) -> _Boundary:
     """The compiled :func:`_boundary_geometry`."""
     return _compiled(_boundary_geometry)(*args)
@@ -423,6 +542,11 @@ def boundary_geometry(*args: Any) -> _Boundary:
 def averaged_normals(*args: Any) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
     """The compiled :func:`_averaged_normals`."""
     return _compiled(_averaged_normals)(*args)
+
+
+def end_normals(*args: Any) -> npt.NDArray[np.float64]:
+    """The compiled :func:`_end_normals`."""
+    return _compiled(_end_normals)(*args)
 
 
 def facing_sides(*args: Any) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:

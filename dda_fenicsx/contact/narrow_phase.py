@@ -11,13 +11,14 @@ time) and the vectorized search (all body pairs at once).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
 
 from dda_fenicsx.contact import kernels
-from dda_fenicsx.contact.boundary import _FACING, BoundaryGeometry
+from dda_fenicsx.contact.boundary import _CORNER_ANGLE, _FACING, BoundaryGeometry
 from dda_fenicsx.contact.pairs import FoundPairs
 
 NodeNormals = Callable[
@@ -30,6 +31,14 @@ FacingSide = Callable[
     tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]],
 ]
 """(segment end nodes, points on them) -> (a node side faces a point side, its normal)."""
+
+NodeArrays = tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.bool_],
+    npt.NDArray[np.integer],
+    npt.NDArray[np.integer],
+]
+"""Per geometry node: averaged normal, boundary smooth there, outgoing and incoming facet."""
 
 _TOLERANCE = 1e-9  # parameter tolerance of a projection inside a segment
 
@@ -75,6 +84,7 @@ def closest_facing_segments(
     search_distance: float,
     node_normals: NodeNormals,
     facing_side: FacingSide,
+    nodes: NodeArrays | None = None,
 ) -> tuple[FoundPairs, npt.NDArray[np.integer]]:
     """Pair the point of each group with its closest facing segment containing its projection.
 
@@ -88,6 +98,9 @@ def closest_facing_segments(
         search_distance: Largest normal gap of a pair.
         node_normals: Averaged normal and smoothness at geometry nodes.
         facing_side: For points on segment end nodes, the node side facing a point side.
+        nodes: The arrays behind ``node_normals`` and ``facing_side`` for every geometry
+            node (averaged normal, smoothness, outgoing and incoming facet), if the caller
+            has them: the end-node rules then run compiled (:func:`kernels.end_normals`).
 
     Returns:
         The pairs (tributary lengths 0), at most one per group in increasing group order,
@@ -126,32 +139,51 @@ def closest_facing_segments(
     if len(chosen) == 0:
         return FoundPairs.empty(), np.zeros(0, dtype=np.int64)
     point, facet, chosen_group = point[chosen], facet[chosen], group[chosen]
-    normal = facet_normal[facet].copy()
-    at_end = (xi <= _TOLERANCE) | (xi >= 1 - _TOLERANCE)
-    if at_end.any():
-        # on a segment end node: the normal of the smoother side decides (the segment
-        # body's averaged normal if its node is smooth, else the point's own surface)
-        end_facet = facet[at_end]
-        near_start = xi[at_end] <= 0.5
-        node = topology.facet_nodes[end_facet, np.where(near_start, 0, 1)]
-        this = point[at_end]
-        node_normal, node_smooth = node_normals(node)
-        point_smooth = ~geometry.convex_corner[this]
-        # two corners that meet along aligned sides (blocks flush with each other): the
-        # normal of the segment's side that faces one of the point's sides
-        aligned, aligned_normal = facing_side(node, this)
-        replace = np.where(
-            node_smooth[:, None],
-            node_normal,
-            np.where(
-                point_smooth[:, None],
-                -geometry.point_normal[this],
-                np.where(aligned[:, None], aligned_normal, node_normal),
-            ),
+    if nodes is not None and kernels.enabled():
+        normal = kernels.end_normals(
+            xi,
+            point,
+            facet,
+            gap,
+            topology.facet_nodes,
+            *nodes,
+            geometry.convex_corner,
+            geometry.point_normal,
+            topology.point_facets,
+            facet_normal,
+            start,
+            end,
+            point_xy,
+            _TOLERANCE,
+            -math.cos(_CORNER_ANGLE),
         )
-        normal[at_end] = replace
-        node_xy = np.where(near_start[:, None], start[end_facet], end[end_facet])
-        gap[at_end] = np.sum((point_xy[this] - node_xy) * replace, axis=1)
+    else:
+        normal = facet_normal[facet].copy()
+        at_end = (xi <= _TOLERANCE) | (xi >= 1 - _TOLERANCE)
+        if at_end.any():
+            # on a segment end node: the normal of the smoother side decides (the segment
+            # body's averaged normal if its node is smooth, else the point's own surface)
+            end_facet = facet[at_end]
+            near_start = xi[at_end] <= 0.5
+            node = topology.facet_nodes[end_facet, np.where(near_start, 0, 1)]
+            this = point[at_end]
+            node_normal, node_smooth = node_normals(node)
+            point_smooth = ~geometry.convex_corner[this]
+            # two corners that meet along aligned sides (blocks flush with each other): the
+            # normal of the segment's side that faces one of the point's sides
+            aligned, aligned_normal = facing_side(node, this)
+            replace = np.where(
+                node_smooth[:, None],
+                node_normal,
+                np.where(
+                    point_smooth[:, None],
+                    -geometry.point_normal[this],
+                    np.where(aligned[:, None], aligned_normal, node_normal),
+                ),
+            )
+            normal[at_end] = replace
+            node_xy = np.where(near_start[:, None], start[end_facet], end[end_facet])
+            gap[at_end] = np.sum((point_xy[this] - node_xy) * replace, axis=1)
     found = FoundPairs(
         point=point,
         segment_facet=facet,

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from dda_fenicsx.contact import kernels
 from dda_fenicsx.contact.boundary import BoundaryGeometry
 from dda_fenicsx.materials import Joint
 from dda_fenicsx.model import Model
@@ -202,6 +203,15 @@ def _point_tag(
     the point may belong to different parts.
     """
     topology = geometry.topology
+    if kernels.enabled():
+        return kernels.point_tags(
+            point,
+            normal,
+            topology.point_facets,
+            geometry.facet_start,
+            geometry.facet_end,
+            topology.facet_tag,
+        )
     own = topology.point_facets[point]  # (P, 2)
     tangent = geometry.facet_end[own] - geometry.facet_start[own]  # (P, 2, 2)
     own_normal = np.stack([tangent[..., 1], -tangent[..., 0]], axis=-1)

@@ -236,6 +236,7 @@ class ContactSearch:
                 np.column_stack([self._outgoing[node], self._incoming[node]]),
                 topology.point_facets[points],
             ),
+            nodes=(node_normal, node_smooth, self._outgoing, self._incoming),
         )
         # the reference's order: by body pair, the point body's pairs, then corners, by point
         found_body = point_body[found.point]
