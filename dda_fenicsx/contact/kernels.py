@@ -230,6 +230,17 @@ def _within_reach(
     return within, near
 
 
+@jit(inline="always")
+def _normal_sum(
+    facet_normal: npt.NDArray[np.float64], first: int, second: int
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    """The normalized sum of the normals of facets ``first`` and ``second``."""
+    sx = facet_normal[first, 0] + facet_normal[second, 0]
+    sy = facet_normal[first, 1] + facet_normal[second, 1]
+    size = np.sqrt(sx * sx + sy * sy)
+    return sx / size, sy / size
+
+
 def _boundary_geometry(
     x: npt.NDArray[np.float64],
     facet_nodes: npt.NDArray[np.integer],
@@ -257,9 +268,7 @@ def _boundary_geometry(
     convex = np.empty(points, dtype=np.bool_)
     for p in range(points):
         first, second = point_facets[p, 0], point_facets[p, 1]
-        sx, sy = normal[first, 0] + normal[second, 0], normal[first, 1] + normal[second, 1]
-        size = np.sqrt(sx * sx + sy * sy)
-        point_normal[p, 0], point_normal[p, 1] = sx / size, sy / size
+        point_normal[p, 0], point_normal[p, 1] = _normal_sum(normal, first, second)
         t = point_position[p]
         for k in range(2):
             coordinates[p, k] = start[first, k] + t * (end[first, k] - start[first, k])
@@ -285,9 +294,7 @@ def _averaged_normals(
     averaged, smooth = np.empty((count, 2)), np.empty(count, dtype=np.bool_)
     for node in range(count):
         o, i = outgoing[node], incoming[node]
-        sx, sy = facet_normal[o, 0] + facet_normal[i, 0], facet_normal[o, 1] + facet_normal[i, 1]
-        size = np.sqrt(sx * sx + sy * sy)
-        averaged[node, 0], averaged[node, 1] = sx / size, sy / size
+        averaged[node, 0], averaged[node, 1] = _normal_sum(facet_normal, o, i)
         dot = facet_normal[o, 0] * facet_normal[i, 0] + facet_normal[o, 1] * facet_normal[i, 1]
         smooth[node] = dot > smooth_limit
     return averaged, smooth
@@ -439,6 +446,17 @@ def _coincident_corners(
     return result
 
 
+@jit(inline="always")
+def _size_toward(
+    directions: npt.NDArray[np.int64], size_of: npt.NDArray[np.float64], code: int
+) -> float:  # pragma: no cover - compiled
+    """The mean facet length of direction ``code`` (sorted ``directions``), inf if absent."""
+    where = np.searchsorted(directions, code)
+    if where < directions.size and directions[where] == code:
+        return size_of[where]
+    return np.inf
+
+
 def _point_bodies(
     pairs_code: npt.NDArray[np.int64],
     near_point: npt.NDArray[np.int64],
@@ -483,14 +501,10 @@ def _point_bodies(
     giver = np.empty(pairs_code.size, dtype=np.int64)
     for k in range(pairs_code.size):
         low, high = pairs_code[k] // num_bodies, pairs_code[k] % num_bodies
-        sizes = np.empty(2)
-        for side in range(2):
-            code = low * num_bodies + high if side == 0 else high * num_bodies + low
-            where = np.searchsorted(directions, code)
-            present = where < directions.size and directions[where] == code
-            sizes[side] = size_of[where] if present else np.inf
-        if abs(sizes[0] - sizes[1]) > 0.05 * min(sizes[0], sizes[1]):
-            low_gives = sizes[0] < sizes[1]
+        size_low = _size_toward(directions, size_of, low * num_bodies + high)
+        size_high = _size_toward(directions, size_of, high * num_bodies + low)
+        if abs(size_low - size_high) > 0.05 * min(size_low, size_high):
+            low_gives = size_low < size_high
         else:
             low_gives = facet_count[low] <= facet_count[high]
         giver[k] = low if low_gives else high

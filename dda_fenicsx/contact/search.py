@@ -382,7 +382,6 @@ class ContactSearch:
         """
         num_pairs = int(found_pair.max()) + 1
         regular = np.sort(found.point[~is_corner] * num_pairs + found_pair[~is_corner])
-        corner_code = found.point[is_corner] * num_pairs + found_pair[is_corner]
         corner, other = candidates.point_point
         if len(regular) == 0 or len(corner) == 0:
             return np.zeros(len(found), dtype=bool)
@@ -392,16 +391,17 @@ class ContactSearch:
         if kernels.enabled():
             result = np.zeros(len(found), dtype=bool)
             result[np.flatnonzero(is_corner)[order]] = kernels.coincident_corners(
-                regular.astype(np.int64),
-                corner_point.astype(np.int64),
-                corner_pair.astype(np.int64),
-                corner.astype(np.int64),
-                other.astype(np.int64),
+                regular.astype(np.int64, copy=False),
+                corner_point.astype(np.int64, copy=False),
+                corner_pair.astype(np.int64, copy=False),
+                corner,
+                other,
                 geometry.point_coordinates,
                 1e-6 * shortest[self._point_body],
                 num_pairs,
             )
             return result
+        corner_code = found.point[is_corner] * num_pairs + found_pair[is_corner]
         left = np.searchsorted(corner_point, corner, side="left")
         counts = np.searchsorted(corner_point, corner, side="right") - left
         row = np.repeat(np.arange(len(corner)), counts)
