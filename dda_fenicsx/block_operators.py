@@ -39,6 +39,7 @@ from dda_fenicsx.generalized import (
     summation_matrix,
 )
 from dda_fenicsx.materials import Elastic
+from dda_fenicsx.sparse_products import read_only
 
 if TYPE_CHECKING:
     from dda_fenicsx.model import Model
@@ -97,9 +98,17 @@ class BlockOperators:
         self._strain_pattern = _block_diagonal_pattern(
             self._offsets[self._dda] + 3, np.full(len(self._dda), 3, np.int64), self.num, 3
         )
+        self._rigid_mass: scipy.sparse.csr_matrix | None = None  # mass() without DDA blocks
+        no_strain = np.zeros((len(self._dda), 3, 3))
+        self._no_stiffness = read_only(self._strain_pattern.matrix(no_strain))
 
     # -- moments ------------------------------------------------------------------
-    def _moments(self, cell_weight: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    def _moments(
+        self,
+        cell_weight: npt.NDArray[np.float64],
+        x: npt.NDArray[np.float64] | None = None,
+        centers: npt.NDArray[np.float64] | None = None,
+    ) -> npt.NDArray[np.float64]:
         """Weighted moments Q of the lever arms r = x - c of each body, current positions.
 
         With ``w_e`` a weight per cell (e.g. rho |e| of the reference cell), the vertices'
@@ -107,11 +116,19 @@ class BlockOperators:
         ``Q = sum_e w_e / |e| int_e (1, r)(1, r)^T``: ``Q_00 = sum w_e``, ``Q_0a = sum w_e
         mean(r_a)``, ``Q_ab = sum w_e (sum_i r_ia r_ib + (sum_i r_ia)(sum_i r_ib)) / 12``.
 
+        Args:
+            cell_weight: The weight w_e of each reduced cell.
+            x: The vertex positions (default: the mesh's current ones).
+            centers: The bodies' centroids c at x (default: the current ones).
+
         Returns:
             Q, (bodies, 3, 3).
         """
-        x = self.model.mesh.geometry.x[:, :2]
-        lever = x[self._vertices] - self.generalized.centers[self._cell_body][:, None, :]
+        if x is None:
+            x = self.model.mesh.geometry.x[:, :2]
+        if centers is None:
+            centers = self.generalized.centers
+        lever = x[self._vertices] - centers[self._cell_body][:, None, :]
         rx, ry = lever[:, :, 0], lever[:, :, 1]
         tx, ty = rx.sum(axis=1), ry.sum(axis=1)
         terms = np.column_stack(
@@ -141,9 +158,24 @@ class BlockOperators:
         current geometry: the weights are rho |e_ref| and the lever arms the current ones.
         A rigid body in a rigid configuration gets ``diag(m, m, J)`` (J the polar moment of
         inertia about its centroid).
+
+        Rigid bodies move rigidly (exact rotations, :meth:`GeneralizedCoordinates.motion
+        <dda_fenicsx.generalized.GeneralizedCoordinates.motion>`), and in 2D their mass
+        about the centroid is invariant under a rigid motion: without DDA blocks it is
+        formed once, on the reference configuration, and the same read-only matrix is
+        returned at every call (so that what is built on it, the increment's matrix and
+        its inverse, can be kept; a restarted analysis gets the same one).
         """
-        moments = self._moments(self._cell_density * self._reference_area)
-        return self._block_matrix(moments)
+        if self._dda.size:
+            moments = self._moments(self._cell_density * self._reference_area)
+            return self._block_matrix(moments)
+        if self._rigid_mass is None:
+            reference = self.model.reference_coordinates[:, :2]
+            centers = self.generalized.body_centroids(reference)
+            weight = self._cell_density * self._reference_area
+            moments = self._moments(weight, reference, centers)
+            self._rigid_mass = read_only(self._block_matrix(moments))
+        return self._rigid_mass
 
     def pseudo_mass(self, cell_coefficient: npt.ArrayLike) -> scipy.sparse.csr_matrix:
         """T^T M_c T of ``int c u . v dx`` on the current configuration (static pseudo-mass).
@@ -162,8 +194,11 @@ class BlockOperators:
         A rigid body's modes have no strain (no entries); a DDA block's strain modes have
         the constant strains (eps_x, eps_y, gamma_xy): the block ``|A| D`` (Shi's block
         stiffness), D the material's plane-strain or plane-stress matrix
-        (:meth:`dda_fenicsx.Elastic.matrix`).
+        (:meth:`dda_fenicsx.Elastic.matrix`). Without DDA blocks: one empty read-only
+        matrix, the same at every call.
         """
+        if not self._dda.size:
+            return self._no_stiffness
         area = self._sum_cells @ self._current_areas()
         return self._strain_pattern.matrix(area[self._dda, None, None] * self._elasticity)
 
@@ -195,6 +230,8 @@ class BlockOperators:
         space = stress.function_space
         if space.element.basix_element.degree > 1:
             raise ValueError("the closed-form internal force takes a DG0 or DG1 stress")
+        if not self._dda.size:
+            return np.zeros(self.num)
         dofs = space.dofmap.list[self.generalized.reduced_cells]
         values = stress.x.array.reshape(-1, 4)[dofs].mean(axis=1)  # (xx, xy, yx, yy)
         voigt = np.column_stack([values[:, 0], values[:, 3], 0.5 * (values[:, 1] + values[:, 2])])

@@ -23,6 +23,7 @@ geometry update uses the exact rotation ``x' = c + (u0, v0) + R(theta) (x - c)``
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
@@ -30,7 +31,7 @@ import scipy.sparse
 from dolfinx import fem
 
 from dda_fenicsx._compat import geometry_dofmap
-from dda_fenicsx.sparse_products import structural_product
+from dda_fenicsx.sparse_products import as_csr, compressed_matrix, structural_product
 
 BODY_KINDS = ("fe", "rigid", "dda")
 """The body kinds: finite-element body, rigid body, DDA first-order block."""
@@ -169,6 +170,11 @@ class GeneralizedCoordinates:
                 np.repeat(np.array([b.tag for b in reduced], dtype=np.int64), counts),
             ]
         )
+        self.strain_dofs = np.zeros(self.num, dtype=bool)
+        """True at the strain dofs of the DDA blocks (eps_x, eps_y, gamma_xy)."""
+        for body in reduced:
+            if body.kind == "dda":
+                self.strain_dofs[body.offset + 3 : body.offset + 6] = True
         self.centers = np.zeros((len(reduced), 2))
         self.T: scipy.sparse.csr_matrix | None = None
         self._T_transpose: scipy.sparse.csr_matrix | None = None
@@ -238,17 +244,20 @@ class GeneralizedCoordinates:
         """The lever arms x - c of the reduced nodes on the current geometry."""
 
     def cell_areas_and_centroids(
-        self,
+        self, x: npt.NDArray[np.float64] | None = None
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Areas and centroids of the reduced bodies' cells on the current geometry.
 
         The cells are the straight-sided triangles of their vertices (the first three
         geometry nodes), in the order of the concatenated cells of :attr:`reduced`.
 
+        Args:
+            x: The geometry nodes' positions (default: the mesh's current ones).
+
         Returns:
             (areas (n,), centroids (n, 2)).
         """
-        x = self.mesh.geometry.x[:, :2]
+        x = self.mesh.geometry.x[:, :2] if x is None else x[:, :2]
         vertices = geometry_dofmap(self.mesh)[self.reduced_cells, :3]
         a, b, c = x[vertices[:, 0]], x[vertices[:, 1]], x[vertices[:, 2]]
         area = 0.5 * np.abs(
@@ -264,14 +273,7 @@ class GeneralizedCoordinates:
         """
         if self.identity:
             return
-        area, centroid = self.cell_areas_and_centroids()
-        count = len(self.reduced)
-        body_area = np.bincount(self.reduced_cell_body, weights=area, minlength=count)
-        for axis in (0, 1):
-            moment = np.bincount(
-                self.reduced_cell_body, weights=area * centroid[:, axis], minlength=count
-            )
-            self.centers[:, axis] = moment / body_area
+        self.centers[:] = self.body_centroids()
         coordinates = self.space.tabulate_dof_coordinates()[:, :2]
         lever = coordinates[self._nodes] - self.centers[self._node_body]
         self._lever = lever
@@ -290,14 +292,37 @@ class GeneralizedCoordinates:
                 0.5 * dx[d],
             ]
         )
-        self.T = scipy.sparse.csr_matrix(
-            (values[self._row_order], self._T_indices, self._T_indptr),
-            shape=(self.num_nodal, self.num),
+        self.T = compressed_matrix(  # the patterns' rows are sorted by column
+            values[self._row_order],
+            self._T_indices,
+            self._T_indptr,
+            (self.num_nodal, self.num),
+            sorted_indices=True,
         )
-        self._T_transpose = scipy.sparse.csr_matrix(
-            (values[self._column_order], self._Tt_indices, self._Tt_indptr),
-            shape=(self.num, self.num_nodal),
+        self._T_transpose = compressed_matrix(
+            values[self._column_order],
+            self._Tt_indices,
+            self._Tt_indptr,
+            (self.num, self.num_nodal),
+            sorted_indices=True,
         )
+
+    def body_centroids(self, x: npt.NDArray[np.float64] | None = None) -> npt.NDArray[np.float64]:
+        """The reduced bodies' centroids ``c = sum_e |e| x_e / sum_e |e|``, (bodies, 2).
+
+        Args:
+            x: The geometry nodes' positions (default: the mesh's current ones).
+        """
+        area, centroid = self.cell_areas_and_centroids(x)
+        count = len(self.reduced)
+        body_area = np.bincount(self.reduced_cell_body, weights=area, minlength=count)
+        centers = np.empty((count, 2))
+        for axis in (0, 1):
+            moment = np.bincount(
+                self.reduced_cell_body, weights=area * centroid[:, axis], minlength=count
+            )
+            centers[:, axis] = moment / body_area
+        return centers
 
     def _map(self) -> scipy.sparse.csr_matrix:
         """T, built (the reduced bodies' map exists once :meth:`update` ran)."""
@@ -360,19 +385,20 @@ class GeneralizedCoordinates:
         """
         if self.identity:
             return matrix
-        return structural_product(scipy.sparse.csr_matrix(matrix), self._map())
+        return structural_product(as_csr(matrix), self._map())
 
     def reduce_rows(self, matrix: scipy.sparse.spmatrix) -> scipy.sparse.csr_matrix:
         """Return T^T C for an operator C producing nodal forces (e.g. C_R, C_p)."""
         return matrix if self.identity else (self._transpose() @ matrix).tocsr()
 
-    def _gram_matrices(self) -> npt.NDArray[np.float64]:
+    def _gram_matrices(self, lever: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """T_b^T T_b of every reduced body as a (bodies, 6, 6) array (rigid: its 3 x 3 part).
 
         Sums over a body's nodes of ``t_x t_x^T + t_y t_y^T`` with the rows of T,
-        ``t_x = (1, 0, -dy, dx, 0, dy / 2)`` and ``t_y = (0, 1, dx, 0, dy, dx / 2)``.
+        ``t_x = (1, 0, -dy, dx, 0, dy / 2)`` and ``t_y = (0, 1, dx, 0, dy, dx / 2)``, for
+        the nodes' lever arms ``lever`` (dx, dy).
         """
-        dx, dy = self._lever[:, 0], self._lever[:, 1]
+        dx, dy = lever[:, 0], lever[:, 1]
         terms = np.column_stack([self._node_ones, dx, dy, dx * dx, dx * dy, dy * dy])
         return mode_products(moment_matrices(self._sum_nodes @ terms))
 
@@ -381,23 +407,51 @@ class GeneralizedCoordinates:
 
         FE dofs keep their values; a non-FE body's generalized force r is spread as
         T_b (T_b^T T_b)^{-1} r (the least-norm nodal forces with T_b^T f = r), so sums of
-        nodal force components (resultants) are exact.
+        nodal force components (resultants) are exact. Only the bodies with a nonzero r
+        are solved (a reaction acts on the supported bodies alone).
         """
         if self.identity:
             return generalized_force
-        gram = self._gram_matrices()
+        return self._distributed(generalized_force, self._map(), self._lever)
+
+    def distribution(
+        self, generalized_force: npt.NDArray[np.float64]
+    ) -> Callable[[], npt.NDArray[np.float64]]:
+        """:meth:`distribute` on the current geometry, computed when called.
+
+        The function keeps a copy of the force and the current T and lever arms (which
+        :meth:`update` replaces, never changes), so it gives the same forces whenever it
+        is called (an increment's reaction, read from its result or not at all).
+        """
+        force = np.array(generalized_force)
+        if self.identity:
+            return lambda: force
+        T, lever = self._map(), self._lever
+        return lambda: self._distributed(force, T, lever)
+
+    def _distributed(
+        self,
+        generalized_force: npt.NDArray[np.float64],
+        T: scipy.sparse.csr_matrix,
+        lever: npt.NDArray[np.float64],
+    ) -> npt.NDArray[np.float64]:
+        """The forces of :meth:`distribute` with the map T and the lever arms given."""
         coefficients = np.zeros(self.num)
         coefficients[: len(self.fe_dofs)] = generalized_force[: len(self.fe_dofs)]
+        gram = None
         for is_dda, size in ((False, 3), (True, 6)):
             bodies = np.flatnonzero(self._is_dda == is_dda)
+            dofs = self.reduced_offsets[bodies, None] + np.arange(size)
+            loaded = np.any(generalized_force[dofs] != 0.0, axis=1)  # e.g. supported bodies
+            bodies, dofs = bodies[loaded], dofs[loaded]
             if not len(bodies):
                 continue
-            dofs = self.reduced_offsets[bodies, None] + np.arange(size)
+            gram = self._gram_matrices(lever) if gram is None else gram
             solved = np.linalg.solve(
                 gram[bodies, :size, :size], generalized_force[dofs][:, :, None]
             )
             coefficients[dofs] = solved[:, :, 0]
-        return self._map() @ coefficients
+        return T @ coefficients
 
     @staticmethod
     def _nodal_dofs(body: _ReducedBody) -> npt.NDArray[np.integer]:

@@ -11,7 +11,9 @@ boundary) come from :mod:`dda_fenicsx.io.contact_fields`.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -20,7 +22,15 @@ from dolfinx import fem
 from dda_fenicsx.contact import PairState
 from dda_fenicsx.plasticity import PlasticResults
 
-__all__ = ["TIMING_KEYS", "ContactResults", "IncrementResult", "ResultsWriter", "comparison_line"]
+__all__ = [
+    "TIMING_KEYS",
+    "ContactResults",
+    "DeferredValue",
+    "FieldValues",
+    "IncrementResult",
+    "ResultsWriter",
+    "comparison_line",
+]
 
 
 TIMING_KEYS = ("search", "assembly", "factorization", "schur", "lcp", "update", "output")
@@ -94,6 +104,92 @@ class ContactResults:
         return total
 
 
+@dataclass(eq=False, frozen=True)
+class FieldValues:
+    """The values of a field at the end of an increment, its DOLFINx Function made on demand.
+
+    An analysis yields a result every increment, and many are never read (a run that
+    writes every tenth step, or keeps none): the result keeps the values and their
+    space, and :meth:`function` makes the Function when it is first read
+    (:class:`IncrementResult`'s ``displacement``, ``stress``, ``velocity``; some 8 us
+    each on a small model, three every dynamic step before).
+
+    Attributes:
+        space: The field's function space.
+        values: A copy of the field's local values (``Function.x.array``).
+        name: The Function's name.
+    """
+
+    space: fem.FunctionSpace
+    values: npt.NDArray[np.float64]
+    name: str
+
+    @classmethod
+    def of(cls, function: fem.Function, name: str) -> FieldValues:
+        """The values of ``function`` now (copied), named ``name``."""
+        return cls(function.function_space, function.x.array.copy(), name)
+
+    def function(self) -> fem.Function:
+        """A new DOLFINx Function with these values."""
+        function = fem.Function(self.space, name=self.name)
+        function.x.array[:] = self.values
+        return function
+
+
+@dataclass(eq=False, frozen=True)
+class DeferredValue:
+    """A result's field given as the function that computes it when it is first read.
+
+    Attributes:
+        compute: Returns the value; it must not depend on state that changes later
+            (e.g. :meth:`GeneralizedCoordinates.distribution
+            <dda_fenicsx.generalized.GeneralizedCoordinates.distribution>`).
+    """
+
+    compute: Callable[[], Any]
+
+
+def deferred_array(value: DeferredValue) -> npt.NDArray[np.float64]:
+    """``value`` given for an array field of :class:`IncrementResult`, computed when read."""
+    return cast("npt.NDArray[np.float64]", value)
+
+
+def deferred_function(values: FieldValues) -> fem.Function:
+    """``values`` given for a Function field of :class:`IncrementResult`, made one when read.
+
+    The field's descriptor (:class:`_DeferredField`) stores ``values`` and returns their
+    Function on first access: to the reader, and so to the type checker, the field is a
+    Function.
+    """
+    return cast("fem.Function", values)
+
+
+class _DeferredField:
+    """A field of :class:`IncrementResult` given as its value or made when first read.
+
+    :class:`FieldValues` become a Function, :class:`DeferredValue` its computed value.
+
+    Set on the class after the dataclass is made (so the fields keep their order and
+    defaults); the dataclass' ``__init__`` assigns through it.
+    """
+
+    def __init__(self, name: str, default: Any) -> None:
+        self.slot, self.default = "_" + name, default
+
+    def __get__(self, instance: object | None, owner: type | None = None) -> Any:
+        if instance is None:
+            return self.default
+        value = instance.__dict__.get(self.slot, self.default)
+        if isinstance(value, FieldValues):
+            value = instance.__dict__[self.slot] = value.function()
+        elif isinstance(value, DeferredValue):
+            value = instance.__dict__[self.slot] = value.compute()
+        return value
+
+    def __set__(self, instance: object, value: Any) -> None:
+        instance.__dict__[self.slot] = value
+
+
 @dataclass(eq=False)
 class IncrementResult:
     """The state of the system at the end of an accepted increment.
@@ -101,10 +197,13 @@ class IncrementResult:
     Attributes:
         increment: 1-based increment number.
         load_factor: The load factor reached.
-        displacement: Total displacement since the start (a DOLFINx Function).
-        stress: Cell-wise stress tensor (a DOLFINx Function, tension-positive).
+        displacement: Total displacement since the start (a DOLFINx Function; given as
+            one or as :class:`FieldValues`, whose Function is made when first read).
+        stress: Cell-wise stress tensor (a DOLFINx Function, tension-positive; given as
+            one or as :class:`FieldValues`).
         contacts: The contact pairs.
-        reaction: Nodal reaction forces at prescribed dofs (zero elsewhere), scalar dofs.
+        reaction: Nodal reaction forces at prescribed dofs (zero elsewhere), scalar dofs
+            (given as an array or as :class:`DeferredValue`, computed when first read).
             A supported rigid body or DDA block gets nodal forces statically equivalent to
             its generalized reaction (their sums are its resultant).
         lcp_size: Number of LCP unknowns.
@@ -123,7 +222,8 @@ class IncrementResult:
             the reference geometry (a geometrically linear run). Writers and pictures draw
             the result in this configuration.
         time: Simulated time at the end of the step (dynamic analyses).
-        velocity: Velocity (a DOLFINx Function; dynamic analyses).
+        velocity: Velocity (a DOLFINx Function, or given as :class:`FieldValues`; dynamic
+            analyses).
         energy: Energy bookkeeping of a dynamic analysis (see
             :class:`dda_fenicsx.dynamics.DynamicAnalysis`).
         plastic: The plastic state of the Mohr-Coulomb cells (None without plasticity).
@@ -169,6 +269,11 @@ class IncrementResult:
         """Total reaction (Rx, Ry) over the scalar dofs ``dofs`` (e.g. a support)."""
         dofs = np.asarray(dofs)
         return np.array([self.reaction[dofs[dofs % 2 == c]].sum() for c in (0, 1)])
+
+
+for _name in ("displacement", "stress", "velocity", "reaction"):  # made when first read
+    setattr(IncrementResult, _name, _DeferredField(_name, getattr(IncrementResult, _name, None)))
+del _name
 
 
 def comparison_line(

@@ -1,4 +1,4 @@
-"""Sparse products whose pattern does not depend on their values.
+"""Sparse products whose pattern does not depend on their values, and sums kept between steps.
 
 SciPy's sparse product drops the entries that come out exactly zero, so the pattern of
 ``G T`` (the contact operator on the generalized dofs, :mod:`dda_fenicsx.generalized`)
@@ -8,9 +8,18 @@ of a wall whose facets are exactly horizontal has ``n_x = 0`` until it rotates b
 factorization's symbolic one) must then be rebuilt. :func:`structural_product` keeps
 every entry of the product's structural pattern, zeros included, so it stays the same
 while the patterns of its factors do.
+
+:class:`LinearCombination` sums matrices ``sum_i c_i A_i`` (the increment's matrix
+``K + a M + b C``) and returns the same sum again while its terms are the same objects
+with the same coefficients: the mass of rigid bodies is invariant
+(:meth:`~dda_fenicsx.block_operators.BlockOperators.mass`), and a matrix that is the same
+object lets the condensation keep its inverse
+(:func:`~dda_fenicsx.condensation.factorize_free`).
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -18,7 +27,16 @@ import scipy.sparse
 
 from dda_fenicsx.compiled import enabled, index_type, jit
 
-__all__ = ["structural_product"]
+__all__ = [
+    "LinearCombination",
+    "as_csr",
+    "compressed_matrix",
+    "matvec",
+    "read_only",
+    "select_columns",
+    "structural_product",
+    "transposed",
+]
 
 
 def structural_product(
@@ -44,8 +62,7 @@ def structural_product(
         product = scipy.sparse.csr_matrix(A @ B)
         product.sort_indices()
         return product
-    A = scipy.sparse.csr_matrix(A)
-    B = scipy.sparse.csr_matrix(B)
+    A, B = as_csr(A), as_csr(B)
     rows, columns = A.shape[0], B.shape[1]
     indptr = np.empty(rows + 1, dtype=np.int64)
     marker = np.full(columns, -1, dtype=np.int64)
@@ -55,11 +72,255 @@ def structural_product(
     marker[:] = -1
     _fill(A.indptr, A.indices, A.data, B.indptr, B.indices, B.data, marker, indptr, indices, data)
     integer = index_type(max(columns, indices.size))
-    product = scipy.sparse.csr_matrix(
-        (data, indices.astype(integer), indptr.astype(integer)), shape=(rows, columns)
+    return compressed_matrix(
+        data, indices.astype(integer), indptr.astype(integer), (rows, columns), sorted_indices=True
     )
-    product.has_sorted_indices = True
-    return product
+
+
+class LinearCombination:
+    """``sum_i c_i A_i`` of sparse matrices, kept while its terms stay the same objects.
+
+    Empty terms (no stored entries) are left out. Calling it again with the same
+    matrices (by identity: they must not have changed in place, e.g. read-only arrays)
+    and equal coefficients returns the previous sum, the same object (read-only).
+    """
+
+    def __init__(self) -> None:
+        self._terms: list[tuple[float, scipy.sparse.spmatrix]] = []
+        self._sum: scipy.sparse.csr_matrix | None = None
+
+    def __call__(self, *terms: tuple[float, scipy.sparse.spmatrix]) -> scipy.sparse.csr_matrix:
+        """Return ``sum c A`` of the ``(c, A)`` terms (CSR), the kept one if they are the same.
+
+        Raises:
+            ValueError: If no term is given.
+        """
+        if not terms:
+            raise ValueError("a linear combination needs at least one (coefficient, matrix)")
+        kept = self._sum is not None and len(terms) == len(self._terms)
+        if kept and all(
+            matrix is old_matrix and coefficient == old_coefficient
+            for (coefficient, matrix), (old_coefficient, old_matrix) in zip(
+                terms, self._terms, strict=True
+            )
+        ):
+            assert self._sum is not None
+            return self._sum
+        stored = [(c, A) for c, A in terms if A.nnz] or [(terms[0][0], terms[0][1])]
+        total = stored[0][0] * stored[0][1]
+        for coefficient, matrix in stored[1:]:
+            total = total + coefficient * matrix
+        self._terms = list(terms)
+        self._sum = read_only(scipy.sparse.csr_matrix(total))
+        return self._sum
+
+
+def select_columns(
+    matrix: scipy.sparse.spmatrix, columns: npt.NDArray[np.integer]
+) -> scipy.sparse.csr_matrix:
+    """Return ``matrix[:, columns]`` (CSR) for increasing ``columns``, with sorted indices.
+
+    The same as SciPy's column slicing, read off the CSR arrays in a few array
+    operations (the contact operator G on the free dofs, every increment).
+
+    Args:
+        matrix: The matrix (any sparse format; CSR is not copied).
+        columns: Strictly increasing column indices.
+    """
+    matrix = as_csr(matrix)
+    if not matrix.has_sorted_indices:
+        matrix = matrix.sorted_indices()
+    position = np.full(matrix.shape[1], -1, dtype=np.int64)
+    position[columns] = np.arange(len(columns))
+    new_columns = position[matrix.indices]
+    keep = new_columns >= 0
+    rows = np.repeat(np.arange(matrix.shape[0]), np.diff(matrix.indptr))
+    counts = np.bincount(rows[keep], minlength=matrix.shape[0])
+    indptr = np.concatenate([[0], np.cumsum(counts)])
+    integer = index_type(max(len(columns), int(indptr[-1])))
+    return compressed_matrix(
+        matrix.data[keep],
+        new_columns[keep].astype(integer),
+        indptr.astype(integer),
+        (matrix.shape[0], len(columns)),
+        sorted_indices=True,
+    )
+
+
+type CompressedClass = (
+    type[scipy.sparse.csr_matrix]
+    | type[scipy.sparse.csc_matrix]
+    | type[scipy.sparse.csr_array]
+    | type[scipy.sparse.csc_array]
+)
+
+
+def compressed_matrix(
+    data: npt.NDArray[np.float64],
+    indices: npt.NDArray[np.integer],
+    indptr: npt.NDArray[np.integer],
+    shape: tuple[int, int],
+    kind: CompressedClass = scipy.sparse.csr_matrix,
+    *,
+    sorted_indices: bool = False,
+) -> Any:
+    """A CSR or CSC matrix (``kind``) on these arrays, neither copied nor checked.
+
+    For arrays the package made consistent itself (lengths, index bounds): SciPy's
+    constructor checks them and chooses their index type on every call, 7 to 12 us
+    (SciPy 1.18), which is much of a small block system's step where a step builds a few
+    dozen matrices; this takes 0.2 us. The index arrays are given one integer type. If
+    SciPy's matrices cannot be made this way (a SciPy whose classes store other
+    attributes: checked once, on a small matrix), SciPy's constructor is used.
+
+    Args:
+        data: The values.
+        indices: The column (CSR) or row (CSC) index of each value.
+        indptr: Where each row (CSR) or column (CSC) starts in ``data``.
+        shape: The matrix' shape.
+        kind: The SciPy class: ``csr_matrix`` (default), ``csc_matrix``, ``csr_array``
+            or ``csc_array``.
+        sorted_indices: The indices are sorted within each row (column).
+    """
+    if indices.dtype != indptr.dtype:
+        integer = np.promote_types(indices.dtype, indptr.dtype)
+        indices, indptr = indices.astype(integer), indptr.astype(integer)
+    if _direct_construction():
+        matrix = _set_up(kind, data, indices, indptr, shape)
+    else:  # pragma: no cover (a SciPy with other attributes)
+        matrix = kind((data, indices, indptr), shape=shape, copy=False)
+    if sorted_indices:
+        matrix.has_sorted_indices = True
+    return matrix
+
+
+_MAXPRINT = 50  # SciPy's default number of entries printed
+_DIRECT: list[bool] = []  # whether compressed_matrix can set SciPy's attributes (once known)
+
+
+def _set_up(
+    kind: CompressedClass,
+    data: npt.NDArray[np.float64],
+    indices: npt.NDArray[np.integer],
+    indptr: npt.NDArray[np.integer],
+    shape: tuple[int, int],
+) -> Any:
+    """A matrix of ``kind`` with SciPy's attributes set directly (no constructor)."""
+    matrix = object.__new__(kind)
+    matrix.__dict__.update(_shape=shape, maxprint=_MAXPRINT)
+    matrix.data, matrix.indices, matrix.indptr = data, indices, indptr
+    return matrix
+
+
+def _direct_construction() -> bool:
+    """Whether a matrix set up attribute by attribute equals SciPy's (checked once)."""
+    if not _DIRECT:
+        data, indices = np.array([1.0, 2.0, 3.0]), np.array([1, 0, 2])
+        indptr = np.array([0, 1, 3, 3])
+        works = True
+        for kind in (scipy.sparse.csr_matrix, scipy.sparse.csc_array):
+            reference = kind((data, indices, indptr), shape=(3, 3))
+            matrix = _set_up(kind, data, indices, indptr, (3, 3))
+            try:
+                works = works and (
+                    set(matrix.__dict__) == set(reference.__dict__)
+                    and matrix.shape == reference.shape
+                    and np.array_equal(matrix.toarray(), reference.toarray())
+                    and np.array_equal(matrix @ np.ones(3), reference @ np.ones(3))
+                    and np.array_equal(matrix.T.toarray(), reference.T.toarray())
+                )
+            except Exception:  # pragma: no cover (a SciPy with other attributes)
+                works = False
+        _DIRECT.append(works)
+    return _DIRECT[0]
+
+
+def as_csr(matrix: scipy.sparse.spmatrix | scipy.sparse.sparray) -> scipy.sparse.csr_matrix:
+    """``matrix`` if it is a ``csr_matrix``, else converted to one."""
+    if isinstance(matrix, scipy.sparse.csr_matrix):
+        return matrix
+    return scipy.sparse.csr_matrix(matrix)
+
+
+def matvec(matrix: Any, vector: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """``matrix @ vector`` for a CSR or CSC matrix and a vector, by a compiled loop.
+
+    The same sums as SciPy's product in 0.9 against 2.5 us on a small matrix (SciPy's
+    checks and dispatch); a step of a small block system makes some thirty such products.
+    Other formats, a 2-D ``vector`` or no numba: SciPy's product.
+
+    Raises:
+        ValueError: If the vector's length is not the matrix' number of columns.
+    """
+    form = getattr(matrix, "format", None)
+    if not enabled() or form not in ("csr", "csc") or np.ndim(vector) != 1:
+        return np.asarray(matrix @ vector)
+    x = np.ascontiguousarray(vector, dtype=np.float64)
+    if x.size != matrix.shape[1]:
+        raise ValueError(f"shapes do not match: {matrix.shape} @ ({x.size},)")
+    y = np.zeros(matrix.shape[0])
+    kernel = _csr_matvec if form == "csr" else _csc_matvec
+    kernel(matrix.indptr, matrix.indices, matrix.data, x, y)
+    return y
+
+
+@jit()
+def _csr_matvec(
+    indptr: npt.NDArray[np.integer],
+    indices: npt.NDArray[np.integer],
+    data: npt.NDArray[np.float64],
+    x: npt.NDArray[np.float64],
+    y: npt.NDArray[np.float64],
+) -> None:  # pragma: no cover (compiled)
+    """``y = A x`` for A in CSR."""
+    for i in range(indptr.size - 1):
+        total = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            total += data[k] * x[indices[k]]
+        y[i] = total
+
+
+@jit()
+def _csc_matvec(
+    indptr: npt.NDArray[np.integer],
+    indices: npt.NDArray[np.integer],
+    data: npt.NDArray[np.float64],
+    x: npt.NDArray[np.float64],
+    y: npt.NDArray[np.float64],
+) -> None:  # pragma: no cover (compiled)
+    """``y += A x`` for A in CSC (``y`` zero on entry)."""
+    for j in range(indptr.size - 1):
+        value = x[j]
+        for k in range(indptr[j], indptr[j + 1]):
+            y[indices[k]] += data[k] * value
+
+
+def transposed(
+    matrix: scipy.sparse.spmatrix, data: npt.NDArray[np.float64] | None = None
+) -> scipy.sparse.csc_matrix:
+    """``matrix^T`` in CSC, on the CSR arrays of ``matrix`` (no copy, no product).
+
+    Args:
+        matrix: The matrix (CSR is not converted).
+        data: Values to take instead of the matrix' own, entry for entry (e.g. with
+            signs applied), or None.
+    """
+    matrix = as_csr(matrix)
+    return compressed_matrix(
+        matrix.data if data is None else data,
+        matrix.indices,
+        matrix.indptr,
+        (matrix.shape[1], matrix.shape[0]),
+        scipy.sparse.csc_matrix,
+        sorted_indices=matrix.has_sorted_indices,
+    )
+
+
+def read_only(matrix: scipy.sparse.csr_matrix) -> scipy.sparse.csr_matrix:
+    """``matrix`` with its arrays made read-only, as a matrix shared between increments is."""
+    for array in (matrix.data, matrix.indices, matrix.indptr):
+        array.flags.writeable = False
+    return matrix
 
 
 @jit()

@@ -17,7 +17,14 @@ from dda_fenicsx.contact import (
     PairState,
 )
 from dda_fenicsx.plasticity import PlasticResults
-from dda_fenicsx.results import ContactResults, IncrementResult
+from dda_fenicsx.results import (
+    ContactResults,
+    DeferredValue,
+    FieldValues,
+    IncrementResult,
+    deferred_array,
+    deferred_function,
+)
 
 from .outcomes import Assembly, Solution
 from .parts import AnalysisParts
@@ -60,18 +67,14 @@ class Commit(AnalysisParts):
         return bool(newly.any())
 
     def _result(self, contacts, reaction, **fields) -> IncrementResult:
-        """The accepted increment's result, with copies of the current fields."""
-        displacement = self.displacement.copy()
-        displacement.name = "displacement"
-        stress = self.stress.copy()
-        stress.name = "stress"
+        """The accepted increment's result, with copies of the current fields' values."""
         return IncrementResult(
             increment=self.increment,
             load_factor=self.load_factor,
-            displacement=displacement,
-            stress=stress,
+            displacement=deferred_function(FieldValues.of(self.displacement, "displacement")),
+            stress=deferred_function(FieldValues.of(self.stress, "stress")),
             contacts=contacts,
-            reaction=self.generalized.distribute(reaction),
+            reaction=deferred_array(DeferredValue(self.generalized.distribution(reaction))),
             coordinates=self.state.coordinates.copy() if self.update_geometry else None,
             **self._body_fields,
             **fields,

@@ -120,9 +120,15 @@ class Damping(DynamicParts):
         return damped
 
     def _damping_matrix(self, M, K):
-        """Rayleigh damping C = a_M M_b + a_K K_b on the damped bodies' dofs."""
+        """Rayleigh damping C = a_M M_b + a_K K_b on the damped bodies' dofs.
+
+        Without damping, one empty matrix of M's shape, the same object at every call.
+        """
         if not self._damping:
-            return scipy.sparse.csr_matrix(M.shape)
+            empty = self._no_damping
+            if empty is None or empty.shape != M.shape:
+                empty = self._no_damping = scipy.sparse.csr_matrix(M.shape)
+            return empty
         C = scipy.sparse.csr_matrix(M.shape)
         for damping, mask in self._damping:
             restrict = scipy.sparse.diags(mask.astype(float))

@@ -79,7 +79,8 @@ import numpy.typing as npt
 from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.errors import AnalysisError
 from dda_fenicsx.model import Model
-from dda_fenicsx.results import TIMING_KEYS, IncrementResult
+from dda_fenicsx.results import TIMING_KEYS, FieldValues, IncrementResult, deferred_function
+from dda_fenicsx.sparse_products import LinearCombination, matvec
 
 from .damping import Damping, RayleighDamping
 from .energy import ENERGY_KEYS, EnergyBookkeeping
@@ -233,6 +234,8 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         state.energy = dict.fromkeys(ENERGY_KEYS, 0.0)
         self._clock: tuple[float, int] | None = None  # (start time, increment) of the rate
         self._damping = self._damped_dofs(damping)
+        self._no_damping = None  # the empty C without damping (Damping._damping_matrix)
+        self._step_matrix = LinearCombination()  # A = K + a M + b C, kept while unchanged
         # the balance error's reference: the work done so far (state.work_scale), m |g| L
         extent = float(np.ptp(x, axis=0).max())
         along_x = np.zeros(self.num_nodal_dofs)
@@ -373,7 +376,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         K, internal = assembly.stiffness, assembly.internal
         M = self._reduced_mass()  # T^T M T on this geometry
         C = self._damping_matrix(M, K)
-        start_contact, start_inertia = self.contact_force.copy(), M @ self.acceleration
+        start_contact, start_inertia = self.contact_force.copy(), matvec(M, self.acceleration)
         abar = 1.0 / self.alpha
         free = self.free
         increment = np.zeros(self.num_dofs)
@@ -390,25 +393,26 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
                 projection, predicted = self._predict(pairs, M, increment, dt, where, timings)
                 start_velocity = predicted / dt
                 impact = self._velocity_jump(M, self.velocity, start_velocity)
-                A = K + (abar / dt**2) * M + (2.0 / dt) * C  # mean damping force C Delta U / dt
+                # mean damping force C Delta U / dt
+                A = self._step_matrix((1.0, K), (abar / dt**2, M), (2.0 / dt, C))
                 contact_free_inertia = start_external - internal  # M a_t without R_t
                 force = (
                     external
                     - internal
-                    + (abar / dt**2) * (M @ predicted)
+                    + (abar / dt**2) * (matvec(M, predicted))
                     + (abar / 2 - 1) * contact_free_inertia
                 )
             else:
-                A = K + (abar / dt**2) * M + (self.beta * abar / dt) * C
+                A = self._step_matrix((1.0, K), (abar / dt**2, M), (self.beta * abar / dt, C))
                 force = (
                     external
                     - internal
-                    + (abar / dt) * (M @ self.velocity)
-                    + (abar / 2 - 1) * (M @ self.acceleration)
-                    - C
-                    @ (
+                    + (abar / dt) * (matvec(M, self.velocity))
+                    + (abar / 2 - 1) * (matvec(M, self.acceleration))
+                    - matvec(
+                        C,
                         (1 - self.beta * abar) * self.velocity
-                        + dt * (1 - self.beta * abar / 2) * self.acceleration
+                        + dt * (1 - self.beta * abar / 2) * self.acceleration,
                     )
                 )
             planes = self.plastic.candidates() if self.plastic is not None else np.zeros(0, int)
@@ -421,7 +425,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
                 pairs,
                 elements,
                 system,
-                (force - A @ increment)[free],
+                (force - matvec(A, increment))[free],
                 increment,
                 self._warm_basis(pairs, system),
                 where,
@@ -449,7 +453,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
                 f"distance {self.search_distance:.3g}"
             )
         if len(pairs):
-            gap = pairs.gap + (elements.G @ increment)[0::2]
+            gap = pairs.gap + (matvec(elements.G, increment))[0::2]
             rigid = pairs.normal_compliance == 0
             if rigid.any() and gap[rigid].min() < -self.penetration_tolerance:
                 return StepFailure(
@@ -480,7 +484,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
                 (1 - self.beta) * self.acceleration + self.beta * acceleration
             )
             reported_R = R
-        contact_force = elements.C_R @ reported_R if len(R) else np.zeros(self.num_dofs)
+        contact_force = matvec(elements.C_R, reported_R) if len(R) else np.zeros(self.num_dofs)
         mean_contact_force = (
             contact_force if self.stabilized else 0.5 * (self.contact_force + contact_force)
         )
@@ -505,28 +509,34 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         if self.stabilized:
             # the support reaction of the step's mean equilibrium (its work closes the balance)
             mean_reaction = (
-                M @ (velocity - start_velocity) / dt
-                + C @ increment / dt
+                matvec(M, velocity - start_velocity) / dt
+                + matvec(C, increment) / dt
                 + internal
-                + 0.5 * (K @ increment - plastic_force)
+                + 0.5 * (matvec(K, increment) - plastic_force)
                 - 0.5 * (start_external + external)
                 - mean_contact_force
             )
             self.energy["support_work"] += float(mean_reaction[self.fixed] @ increment[self.fixed])
             velocity = landed_velocity
         self._book_impact(impact)
-        self.energy["kinetic"] = float(0.5 * velocity @ (M @ velocity))
+        self.energy["kinetic"] = float(0.5 * velocity @ (matvec(M, velocity)))
         contacts, reaction, plastic = self._update_state(
             load_factor, assembly, increment, replace(solved, forces=reported_R), bonded_now
         )
-        inertia = M @ acceleration + (C @ increment / dt if self.stabilized else C @ velocity)
+        inertia = matvec(M, acceleration) + (
+            matvec(C, increment) / dt if self.stabilized else matvec(C, velocity)
+        )
         reaction[self.fixed] += inertia[self.fixed]
         if not self.stabilized:
             if self.state.reaction is not None:
                 previous = self.state.reaction
             else:  # the reaction of the start state: f_int - F_ext - C_R R + M a + C v at t
                 previous = (
-                    internal - start_external - start_contact + start_inertia + C @ self.velocity
+                    internal
+                    - start_external
+                    - start_contact
+                    + start_inertia
+                    + matvec(C, self.velocity)
                 )
             self.energy["support_work"] += float(
                 0.5 * (reaction + previous)[self.fixed] @ increment[self.fixed]
@@ -537,9 +547,11 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         self.state.velocity = velocity
         self.state.acceleration = acceleration
         self.state.external_force = external
-        velocity_function = self.displacement.copy()
-        velocity_function.x.array[:] = self.generalized.expand(velocity)
-        velocity_function.name = "velocity"
+        velocity_values = FieldValues(
+            self.displacement.function_space,
+            np.array(self.generalized.expand(velocity)),  # a copy (T may be the identity)
+            "velocity",
+        )
         self._store_basis(pairs, system, solution.basis if solution is not None else None)
         timings["update"] += time.perf_counter() - start
         result = self._result(
@@ -552,7 +564,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             out_of_balance=0.0,
             timings=timings,
             time=t_new,
-            velocity=velocity_function,
+            velocity=deferred_function(velocity_values),
             energy=dict(self.energy),
             plastic=plastic,
             condensation=system.condensation,

@@ -125,7 +125,7 @@ class BodyForms(AnalysisParts):
             if user is not None:
                 internal_fe += ufl.action(user, self.displacement)
             self._internal_fe = fem.form(internal_fe)
-        if self.mass is not None:
+        if self.mass is not None and len(self.generalized.fe_dofs):
             self._mass_fe = self._blocks.fe_part(self.mass)
 
     def _body_operators(

@@ -218,6 +218,7 @@ class DynamicParts(AnalysisParts):
 
     stabilized: bool
     _damping: list[tuple[RayleighDamping, npt.NDArray[np.bool_]]]
+    _no_damping: scipy.sparse.csr_matrix | None
     _gravity_scale: float
 
     if TYPE_CHECKING:

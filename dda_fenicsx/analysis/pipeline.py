@@ -28,6 +28,7 @@ A = K + c M_1 and its acceptance rule (the equilibrium iteration); the dynamic o
 from __future__ import annotations
 
 import collections
+import functools
 import math
 import os
 from collections.abc import Callable
@@ -554,11 +555,20 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         """
         if pair_bodies is None or self.generalized.identity or not len(pair_bodies):
             return False
-        reduced = np.array([body.tag for body in self.generalized.reduced])
+        is_reduced, rigid_dofs = self._reduced_bodies
         stiff = (elements.compliance[0::2] == 0) & (elements.compliance[1::2] == 0)
-        rigid_pairs = np.isin(pair_bodies, reduced).all(axis=1) & stiff
-        rigid_dofs = np.isin(self.generalized.body_of_dof[self.free], reduced).sum()
-        return 2 * int(rigid_pairs.sum()) > int(rigid_dofs)
+        rigid_pairs = is_reduced[pair_bodies].all(axis=1) & stiff
+        return 2 * int(rigid_pairs.sum()) > rigid_dofs
+
+    @functools.cached_property
+    def _reduced_bodies(self) -> tuple[npt.NDArray[np.bool_], int]:
+        """Whether each body tag is a rigid body or DDA block, and their free dofs' count."""
+        tags = np.array([body.tag for body in self.generalized.reduced], dtype=np.int64)
+        body_of_dof = self.generalized.body_of_dof
+        size = int(max(body_of_dof.max(initial=0), tags.max(initial=0))) + 1
+        is_reduced = np.zeros(size, dtype=bool)
+        is_reduced[tags] = True
+        return is_reduced, int(is_reduced[body_of_dof[self.free]].sum())
 
     def _block_structure(self, pair_bodies: npt.NDArray[np.integer] | None) -> dict[str, Any]:
         """The bodies of the free dofs and of the pairs, for a sparse Delassus operator."""

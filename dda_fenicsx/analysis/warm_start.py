@@ -66,6 +66,7 @@ class WarmStart(AnalysisParts):
             np.column_stack([pairs.point_body, pairs.segment_body]),
             pairs.tributary,
             system.unknowns_per_pair,
+            self.generalized.strain_dofs[self.free],
         )
 
     def _store_basis(

@@ -44,6 +44,7 @@ import numpy.typing as npt
 import scipy.sparse
 
 from dda_fenicsx.arrays import concatenated_ranges
+from dda_fenicsx.compiled import enabled
 from dda_fenicsx.condensation.delassus import block_delassus
 from dda_fenicsx.condensation.force_based import ForceCondensedSystem
 from dda_fenicsx.condensation.force_matrix import coupling_entries
@@ -52,6 +53,7 @@ from dda_fenicsx.lcp.direct import _basis_factor
 from dda_fenicsx.lcp.kernels import _unit_diagonal
 from dda_fenicsx.lcp.polish import _REFINE_STEPS, _norm
 from dda_fenicsx.lcp.types import DEFAULT_ROW_TOL, DEFAULT_TOL
+from dda_fenicsx.sparse_products import compressed_matrix
 
 __all__ = ["solve_basis"]
 
@@ -122,15 +124,13 @@ def _basic_block(system: ForceCondensedSystem, a: npt.NDArray[np.intp]) -> scipy
     sign = _SIGNS[kind]
     lengths = np.where(kind == 3, 0, np.diff(G.indptr)[row])
     entries = concatenated_ranges(G.indptr[row], lengths)
-    basic_rows = scipy.sparse.csr_matrix(
-        (
-            G.data[entries] * np.repeat(sign, lengths),
-            G.indices[entries],
-            np.concatenate([[0], np.cumsum(lengths)]),
-        ),
-        shape=(a.size, G.shape[1]),
+    basic_rows = compressed_matrix(
+        G.data[entries] * np.repeat(sign, lengths),
+        G.indices[entries],
+        np.concatenate([[0], np.cumsum(lengths)]),
+        (a.size, G.shape[1]),
+        sorted_indices=True,  # rows of G_free, whose indices are sorted
     )
-    basic_rows.has_sorted_indices = True  # rows of G_free, whose indices are sorted
     compliance = system.elements.compliance[row] * (kind != 3)
     cache = system.cache
     assert system.blocks is not None
@@ -143,11 +143,14 @@ def _basic_block(system: ForceCondensedSystem, a: npt.NDArray[np.intp]) -> scipy
     )
     if cache is not None:
         cache.basic_delassus = pattern
-    M = system.force_scale * W
+    W.data *= system.force_scale  # s W_aa (W is this call's own)
     lam = np.flatnonzero(kind == 3)
-    if lam.size:  # E_aa: each pair's slip multiplier couples its four rows
-        M = M + _coupling_block(system, a, pair[lam])
-    block = scipy.sparse.csc_array(M)
+    if not lam.size and enabled():  # the compiled W is exactly symmetric, its rows sorted:
+        return compressed_matrix(  # its CSR arrays are those of its CSC form
+            W.data, W.indices, W.indptr, W.shape, scipy.sparse.csc_array, sorted_indices=True
+        )
+    # E_aa: each pair's slip multiplier couples its four rows
+    block = scipy.sparse.csc_array(W + _coupling_block(system, a, pair[lam]))
     block.sort_indices()
     return block
 

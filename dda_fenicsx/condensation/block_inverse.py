@@ -25,6 +25,8 @@ import numpy.typing as npt
 import scipy.sparse
 import scipy.sparse.csgraph
 
+from dda_fenicsx.sparse_products import matvec
+
 if TYPE_CHECKING:
     from dda_fenicsx.condensation.factorization import SparseCholesky
     from dda_fenicsx.condensation.rigid_modes import RigidModeSolver
@@ -288,7 +290,7 @@ class BlockDiagonalInverse:
     def solve(self, b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return A^{-1} b for a vector or a dense matrix of columns."""
         b = np.asarray(b, dtype=float)
-        x = np.asarray(self.inverse @ b)
+        x = matvec(self.inverse, b)  # a dense matrix of columns: SciPy's product
         large = self.pattern.large
         if large.size:
             x[large] = self._solve_large(b[large])

@@ -13,7 +13,11 @@ and each is rebuilt when its pattern changes (compared entry by entry):
 - the PETSc factorization of the FE bodies' part of A (or of all of A): its matrix, KSP
   and PC, configured once, refactorized numerically only
   (:meth:`~dda_fenicsx.condensation.SparseCholesky.refactorize`) once the systems that
-  solved with it are gone.
+  solved with it are gone;
+- the inverse of an A of small blocks only (rigid bodies, DDA blocks), reused while A is
+  the same matrix object on the same free dofs (a dynamic analysis of rigid blocks
+  without damping: A = a M with the invariant mass,
+  :class:`~dda_fenicsx.sparse_products.LinearCombination`).
 """
 
 from __future__ import annotations
@@ -22,8 +26,11 @@ import weakref
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+import numpy.typing as npt
+
 if TYPE_CHECKING:
-    from dda_fenicsx.condensation.block_inverse import BlockPattern
+    from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse, BlockPattern
     from dda_fenicsx.condensation.delassus import DelassusPattern
     from dda_fenicsx.condensation.factorization import SparseCholesky
 
@@ -42,12 +49,14 @@ class CondensationCache:
         delassus: The incidences of G's rows on the blocks and W's slots, or None.
         basic_delassus: The same for the basic rows of the last warm basis, or None.
         factorization: The factorization of A's FE bodies (or of all of A), or None.
+        inverse: ``(A, free, A^{-1})`` of the last A of small blocks only, or None.
     """
 
     blocks: BlockPattern | None = None
     delassus: DelassusPattern | None = None
     basic_delassus: DelassusPattern | None = None
     factorization: SparseCholesky | None = None
+    inverse: tuple[Any, npt.NDArray[np.int64], BlockDiagonalInverse] | None = None
     _holders: list[weakref.ReferenceType[Any]] = field(default_factory=list, repr=False)
 
     def reusable_factorization(self) -> SparseCholesky | None:
@@ -73,7 +82,21 @@ class CondensationCache:
             alive = [holder for holder in self._holders if holder() is not None]
             self._holders = [*alive, weakref.ref(system)]
 
+    def kept_inverse(self, A: Any, free: npt.NDArray[np.int64]) -> BlockDiagonalInverse | None:
+        """The inverse kept for this very matrix A (same object) on the same free dofs."""
+        if self.inverse is None or self.inverse[0] is not A:
+            return None
+        return self.inverse[2] if np.array_equal(self.inverse[1], free) else None
+
+    def keep_inverse(
+        self, A: Any, free: npt.NDArray[np.int64], inverse: BlockDiagonalInverse
+    ) -> None:
+        """Keep the inverse of A on the free dofs if A has small blocks only."""
+        small = inverse.large_factor is None and inverse.full_factor is None
+        self.inverse = (A, free.copy(), inverse) if small else None
+
     def clear(self) -> None:
         """Forget everything (the next condensation starts afresh)."""
         self.blocks = self.delassus = self.basic_delassus = self.factorization = None
+        self.inverse = None
         self._holders = []

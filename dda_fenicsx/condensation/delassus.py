@@ -27,7 +27,7 @@ import scipy.sparse
 
 from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse
 from dda_fenicsx.condensation.kernels import compiled, enabled, index_type
-from dda_fenicsx.sparse_products import structural_product
+from dda_fenicsx.sparse_products import compressed_matrix, structural_product
 
 
 @dataclass(eq=False)
@@ -491,8 +491,7 @@ def block_delassus(
         diagonal,
     )
     nnz = int(indptr[-1])
-    W = scipy.sparse.csr_matrix((data[:nnz], indices[:nnz], indptr), shape=(rows, rows))
-    W.has_sorted_indices = True
+    W = compressed_matrix(data[:nnz], indices[:nnz], indptr, (rows, rows), sorted_indices=True)
     small = _influence_matrix(pattern, inverse, product) if influence else None
     return W, diagonal, small, pattern
 

@@ -379,7 +379,8 @@ def factorize_free(
         petsc_options_prefix: :class:`SparseCholesky`'s options prefix.
         dof_body: The body of each free dof (None: the blocks are A's connected parts).
         cache: The patterns and factorization of the previous increment, reused where
-            A's pattern is the same (see :class:`~dda_fenicsx.condensation.CondensationCache`).
+            A's pattern is the same, and its inverse if A is the same matrix object (see
+            :class:`~dda_fenicsx.condensation.CondensationCache`).
     """
     from dda_fenicsx.condensation.block_inverse import (
         BlockDiagonalInverse,
@@ -389,6 +390,9 @@ def factorize_free(
 
     if factor is not None:
         return factor, 0.0
+    kept = cache.kept_inverse(A, free) if cache is not None else None
+    if kept is not None:
+        return kept, 0.0
     start = time.perf_counter()
     A_free = prepared(A[free][:, free])
     pattern = cache.blocks if cache is not None else None
@@ -408,6 +412,7 @@ def factorize_free(
         )
         if cache is not None:
             cache.keep_factorization(inverse.large_factor)
+            cache.keep_inverse(A, free, inverse)
         return inverse, time.perf_counter() - start
     if previous is not None and previous.refactorize(A_free):
         return previous, time.perf_counter() - start

@@ -7,6 +7,7 @@ Delassus operator W = G A^{-1} G^T + D_k.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ from dda_fenicsx.condensation.force_matrix import force_lcp_matrix
 from dda_fenicsx.condensation.paper import CondensedSystem, apply_J
 from dda_fenicsx.condensation.rigid_modes import RigidModeSolver
 from dda_fenicsx.contact import ContactForceElements
+from dda_fenicsx.sparse_products import matvec, select_columns, transposed
 
 
 @dataclass(eq=False)
@@ -99,7 +101,17 @@ class ForceCondensedSystem(CondensedSystem):
                 "the force-based system has no Delassus operator W: build it with "
                 "condense_force_based"
             )
-        return self.G_free @ self.blocks.solve(self.G_free.T @ x) + self.elements.compliance * x
+        transpose = self._G_free_transpose
+        influence = self.blocks.solve(matvec(transpose, x))
+        return matvec(self.G_free, influence) + self.elements.compliance * x
+
+    @functools.cached_property
+    def _G_free_transpose(self) -> scipy.sparse.csc_matrix:
+        """G_free^T, formed once (W is applied through it several times an increment).
+
+        The CSR arrays of G_free are the CSC arrays of its transpose.
+        """
+        return transposed(self.G_free)
 
     def displacement(
         self,
@@ -111,7 +123,9 @@ class ForceCondensedSystem(CondensedSystem):
         if self.delassus is not None:
             return super().displacement(displacement_free_load, R, multipliers)
         assert self.blocks is not None
-        return displacement_free_load + self.blocks.solve(self.G_free.T @ apply_J(R))
+        return displacement_free_load + self.blocks.solve(
+            matvec(self._G_free_transpose, apply_J(R))
+        )
 
     def _loaded_gap(
         self, free_gap: npt.NDArray[np.float64], acting: npt.NDArray[np.float64] | None
@@ -281,8 +295,7 @@ def condense_force_based(
     )
     timings = {"factorization": seconds}
     start = time.perf_counter()
-    G_free = elements.G[:, free].tocsr()
-    G_free.sort_indices()
+    G_free = select_columns(elements.G, free)
     count = elements.friction.size
     inverse = factor if isinstance(factor, BlockDiagonalInverse) else None
     if not isinstance(factor, BlockDiagonalInverse) and count:

@@ -20,7 +20,12 @@ that the chosen rows G_S of G form a block-triangular matrix of full row rank:
    ones of pairs whose normal it took, that are linearly independent on its own dofs
    (a QR factorization with column pivoting, which takes the most distant support
    points first), until its dofs are fixed. A corner pair (length 0, there only to
-   prevent penetration) never gets a tangent.
+   prevent penetration) never gets a tangent. A DDA block stops once it has as many
+   directions as rigid modes (three): its strain is left free. Held on all six dofs it
+   could not deform, so its contact forces would have a zero mean stress, which under
+   compression needs tension somewhere; left free, it rests on its supports as a rigid
+   block does and deforms (a 100-block DDA wall's first static increment: 1,397
+   pivots from this start, 2,421 with the blocks held on all six dofs).
 
 The rows taken for a body act on its own dofs and on earlier bodies' dofs only, so G_S is
 block lower triangular with diagonal blocks of full row rank, W_S = G_S A^{-1} G_S^T + D_k
@@ -55,6 +60,7 @@ def sticking_basis(
     pair_bodies: npt.NDArray[np.integer],
     tributary: npt.NDArray[np.float64] | None = None,
     unknowns_per_pair: int = 4,
+    strain_dofs: npt.NDArray[np.bool_] | None = None,
 ) -> LCPBasis:
     """Return the closed-and-sticking starting basis of independent pair directions.
 
@@ -72,6 +78,8 @@ def sticking_basis(
             corner pairs of length 0 come last and never get a tangent.
         unknowns_per_pair: 4 for the force-based LCP (``p + T l, tau_1, tau_2, lam``), 1
             for the normal-force one (``p + T l``: the tangents are not taken).
+        strain_dofs: True at the free dofs that are a DDA block's strains (None: none).
+            A body takes at most as many directions as it has other dofs.
 
     Returns:
         The :class:`~dda_fenicsx.lcp.LCPBasis` of ``unknowns_per_pair * P`` entries.
@@ -83,20 +91,22 @@ def sticking_basis(
     if unknowns_per_pair not in (1, 4):
         raise ValueError(f"unknowns_per_pair must be 1 or 4, got {unknowns_per_pair}")
     corner = np.zeros(count, dtype=bool) if tributary is None else np.asarray(tributary) <= 0
+    strain = np.zeros(len(dof_body), dtype=bool) if strain_dofs is None else strain_dofs
     if (
         G_free.shape != (2 * count, len(dof_body))
         or np.shape(pair_bodies) != (count, 2)
         or corner.shape != (count,)
+        or np.shape(strain) != (len(dof_body),)
     ):
         raise ValueError(
             f"sizes do not match: G_free {G_free.shape}, {count} pairs, "
             f"{len(dof_body)} free dofs, pair_bodies {np.shape(pair_bodies)}, "
-            f"tributary {corner.shape}"
+            f"tributary {corner.shape}, strain_dofs {np.shape(strain)}"
         )
     taken = np.zeros((count, 2), dtype=bool)  # normal, tangent taken per pair
     if count and len(dof_body):
         G = scipy.sparse.csr_matrix(G_free)
-        _take_directions(G, closed, corner, dof_body, pair_bodies, taken)
+        _take_directions(G, closed, corner, dof_body, np.asarray(strain, bool), pair_bodies, taken)
     active = np.zeros((count, unknowns_per_pair), dtype=bool)
     active[:, 0] = taken[:, 0]
     if unknowns_per_pair == 4:
@@ -109,12 +119,14 @@ def _take_directions(
     closed: npt.NDArray[np.bool_],
     corner: npt.NDArray[np.bool_],
     dof_body: npt.NDArray[np.integer],
+    strain: npt.NDArray[np.bool_],
     pair_bodies: npt.NDArray[np.integer],
     taken: npt.NDArray[np.bool_],
 ) -> None:
     """Mark in ``taken`` the normal and tangential directions of the basis (see module)."""
     tags, dof_group = np.unique(dof_body, return_inverse=True)
     bodies = len(tags)
+    held = np.bincount(dof_group[~strain], minlength=bodies)  # the directions a body takes
     ground = bodies  # the fixed bodies, one node
     sides = np.searchsorted(tags, pair_bodies).clip(max=bodies - 1)
     sides = np.where(tags[sides] == pair_bodies, sides, ground)
@@ -155,7 +167,7 @@ def _take_directions(
             continue
         pairs = pair[first:last]
         rows = _local_rows(G, pairs, dof_group, local, x, dof_start[x + 1] - dof_start[x])
-        _take_body(rows, pairs, level[first:last], corner[pairs], taken)
+        _take_body(rows, pairs, level[first:last], corner[pairs], int(held[x]), taken)
 
 
 def _local_rows(
@@ -192,33 +204,39 @@ def _take_body(
     pairs: npt.NDArray[np.int64],
     levels: npt.NDArray[np.float64],
     corner: npt.NDArray[np.bool_],
+    held: int,
     taken: npt.NDArray[np.bool_],
 ) -> None:
     """Take one body's independent directions, level by level (see :func:`_take_directions`).
 
     In each level the normals come first, then the tangents of the pairs whose normal
-    was taken, except the corner pairs'.
+    was taken, except the corner pairs'; at most ``held`` directions in all.
     """
-    width = rows.shape[2]
+    size = min(rows.shape[2], held)
     scale = float(np.abs(rows).max())
-    if scale == 0.0:
+    if scale == 0.0 or size == 0:
         return
-    basis = np.zeros((width, 0))
+    basis = np.zeros((rows.shape[2], 0))
     for level in np.unique(levels):
         group = np.flatnonzero(levels == level)
         for direction in (0, 1):
             if direction == 1:  # a tangent only where its pair's normal was taken
                 group = group[taken[pairs[group], 0] & ~corner[group]]
-            basis, picked = _independent(basis, rows[direction, group].T, scale)
+            basis, picked = _independent(basis, rows[direction, group].T, scale, size)
             taken[pairs[group[picked]], direction] = True
-            if basis.shape[1] >= width:
+            if basis.shape[1] >= size:
                 return
 
 
 def _independent(
-    basis: npt.NDArray[np.float64], columns: npt.NDArray[np.float64], scale: float
+    basis: npt.NDArray[np.float64],
+    columns: npt.NDArray[np.float64],
+    scale: float,
+    size: int,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
     """Extend an orthonormal ``basis`` by the independent ``columns`` (pivoted QR).
+
+    At most ``size`` columns in all.
 
     Returns:
         The extended orthonormal basis and the indices of the columns taken, in the order
@@ -229,5 +247,5 @@ def _independent(
     residual = columns - basis @ (basis.T @ columns)
     Q, R, pivots = scipy.linalg.qr(residual, mode="economic", pivoting=True)
     rank = int(np.sum(np.abs(np.diag(R)) > RANK_TOLERANCE * scale))
-    rank = min(rank, basis.shape[0] - basis.shape[1])
+    rank = min(rank, size - basis.shape[1])
     return np.hstack([basis, Q[:, :rank]]), pivots[:rank]

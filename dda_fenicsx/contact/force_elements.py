@@ -32,6 +32,7 @@ import numpy.typing as npt
 import scipy.sparse
 
 from dda_fenicsx.contact.pairs import ContactPairs
+from dda_fenicsx.sparse_products import as_csr, compressed_matrix, transposed
 
 
 @dataclass(eq=False)
@@ -73,10 +74,9 @@ def work_conjugate(G: scipy.sparse.spmatrix) -> scipy.sparse.csc_matrix:
     Returns:
         C_R (N x 2P, CSC).
     """
-    G = scipy.sparse.csr_matrix(G)
+    G = as_csr(G)
     sign = np.tile([1.0, -1.0], G.shape[0] // 2)
-    data = G.data * np.repeat(sign, np.diff(G.indptr))
-    return scipy.sparse.csc_matrix((data, G.indices, G.indptr), shape=(G.shape[1], G.shape[0]))
+    return transposed(G, G.data * np.repeat(sign, np.diff(G.indptr)))
 
 
 def contact_force_elements(
@@ -114,17 +114,15 @@ def contact_force_elements(
         )
         for direction in (n, t)
     ]
-    G = scipy.sparse.csr_matrix(
-        (
-            np.stack(values, axis=1).ravel(),
-            np.repeat(columns[:, None, :], 2, axis=1).ravel(),
-            np.arange(0, 2 * count * width + 1, width),
-        ),
-        shape=(2 * count, num_dofs),
+    G = compressed_matrix(
+        np.stack(values, axis=1).ravel(),
+        np.repeat(columns[:, None, :], 2, axis=1).ravel(),
+        np.arange(0, 2 * count * width + 1, width),
+        (2 * count, num_dofs),
+        sorted_indices=True,
     )
-    G.has_sorted_indices = True
     if reduce_columns is not None:
-        G = scipy.sparse.csr_matrix(reduce_columns(G))
+        G = as_csr(reduce_columns(G))
     C_R = work_conjugate(G)
     tan_psi, tan_phi = pairs.dilation, pairs.friction
     ones = np.ones(count)
@@ -132,12 +130,12 @@ def contact_force_elements(
     h_vals = np.column_stack([tan_psi, tan_psi, ones, ones, -ones]).ravel()
     h_cols = (3 * np.arange(count)[:, None] + np.array([0, 1, 2, 0, 1])).ravel()
     h_ptr = np.concatenate([[0], np.cumsum(np.tile([3, 2], count))])
-    H = scipy.sparse.csr_matrix((h_vals, h_cols, h_ptr), shape=(2 * count, 3 * count))
+    H = compressed_matrix(h_vals, h_cols, h_ptr, (2 * count, 3 * count), sorted_indices=True)
     # F1 = tau - p tan phi - c ; F2 = -tau - p tan phi - c ; F3 = -p - T  (R = (p, tau))
     m_vals = np.column_stack([-tan_phi, ones, -tan_phi, -ones, -ones]).ravel()
     m_cols = (2 * np.arange(count)[:, None] + np.array([0, 1, 0, 1, 0])).ravel()
     m_ptr = np.concatenate([[0], np.cumsum(np.tile([2, 2, 1], count))])
-    M_c = scipy.sparse.csr_matrix((m_vals, m_cols, m_ptr), shape=(3 * count, 2 * count))
+    M_c = compressed_matrix(m_vals, m_cols, m_ptr, (3 * count, 2 * count))
     K_fc = np.column_stack([pairs.cohesion, pairs.cohesion, pairs.tension]).ravel()
     compliance = np.column_stack([pairs.normal_compliance, pairs.shear_compliance]).ravel()
     gap = np.column_stack([pairs.gap, np.zeros(count)]).ravel()

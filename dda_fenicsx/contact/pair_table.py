@@ -12,6 +12,7 @@ writes them without a Python loop over the pairs. It is a read-only
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -25,9 +26,38 @@ _BODY_BITS = 32  # a key code is point_dof * 2**32 + segment_body
 def pair_codes(keys: npt.ArrayLike) -> npt.NDArray[np.int64]:
     """One int64 code per pair key (point dof, segment body): dof * 2**32 + body.
 
+    The codes of the last read-only array of keys that owns its data (an increment's
+    :attr:`ContactPairs.key <dda_fenicsx.contact.ContactPairs.key>`, looked up in several
+    tables) are kept and returned again for it, as is their sort order
+    (:func:`_sorted_unique`).
+
     Raises:
         ValueError: If the keys are not (P, 2) non-negative integers within range.
     """
+    if _KEPT and keys is _KEPT[0].keys:
+        return _KEPT[0].codes
+    codes = _codes(keys)
+    if isinstance(keys, np.ndarray) and keys.base is None and not keys.flags.writeable:
+        codes.flags.writeable = False
+        _KEPT[:] = [_KeptKeys(keys, codes)]
+    return codes
+
+
+@dataclass(eq=False)
+class _KeptKeys:
+    """The last read-only keys, their codes and, once sorted, the sorted codes and order."""
+
+    keys: npt.NDArray[np.int64]
+    codes: npt.NDArray[np.int64]
+    sorted_codes: npt.NDArray[np.int64] | None = None
+    order: npt.NDArray[np.intp] | None = None
+
+
+_KEPT: list[_KeptKeys] = []
+
+
+def _codes(keys: npt.ArrayLike) -> npt.NDArray[np.int64]:
+    """The codes of :func:`pair_codes`, computed."""
     keys = np.asarray(keys)
     if keys.size == 0:
         return np.zeros(0, dtype=np.int64)
@@ -42,18 +72,24 @@ def pair_codes(keys: npt.ArrayLike) -> npt.NDArray[np.int64]:
 def _sorted_unique(
     codes: npt.NDArray[np.int64], values: npt.NDArray[Any]
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[Any]]:
-    """Key codes and their value rows sorted by code.
+    """Key codes and their value rows sorted by code (the kept codes sorted once).
 
     Raises:
         ValueError: If the rows do not match the codes, or a code repeats.
     """
     if values.shape[:1] != codes.shape:
         raise ValueError(f"{codes.size} pair keys but {values.shape[0]} rows of values")
+    kept = _KEPT[0] if _KEPT and codes is _KEPT[0].codes else None
+    if kept is not None and kept.sorted_codes is not None and kept.order is not None:
+        return kept.sorted_codes, values[kept.order]
     order = np.argsort(codes, kind="stable")
-    codes = codes[order]
-    if codes.size > 1 and np.any(codes[1:] == codes[:-1]):
+    sorted_codes = codes[order]
+    if sorted_codes.size > 1 and np.any(sorted_codes[1:] == sorted_codes[:-1]):
         raise ValueError("the pair keys of a PairTable must be unique")
-    return codes, values[order]
+    if kept is not None:
+        sorted_codes.flags.writeable = False  # shared by the tables made from these codes
+        kept.sorted_codes, kept.order = sorted_codes, order
+    return sorted_codes, values[order]
 
 
 class PairTable(Mapping[tuple[int, int], Any]):
@@ -124,8 +160,9 @@ class PairTable(Mapping[tuple[int, int], Any]):
         Merged on the key codes: the new keys sorted once, the kept ones are already (an
         analysis' steady state, the same keys every increment, only sorts the new ones).
         """
+        keys = np.asarray(keys)
         codes, values = _sorted_unique(
-            pair_codes(np.asarray(keys).reshape(-1, 2)),
+            pair_codes(keys if keys.ndim == 2 else keys.reshape(-1, 2)),
             np.asarray(values, dtype=self._values.dtype),
         )
         if not np.array_equal(codes, self._codes):

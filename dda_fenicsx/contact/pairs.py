@@ -181,8 +181,9 @@ def assemble_pairs(
         xi, gap, normal, tributary = empty.xi, empty.gap, empty.normal, empty.tributary
     segment_body = topology.facet_body[segment_facet]
     key = np.column_stack([topology.point_dof[point], segment_body]).astype(np.int64)
+    key.flags.writeable = False  # the pairs' identity (its codes are kept: pair_codes)
     debonded = None
-    if bonded:
+    if bonded and _bonds_matter(model):
         debonded = ~still_bonded(bonded, key)
     properties = pair_properties(model, geometry, point, segment_facet, normal, tributary, debonded)
     return ContactPairs(
@@ -198,6 +199,22 @@ def assemble_pairs(
         segment_body=segment_body,
         key=key,
         **vars(properties),
+    )
+
+
+def _bonds_matter(model: Model) -> bool:
+    """Whether a joint of the model loses strength when its bond fails (peak > residual).
+
+    Without one, a pair's properties are the same bonded or not, and the bonds need not
+    be looked up.
+    """
+    joints = [joint for _, _, joint in model.joints]
+    if model.default_joint is not None:
+        joints.append(model.default_joint)
+    return any(
+        joint.cohesion > joint.residual_cohesion
+        or joint.tensile_strength > joint.residual_tensile_strength
+        for joint in joints
     )
 
 

@@ -111,29 +111,43 @@ def pair_properties(
                     skip_file_prefixes=(_CONTACT_PACKAGE,),
                 )
 
-    def per_pair(value) -> npt.NDArray[np.float64]:
-        """A joint constant of each pair (NaN for a stiffness that is None)."""
-        constants = np.array(
-            [np.nan if value(j) is None else value(j) for j in joints], dtype=np.float64
-        )
-        return constants[joint_index][inverse]
-
-    cohesion = per_pair(lambda j: j.cohesion) * tributary
-    tension = per_pair(lambda j: j.tensile_strength) * tributary
-    residual_cohesion = per_pair(lambda j: j.residual_cohesion) * tributary
-    residual_tension = per_pair(lambda j: j.residual_tensile_strength) * tributary
+    # the joints' constants (NaN for a stiffness that is None), one column each, per pair
+    constants = np.array(
+        [[np.nan if value is None else value for value in _constants(j)] for j in joints],
+        dtype=np.float64,
+    )[joint_index][inverse]
+    friction, dilation, cohesion, tension, residual_cohesion, residual_tension = constants[:, :6].T
+    cohesion, tension = cohesion * tributary, tension * tributary
+    residual_cohesion, residual_tension = (
+        residual_cohesion * tributary,
+        residual_tension * tributary,
+    )
     if debonded is not None:
         cohesion = np.where(debonded, residual_cohesion, cohesion)
         tension = np.where(debonded, residual_tension, tension)
     return PairProperties(
-        friction=per_pair(lambda j: j.friction_coefficient),
-        dilation=per_pair(lambda j: j.dilation_coefficient),
+        friction=np.ascontiguousarray(friction),
+        dilation=np.ascontiguousarray(dilation),
         cohesion=cohesion,
         tension=tension,
         residual_cohesion=residual_cohesion,
         residual_tension=residual_tension,
-        normal_compliance=_compliance(per_pair(lambda j: j.normal_stiffness), tributary),
-        shear_compliance=_compliance(per_pair(lambda j: j.shear_stiffness), tributary),
+        normal_compliance=_compliance(constants[:, 6], tributary),
+        shear_compliance=_compliance(constants[:, 7], tributary),
+    )
+
+
+def _constants(joint: Joint) -> tuple[float | None, ...]:
+    """A joint's constants in the columns of :func:`pair_properties`' table."""
+    return (
+        joint.friction_coefficient,
+        joint.dilation_coefficient,
+        joint.cohesion,
+        joint.tensile_strength,
+        joint.residual_cohesion,
+        joint.residual_tensile_strength,
+        joint.normal_stiffness,
+        joint.shear_stiffness,
     )
 
 

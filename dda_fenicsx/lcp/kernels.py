@@ -27,6 +27,7 @@ import scipy.sparse
 from dda_fenicsx.compiled import enabled, jit
 from dda_fenicsx.lcp.scaling import _ruiz_scaling
 from dda_fenicsx.lcp.sparse import _column_codes
+from dda_fenicsx.sparse_products import compressed_matrix
 
 _Sweep = Callable[
     [
@@ -274,8 +275,8 @@ def _unit_diagonal(
     if not unit_diagonal(block.indptr, block.indices, block.data, scale, indptr, indices, data):
         return None
     count = indptr[-1]
-    upper = scipy.sparse.csc_array(
-        (data[:count], indices[:count], indptr), shape=block.shape, copy=False
+    upper = compressed_matrix(
+        data[:count], indices[:count], indptr, block.shape, scipy.sparse.csc_array
     )
     return scale, upper
 

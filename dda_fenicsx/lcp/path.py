@@ -41,6 +41,7 @@ if TYPE_CHECKING:
     from dda_fenicsx.lcp.rules import _PathRules
     from dda_fenicsx.lcp.scaling import _ScaledLCP
 
+_REPAIRS = 4  # repairs in turn of a repaired basis that still misses the tolerance
 _REPAIR_PIVOT_RTOL = 1e-12  # _PIVOT_RTOL of the repair path (from a fresh factorization)
 _DRIFT_TOL = 1e-10  # relative residual of the tableau against A that triggers a refactor
 _CHECK_EVERY = 32  # pivots between two residual checks (each reads M~ once)
@@ -202,21 +203,35 @@ def _repair(
     ``_REPAIR_PIVOT_RTOL``: entries of the entering columns far below ``_PIVOT_RTOL``
     may be what decides the end of the path (e.g. a duplicated row made distinct by a
     regularization 1e-9 I), and the repair starts from a fresh factorization, so it may
-    pivot on them. At most ``max(50, n)`` pivots.
+    pivot on them. A repair that ends on another complementary basis missing the
+    tolerance is repaired in turn, up to ``_REPAIRS`` times: a long perturbed path on
+    redundant, ill-conditioned contacts can end far from its solution, and each repair
+    from a fresh factorization brings it closer (the first static increment of a wall
+    of 100 DDA blocks, from a start that held each block on all six dofs: errors 9.6e-3
+    at the warm path's end, then 5.9e-6 and 3.0e-11, then a solution, 2,421 pivots;
+    with one repair and then the cold path, 7,017).
+    Each repair takes at most ``max(50, n)`` pivots.
 
     Returns the (point, active set, reason) of the repaired basis if it is a solution,
     else those given, and the pivots spent.
     """
-    repaired, repaired_active, used, _ = _from_complementary(
-        prob,
-        active,
-        tol,
-        min(budget, max(50, prob.n)),
-        _FINE_PERTURBATION,
-        _REPAIR_PIVOT_RTOL,
-    )
-    if repaired is not None:
-        return repaired, repaired_active, "", used
+    used = 0
+    start = active
+    for _ in range(_REPAIRS):
+        repaired, end_active, spent, reason = _from_complementary(
+            prob,
+            start,
+            tol,
+            min(budget - used, max(50, prob.n)),
+            _FINE_PERTURBATION,
+            _REPAIR_PIVOT_RTOL,
+        )
+        used += spent
+        if repaired is not None:
+            return repaired, end_active, "", used
+        if not reason.startswith(MISSED_TOLERANCE) or not spent or used >= budget:
+            break
+        start = end_active
     return point, active, why_not, used
 
 

@@ -126,6 +126,10 @@ def test_rigid_stack_reduced_mass_is_diagonal_and_invariant_under_rotation():
     assert block[2, 2] == pytest.approx(SOFT.density * 0.5 * (1.0 + 0.25) / 12.0, rel=1e-12)
     assert np.abs(block - np.diag(np.diag(block))).max() <= 1e-12 * block.max()
     assert blocks.stiffness().nnz == 0
+    # without DDA blocks the mass and the empty stiffness are formed once, read-only
+    assert blocks.mass() is blocks.mass() and blocks.stiffness() is blocks.stiffness()
+    with pytest.raises(ValueError, match="read-only"):
+        blocks.mass().data[0] = 0.0
 
 
 def test_dda_blocks_in_a_strained_turned_configuration():

@@ -170,3 +170,26 @@ def test_warm_start_without_numba_gives_the_same_solution(block_lcps, layout, mo
     check_solution(M, q, plain)
     assert plain.start == fast.start == "warm: direct"
     assert np.array_equal(plain.z, fast.z)
+
+
+def test_dda_wall_lcp_is_solved_through_repeated_repairs():
+    """The first static increment of a wall of 17 DDA blocks (``tests/data/dda_wall_lcp.npz``).
+
+    Captured from the increment pipeline: ``brick_wall(5, 3)`` of 0.4 x 0.2 m DDA blocks
+    (E = 1e10 Pa, nu = 0.2) on a fixed rigid base, friction 30 deg, gravity, with the
+    closed-and-sticking start and the gaps' resolution ``atol``. The blocks deform, so
+    the start is infeasible (a block fixed on all six dofs would need tension), and the
+    redundant contacts make the bases ill-conditioned: the ends of the paths miss the
+    tolerance (errors of 1e-3 to 1e-11), and one repair of such an end was not always
+    enough. Repairing each repaired end that still misses it took 945 pivots; one
+    repair, then the cold path, 1,413.
+    """
+    with np.load(Path(__file__).parent.parent / "data" / "dda_wall_lcp.npz") as data:
+        q = data["q"]
+        M = sp.csr_array((data["data"], data["indices"], data["indptr"]), shape=(q.size, q.size))
+        start, atol = LCPBasis(data["active"]), data["atol"]
+    result = lemke(M, q, basis=start, atol=atol)
+    assert result.status is LCPStatus.SOLVED, result.message
+    assert result.error <= result.tol and result.row_error <= result.row_tol
+    assert result.z.min() >= 0.0
+    assert result.pivots <= 1200, result.pivots

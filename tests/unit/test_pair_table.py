@@ -40,3 +40,18 @@ def test_invalid_keys():
         PairTable(np.array([[1, 2]]), np.array([1.0, 2.0]))
     with pytest.raises(ValueError, match="non-negative"):
         PairTable(np.array([[-1, 2]]), np.array([1.0]))
+
+
+def test_read_only_keys_are_coded_and_sorted_once_and_give_the_same_tables():
+    keys = np.array([[7, 1], [3, 2], [5, 1]], dtype=np.int64)
+    keys.flags.writeable = False  # an increment's pair keys
+    first = PairTable(keys, np.array([1.0, 2.0, 3.0]))
+    again = first.merged(keys, np.array([4.0, 5.0, 6.0]))
+    assert again[(3, 2)] == 5.0 and again[(7, 1)] == 4.0 and len(again) == 3
+    np.testing.assert_array_equal(again.lookup(keys, 0.0), [4.0, 5.0, 6.0])
+    writable = keys.copy()  # equal keys in another array: the same look-ups
+    np.testing.assert_array_equal(again.lookup(writable, 0.0), [4.0, 5.0, 6.0])
+    writable[0] = [9, 9]  # changed in place: looked up anew
+    np.testing.assert_array_equal(again.lookup(writable, 0.0), [0.0, 5.0, 6.0])
+    with pytest.raises(ValueError, match="unique"):
+        PairTable(np.array([[1, 1], [1, 1]]), np.zeros(2))

@@ -223,3 +223,48 @@ def test_keep_results_bounds_the_results_kept_and_output_every_thins_the_output(
     np.testing.assert_allclose(times, [3e-3, 6e-3], rtol=1e-12)  # steps 3 and 6 of 7
     with pytest.raises(ValueError, match="output_every"):
         DynamicAnalysis(model, 1e-3, verbose=False, output_every=0)
+
+
+def test_each_result_holds_its_own_fields_as_functions(block_on_base):
+    """The fields of a result are its increment's, made DOLFINx Functions when read."""
+    from dolfinx import fem
+
+    model = block_on_base(dda.Joint(friction_angle=30.0), mesh_size=0.25)
+    model.body("block", dda.Elastic(E=1e8, nu=0.25, density=2000.0))  # an FE block: stress
+    run = dda.DynamicAnalysis(model, 1e-3, verbose=False)
+    first = next(run.steps(1))
+    snapshot = {
+        "displacement": run.displacement.x.array.copy(),
+        "stress": run.stress.x.array.copy(),
+    }
+    later = list(run.steps(3))[-1]
+    for name, values in snapshot.items():
+        field = getattr(first, name)
+        assert isinstance(field, fem.Function) and field.name == name
+        assert getattr(first, name) is field  # made once
+        np.testing.assert_array_equal(field.x.array, values)  # not the later state's
+    assert isinstance(first.velocity, fem.Function) and first.velocity.name == "velocity"
+    assert np.abs(later.displacement.x.array - first.displacement.x.array).max() > 0.0
+    static = dda.StaticAnalysis(model, verbose=False).run([1.0])[-1]
+    assert static.velocity is None and isinstance(static.stress, fem.Function)
+
+
+def test_a_reaction_read_later_is_the_one_of_its_increment(block_on_base):
+    """The nodal reaction is spread on the increment's own geometry whenever it is read."""
+    from dolfinx import fem
+
+    model = block_on_base(dda.Joint(friction_angle=30.0), mesh_size=0.25)
+    rock = dda.Elastic(E=1e8, nu=0.25, density=2000.0)
+    model.body("block", rock, kind="rigid")
+    model.body("base", rock, kind="rigid", fixed="base_bottom")  # a rigid support
+    at_once = dda.DynamicAnalysis(model, 1e-3, verbose=False)
+    read_now = next(at_once.steps(1)).reaction.copy()
+    later = dda.DynamicAnalysis(model, 1e-3, verbose=False)
+    first = next(later.steps(1))
+    list(later.steps(3))  # the geometry moves on
+    np.testing.assert_array_equal(first.reaction, read_now)
+    assert first.reaction is first.reaction  # computed once
+    weight = 2000.0 * 9.81 * fem.assemble_scalar(fem.form(1.0 * model.measure()))
+    error = abs(first.reaction[1::2].sum() - weight) / weight
+    print(f"reaction error {error:.2e}")
+    assert error <= 1e-12  # the base holds the weight

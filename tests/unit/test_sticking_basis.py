@@ -35,6 +35,21 @@ def rigid_rows(bodies, pairs):
     return scipy.sparse.csr_matrix(G), dof_body, pair_bodies
 
 
+def dda_rows(pairs):
+    """G of one DDA block (tag 5) against the support.
+
+    Dofs (u0, v0, theta, eps_x, eps_y, gamma_xy), the linear strain map about the origin:
+    u = (u0 - theta y + eps_x x + gamma_xy y / 2, v0 + theta x + eps_y y + gamma_xy x / 2).
+    """
+    G = np.zeros((2 * len(pairs), 6))
+    for row, (x, y, nx, ny) in enumerate(pairs):
+        L = np.array([[nx, ny], [-ny, nx]])
+        motion = np.array([[1.0, 0.0, -y, x, 0.0, y / 2], [0.0, 1.0, x, 0.0, y, x / 2]])
+        G[2 * row : 2 * row + 2] = L @ motion
+    pair_bodies = np.array([[5, FIXED]] * len(pairs))
+    return scipy.sparse.csr_matrix(G), np.full(6, 5), pair_bodies
+
+
 def taken(basis, count):
     active = basis.active.reshape(count, -1)
     return active[:, 0], active[:, 1]
@@ -108,3 +123,23 @@ def test_normal_force_layout_and_bad_input():
         sticking_basis(G, np.ones(3, bool), dof_body, pair_bodies)
     with pytest.raises(ValueError, match="sizes do not match"):
         sticking_basis(G, np.ones(2, bool), dof_body, pair_bodies, tributary=[1.0])
+
+
+def test_a_dda_block_takes_as_many_directions_as_rigid_modes():
+    """Its strain stays free: held on all six dofs it would need tension to rest."""
+    pairs = [(x, 0.0, 0.0, 1.0) for x in (-0.5, 0.1, 0.5)] + [(-0.5, 0.3, 1.0, 0.0)]
+    G, dof_body, pair_bodies = dda_rows(pairs)
+    closed = np.ones(len(pairs), bool)
+    # without the strain dofs named: the bed's 4 directions and the side's 2, all six dofs
+    held = sticking_basis(G, closed, dof_body, pair_bodies)
+    normal, tangent = taken(held, len(pairs))
+    assert normal.sum() + tangent.sum() == 6
+    strain = np.array([False] * 3 + [True] * 3)
+    free = sticking_basis(G, closed, dof_body, pair_bodies, strain_dofs=strain)
+    normal, tangent = taken(free, len(pairs))
+    assert normal[[0, 2]].all() and not normal[1]  # the outer bed points
+    assert normal.sum() + tangent.sum() == 3 and not (tangent & ~normal).any()
+    rows = G.toarray()[np.flatnonzero(np.column_stack([normal, tangent]).ravel())]
+    assert np.linalg.matrix_rank(rows[:, :3]) == 3  # they hold the rigid modes
+    with pytest.raises(ValueError, match="strain_dofs"):
+        sticking_basis(G, closed, dof_body, pair_bodies, strain_dofs=strain[:3])

@@ -201,6 +201,36 @@ def test_rigid_walls_stand_under_gravity(layout):
     assert motion <= 1e-12
 
 
+def test_dda_wall_stands_under_gravity():
+    """Deformable blocks: the base carries the weight, and the start leaves the strain free.
+
+    The closed-and-sticking start holds each DDA block on three directions (its rigid
+    modes, :func:`dda_fenicsx.condensation.sticking_basis`); held on all six dofs a block
+    could not deform, its contact forces would need tension, and Lemke's path from that
+    start took 254 pivots on this wall of 10 blocks (178 now).
+    """
+    model = dda.geometry.brick_wall(3, 3, brick_width=0.4, brick_height=0.2, mesh_size=0.4)
+    model = model.to_model()
+    rock = dda.Elastic(E=1e10, nu=0.2, density=2000.0)
+    for name in model.bodies:
+        base = name == "base"
+        model.body(
+            name, rock, kind="rigid" if base else "dda", fixed="base_bottom" if base else None
+        )
+    model.default_joint = dda.Joint(friction_angle=30.0)
+    model.gravity((0.0, -G))
+    result = dda.StaticAnalysis(model, verbose=False).run([1.0])[-1]
+    weight = 2000.0 * G * fem.assemble_scalar(fem.form(1.0 * model.measure()))
+    blocks = len(model.bodies) - 1
+    error = abs(result.reaction[1::2].sum() - weight) / weight
+    print(f"{blocks} DDA blocks: reaction / weight - 1 = {error:.1e}, {result.pivots} pivots")
+    assert blocks == 10
+    assert error <= 1e-8
+    assert abs(result.reaction[0::2].sum()) <= 1e-8 * weight
+    assert result.contacts.normal_force.min() >= 0.0
+    assert result.pivots <= 200
+
+
 def test_wall_on_a_base_tilted_beyond_the_friction_angle_slides():
     """The wall slides on its base as one body: a = g (sin alpha - cos alpha tan phi)."""
     slope, phi = 35.0, 30.0
