@@ -51,7 +51,7 @@ def bearing_factor(phi: float) -> float:
     return (n_q - 1.0) / t
 
 
-def footing(phi: float, planes: int, edge_size: float) -> dict:
+def footing(phi: float, planes: int, edge_size: float, plastic_lcp: str = "auto") -> dict:
     """Push the footing to its limit; return the limit pressure and the LCP statistics."""
     width, depth, settlements = (
         (6.0, 3.0, [2, 4, 6, 8, 10, 13, 16, 20, 25, 30, 35, 40, 50, 60, 80, 100])
@@ -77,7 +77,7 @@ def footing(phi: float, planes: int, edge_size: float) -> dict:
     model.fix("soil_side", (0,))
     model.fix("soil_symmetry", (0,))
     model.prescribe("soil_footing", (None, -1.0e-4))
-    run = dda.StaticAnalysis(model, verbose=False, update_geometry=False)
+    run = dda.StaticAnalysis(model, verbose=False, update_geometry=False, plastic_lcp=plastic_lcp)
     dofs = fem.locate_dofs_topological(
         run.V.sub(1), 1, model.facet_tags.find(model.boundary_tag("soil_footing"))
     )

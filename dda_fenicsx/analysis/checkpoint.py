@@ -76,6 +76,7 @@ _OPTIONS: tuple[str, ...] = (
     "penetration_tolerance",
 )
 _OPTIONS += ("max_halvings", "tolerance", "max_iterations", "update_geometry", "condensation")
+_OPTIONS += ("plastic_lcp",)
 
 
 def write_checkpoint(path: str | os.PathLike, analysis: IncrementalAnalysis) -> Path:

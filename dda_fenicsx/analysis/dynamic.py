@@ -157,6 +157,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         progress_every: int = 100,
         verbose: bool = True,
         condensation: Literal["auto", "paper", "force"] = "auto",
+        plastic_lcp: Literal["auto", "dense"] = "auto",
         damping: RayleighDamping | Sequence[RayleighDamping] | None = None,
         output_every: int = 1,
         petsc_options: dict[str, object] | None = None,
@@ -205,6 +206,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             output=output,
             verbose=verbose,
             condensation=condensation,
+            plastic_lcp=plastic_lcp,
             initial=initial,
             petsc_options=petsc_options,
             petsc_options_prefix=petsc_options_prefix,
@@ -274,7 +276,13 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             options["newmark"] = (
                 scheme if scheme in NEWMARK_SCHEMES else (stored["alpha"], stored["beta"])
             )
-        for name in ("search_distance", "penetration_tolerance", "max_halvings", "condensation"):
+        for name in (
+            "search_distance",
+            "penetration_tolerance",
+            "max_halvings",
+            "condensation",
+            "plastic_lcp",
+        ):
             if stored.get(name) is not None:
                 options.setdefault(name, stored[name])
         if options.get("initial") is not None:

@@ -43,6 +43,7 @@ import scipy.sparse
 
 from dda_fenicsx.condensation import (
     CONDENSATIONS,
+    PLASTIC_LCPS,
     CondensationCache,
     CondensedSystem,
     ForceCondensedSystem,
@@ -103,6 +104,12 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
             :func:`~dda_fenicsx.condensation.condense_force_based`), or ``"auto"``
             (default: the paper's, and the force-based one in an increment where S is
             singular, e.g. a rigid block on two corners).
+        plastic_lcp: The form of the LCP of Mohr-Coulomb bodies' plastic multipliers:
+            ``"auto"`` (default) keeps M = H_p - Y A^-1 C_p in its sparse blocks
+            (:class:`~dda_fenicsx.lcp.MixedLCP`: no dense matrix, one solve per product)
+            in increments without contact pairs, ``"dense"`` forms it (one solve per
+            candidate plane; the reference). Increments with contact pairs form it
+            densely in either case.
         initial: A state to start from (:class:`~dda_fenicsx.AnalysisState`, e.g.
             ``other.state``, or an analysis of the same model), at rest; default: the
             model's reference configuration, unstressed.
@@ -127,6 +134,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         verbose: bool = True,
         update_geometry: bool = True,
         condensation: Literal["auto", "paper", "force"] = "auto",
+        plastic_lcp: Literal["auto", "dense"] = "auto",
         initial: AnalysisState | IncrementalAnalysis | None = None,
         petsc_options: dict[str, object] | None = None,
         petsc_options_prefix: str | None = None,
@@ -149,6 +157,11 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
                 "condensation='force' does not take Mohr-Coulomb bodies: use 'paper' or 'auto'"
             )
         self.condensation = condensation
+        if plastic_lcp not in PLASTIC_LCPS:
+            raise ValueError(
+                f"plastic_lcp must be one of {list(PLASTIC_LCPS)}, got {plastic_lcp!r}"
+            )
+        self.plastic_lcp = plastic_lcp
         if not update_geometry and len(model.bodies) > 1:
             raise ValueError(
                 "update_geometry=False keeps the reference geometry, which contact between "
@@ -508,6 +521,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
                         factor=factor,
                         cache=self._condensation_cache,
                         dof_body=self.generalized.body_of_dof[self.free],
+                        plastic_lcp=self.plastic_lcp,
                         **self._solver,
                     )
                 )

@@ -113,6 +113,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         verbose: bool = True,
         update_geometry: bool = True,
         condensation: Literal["auto", "paper", "force"] = "auto",
+        plastic_lcp: Literal["auto", "dense"] = "auto",
         initial: AnalysisState | IncrementalAnalysis | None = None,
         petsc_options: dict[str, object] | None = None,
         petsc_options_prefix: str | None = None,
@@ -135,6 +136,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             verbose=verbose,
             update_geometry=update_geometry,
             condensation=condensation,
+            plastic_lcp=plastic_lcp,
             initial=initial,
             petsc_options=petsc_options,
             petsc_options_prefix=petsc_options_prefix,
@@ -206,8 +208,9 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         for name in ("search_distance", "tolerance", "max_iterations", "update_geometry"):
             if stored.get(name) is not None:
                 options.setdefault(name, stored[name])
-        if stored.get("condensation") is not None:
-            options.setdefault("condensation", stored["condensation"])
+        for name in ("condensation", "plastic_lcp"):
+            if stored.get(name) is not None:
+                options.setdefault(name, stored[name])
         run = cls(model, **options)
         run._restore(path)
         return run

@@ -38,6 +38,7 @@ from dda_fenicsx.condensation.force_based import (
     condense_force_based,
 )
 from dda_fenicsx.condensation.paper import (
+    PLASTIC_LCPS,
     CondensedSystem,
     RedundantContactError,
     apply_J,
@@ -52,6 +53,7 @@ CONDENSATIONS = ("auto", "paper", "force")
 __all__ = [
     "CONDENSATIONS",
     "DEFAULT_PETSC_OPTIONS",
+    "PLASTIC_LCPS",
     "SCIPY_SUPERLU",
     "BlockDiagonalInverse",
     "CondensationCache",

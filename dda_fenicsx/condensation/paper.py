@@ -51,7 +51,11 @@ from dda_fenicsx.condensation.factorization import (
 from dda_fenicsx.condensation.rigid_modes import RigidModeSolver
 from dda_fenicsx.contact import ContactForceElements
 from dda_fenicsx.errors import DDAError
+from dda_fenicsx.lcp import MixedLCP
 from dda_fenicsx.plasticity import PlasticOperators
+
+PLASTIC_LCPS = ("auto", "dense")
+"""The forms of the LCP of the plastic multipliers (``plastic_lcp`` of :func:`condense`)."""
 
 
 def apply_J(R: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
@@ -81,7 +85,8 @@ class CondensedSystem(FactorizationReport):
             condensation; None while it is deferred: read it by :meth:`lcp_matrix`).
         elements: The contact force elements.
         plastic: The candidate yield planes' operators, or None.
-        plastic_influence: Dense Phi = A^{-1} C_p on the free dofs (free dofs x m).
+        plastic_influence: Dense Phi = A^{-1} C_p on the free dofs (free dofs x m); None
+            in the structured form (``M`` a :class:`~dda_fenicsx.lcp.MixedLCP`).
         gap_influence: Dense G Phi (2P x m).
         yield_influence: Dense Y A^{-1} G^T (m x 2P).
         timings: Seconds spent in 'factorization' and 'schur'.
@@ -233,8 +238,19 @@ class CondensedSystem(FactorizationReport):
         """Return Delta U_free = A^{-1} (F + C_R R + C_p Delta lambda), given A^{-1} F (16a)."""
         result = displacement_free_load + self.influence @ apply_J(R)
         if multipliers is not None and multipliers.size:
+            if isinstance(self.M, MixedLCP):  # the structured form: one solve
+                return result + self.M.solve(self.M.C @ multipliers)
             result = result + _plastic_operator(self.plastic_influence) @ multipliers
         return result
+
+
+def _structured(
+    plastic_lcp: str,
+    contact_rows: int,
+    factor: SparseCholesky | RigidModeSolver | BlockDiagonalInverse,
+) -> bool:
+    """True if the plastic LCP is kept structured (see ``plastic_lcp`` of :func:`condense`)."""
+    return plastic_lcp != "dense" and not contact_rows and isinstance(factor, SparseCholesky)
 
 
 def _plastic_operator(operator: npt.NDArray[np.float64] | None) -> npt.NDArray[np.float64]:
@@ -262,6 +278,7 @@ def condense(
     petsc_options_prefix: str | None = None,
     dof_body: npt.NDArray[np.int64] | None = None,
     cache: CondensationCache | None = None,
+    plastic_lcp: str = "auto",
 ) -> CondensedSystem:
     """Factorize A, form S = G A^{-1} C_R and the LCP matrix of eq. (18).
 
@@ -278,6 +295,12 @@ def condense(
         dof_body: Body tag of each free dof (None: A's blocks are its connected parts).
         cache: Patterns and the FE bodies' factorization kept from the previous
             condensation and reused while unchanged (:class:`CondensationCache`), or None.
+        plastic_lcp: The form of the LCP of the plastic multipliers: ``"dense"`` forms
+            M = H_p - Y A^{-1} C_p (one solve per candidate plane); ``"auto"`` (default)
+            keeps it in its sparse blocks (:class:`~dda_fenicsx.lcp.MixedLCP`: one solve
+            per product, no dense matrix) where that applies, an increment without
+            contact pairs with A factorized as it is (a :class:`SparseCholesky`), and
+            forms it densely elsewhere.
 
     Where A has small blocks (rigid bodies, DDA blocks) its factorization is a
     :class:`BlockDiagonalInverse` and A^{-1} G^T is formed by blocks, sparse, before W
@@ -330,7 +353,18 @@ def condense(
         H = np.zeros((0, 0))
         M = np.zeros((0, 0))
     system = CondensedSystem(free, factor, G, G_free, influence, K_R, M, elements)
-    if plastic is not None and len(plastic):
+    if plastic_lcp not in PLASTIC_LCPS:
+        raise ValueError(f"plastic_lcp must be one of {list(PLASTIC_LCPS)}, got {plastic_lcp!r}")
+    if plastic is not None and len(plastic) and _structured(plastic_lcp, count, factor):
+        # M = H_p - Y A^-1 C_p in its sparse blocks (count == 0: no contact rows)
+        A_free = scipy.sparse.csr_matrix(A)[free][:, free]
+        system.M = MixedLCP(
+            A_free, plastic.C_p[free], plastic.Y[:, free], plastic.H_p, factor.solve
+        )
+        system.plastic = plastic
+        system.gap_influence = np.zeros((0, len(plastic)))
+        system.yield_influence = np.zeros((len(plastic), 0))
+    elif plastic is not None and len(plastic):
         C_p_free = plastic.C_p[free]
         phi = factor.solve(np.asarray(C_p_free.todense()))
         Y_free = plastic.Y[:, free]

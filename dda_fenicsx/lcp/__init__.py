@@ -23,6 +23,9 @@ Modules, in the order of a solve:
 * :mod:`~dda_fenicsx.lcp.rules`: the pivoting rules (lexicographic ratio test, z0 rules);
 * :mod:`~dda_fenicsx.lcp.dense`: dense basis factors and the condensed tableau;
 * :mod:`~dda_fenicsx.lcp.sparse`: the revised method for a ``scipy.sparse`` M;
+* :mod:`~dda_fenicsx.lcp.structured`: :class:`MixedLCP`, the LCP matrix
+  ``M = H - Y A^-1 C`` of a mixed LCP kept in its sparse blocks, solved by the revised
+  method with sparse LU factors of the augmented basis;
 * :mod:`~dda_fenicsx.lcp.path`: path following, end points, repair, warm start;
 * :mod:`~dda_fenicsx.lcp.polish`: polishing and the acceptance test;
 * :mod:`~dda_fenicsx.lcp.blas`: products through scipy's BLAS, on one thread;
@@ -38,6 +41,7 @@ from dda_fenicsx.lcp.blas import _ONE_BLAS_THREAD_MIN_N as _ONE_BLAS_THREAD_MIN_
 from dda_fenicsx.lcp.contact_basis import ContactState, contact_basis
 from dda_fenicsx.lcp.driver import SPARSE_CROSSOVER, lemke
 from dda_fenicsx.lcp.siconos import read_siconos
+from dda_fenicsx.lcp.structured import MixedLCP
 from dda_fenicsx.lcp.types import (
     DEFAULT_ROW_TOL,
     DEFAULT_TOL,
@@ -56,6 +60,7 @@ __all__ = [
     "LCPError",
     "LCPResult",
     "LCPStatus",
+    "MixedLCP",
     "SPARSE_CROSSOVER",
     "contact_basis",
     "default_max_pivots",

@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse
 
+from dda_fenicsx.lcp.structured import MixedLCP
 from dda_fenicsx.lcp.types import LCPBasis
 
 
@@ -86,17 +87,20 @@ def _check_resolution(atol: object, n: int) -> npt.NDArray[np.float64] | None:
 def _check_inputs(
     M: object, q: object, d: object, basis: LCPBasis | None, tol: float | None
 ) -> tuple[
-    npt.NDArray[np.float64] | scipy.sparse.csc_array | scipy.sparse.csr_array,
+    npt.NDArray[np.float64] | scipy.sparse.csc_array | scipy.sparse.csr_array | MixedLCP,
     npt.NDArray[np.float64],
     npt.NDArray[np.float64] | None,
 ]:
     """Check the arguments of :func:`~dda_fenicsx.lcp.lemke`; return M, q and d as floats.
 
     A dense M that is neither C- nor Fortran-contiguous is copied to C order; a sparse
-    M becomes a float CSC (or, if given as CSR, CSR) array without duplicate entries.
+    M becomes a float CSC (or, if given as CSR, CSR) array without duplicate entries; a
+    :class:`~dda_fenicsx.lcp.structured.MixedLCP` was checked when it was made.
     """
-    matrix: npt.NDArray[np.float64] | scipy.sparse.csc_array
-    if scipy.sparse.issparse(M):
+    matrix: npt.NDArray[np.float64] | scipy.sparse.csc_array | MixedLCP
+    if isinstance(M, MixedLCP):
+        matrix = M
+    elif scipy.sparse.issparse(M):
         matrix = _check_sparse_matrix(M)
     else:
         matrix = _as_finite("M", M, 2)

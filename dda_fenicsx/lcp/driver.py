@@ -23,6 +23,7 @@ from dda_fenicsx.lcp.path import MISSED_TOLERANCE, _cold_path, _from_complementa
 from dda_fenicsx.lcp.polish import _path_point, _Point
 from dda_fenicsx.lcp.scaling import _ScaledLCP
 from dda_fenicsx.lcp.sparse import _FINE_PERTURBATION, _SparseScaledLCP
+from dda_fenicsx.lcp.structured import MixedLCP, _MixedScaledLCP
 from dda_fenicsx.lcp.types import (
     DEFAULT_ROW_TOL,
     DEFAULT_TOL,
@@ -203,7 +204,7 @@ def _solved(
 
 
 def _solve(
-    M: npt.NDArray[np.float64] | scipy.sparse.csc_array | scipy.sparse.csr_array,
+    M: npt.NDArray[np.float64] | scipy.sparse.csc_array | scipy.sparse.csr_array | MixedLCP,
     q: npt.NDArray[np.float64],
     d: npt.NDArray[np.float64] | None,
     basis: LCPBasis | None,
@@ -214,17 +215,19 @@ def _solve(
     """The body of :func:`lemke` for checked, non-empty data (rows' resolution ``atol``)."""
     n = q.size
     sparse = None
-    if not isinstance(M, np.ndarray):
+    if isinstance(M, MixedLCP):
+        prob: _ScaledLCP = _MixedScaledLCP.build(M, q, d)
+    elif not isinstance(M, np.ndarray):
         direct = _sparse_direct(M, q, basis, tol, cap, atol)
         if direct is not None:
             return direct
         M = sparse = scipy.sparse.csc_array(M)  # the full solve reads M by columns
-    if isinstance(M, np.ndarray):
-        prob = _ScaledLCP.build(M, q, d)
-    elif n < SPARSE_CROSSOVER:  # a sparse M (scipy.sparse.csc_array)
-        prob = _ScaledLCP.build(M.toarray(), q, d)
+        if n < SPARSE_CROSSOVER:
+            prob = _ScaledLCP.build(M.toarray(), q, d)
+        else:
+            prob = _SparseScaledLCP.build(M, q, d)
     else:
-        prob = _SparseScaledLCP.build(M, q, d)
+        prob = _ScaledLCP.build(M, q, d)
     prob.atol = atol
 
     pivots = 0

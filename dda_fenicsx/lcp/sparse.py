@@ -128,6 +128,8 @@ class _SparseScaledLCP(_ScaledLCP):
     """``|M|`` (CSC), set by :meth:`build`."""
     Ms: scipy.sparse.csc_array
     """``M~ = R M C`` (CSC, sorted indices), set by :meth:`build`."""
+    refactor_every: int = _SPARSE_REFACTOR_EVERY
+    """Pivots (eta factors) between two sparse LUs of the basis."""
 
     @classmethod
     def build(
@@ -293,7 +295,7 @@ class _RevisedTableau(_PathRules):
         self.z0_start = 0.0
         self.perturbed = False
         self.q_path = prob.qs
-        capacity = _SPARSE_REFACTOR_EVERY + 1
+        capacity = prob.refactor_every + 1
         self.etas = np.zeros((capacity, n))  # H: row i is alpha_i
         self.eta_rows = np.zeros(capacity, dtype=np.intp)  # r_i
         self.eta_lower = np.zeros((capacity, capacity))  # L
@@ -351,8 +353,8 @@ class _RevisedTableau(_PathRules):
 
     @property
     def refactor_period(self) -> int:
-        """A fresh sparse LU every ``_SPARSE_REFACTOR_EVERY`` pivots."""
-        return _SPARSE_REFACTOR_EVERY
+        """A fresh sparse LU every ``prob.refactor_every`` pivots (``_SPARSE_REFACTOR_EVERY``)."""
+        return self.prob.refactor_every
 
     def refactor(self, factor: _SparseBasisFactor | None = None) -> None:
         """Factorize the current basis afresh, empty the eta file, ``rhs = B^-1 q~``."""

@@ -6,6 +6,7 @@ from mpi4py import MPI
 
 import numpy as np
 import pytest
+from dolfinx import fem
 from dolfinx import mesh as dmesh
 
 import dda_fenicsx as dda
@@ -230,6 +231,28 @@ def test_candidate_set_gives_the_same_answer_with_a_smaller_lcp():
     assert (a.plastic.zone == 2).any()
 
 
+@pytest.mark.parametrize("planes", [6, 24])
+def test_structured_and_dense_plastic_lcps_give_the_same_increments(planes):
+    """The plastic LCP kept in its sparse blocks (MixedLCP) against the dense M = H - Y A^-1 C."""
+    factors = [2.0, 4.0, 6.0, 8.0]
+    structured = dda.StaticAnalysis(small_footing(planes), verbose=False)  # plastic_lcp="auto"
+    dense = dda.StaticAnalysis(small_footing(planes), verbose=False, plastic_lcp="dense")
+    for a, b in zip(structured.steps(factors), dense.steps(factors), strict=True):
+        scale = np.abs(b.displacement.x.array).max()
+        np.testing.assert_allclose(
+            a.displacement.x.array, b.displacement.x.array, rtol=0, atol=1e-10 * scale
+        )
+        np.testing.assert_allclose(a.plastic.cell_stress, b.plastic.cell_stress, atol=1e-10 * C)
+        np.testing.assert_allclose(a.reaction, b.reaction, atol=1e-10 * np.abs(b.reaction).max())
+        assert a.lcp_size == b.lcp_size
+    assert (b.plastic.zone == 2).any()  # the last increments flow
+
+
+def test_plastic_lcp_option_is_checked():
+    with pytest.raises(ValueError, match="plastic_lcp must be one of"):
+        dda.StaticAnalysis(small_footing(), verbose=False, plastic_lcp="structured")
+
+
 @pytest.mark.slow
 def test_limit_load_under_load_control_is_reported():
     run = dda.StaticAnalysis(small_footing(traction=C), verbose=False)
@@ -241,6 +264,14 @@ def test_limit_load_under_load_control_is_reported():
     # the bracket lies between the inscribed hexagon's bound and the exact 2 + pi (coarse mesh)
     assert accepted[-1].load_factor == run.limit.last_accepted
     assert 0.8 * (2 + math.pi) < run.limit.load_factor < 1.3 * (2 + math.pi)
+    # and it holds the plateau of the same mesh pushed under displacement control (5.215 c)
+    model = small_footing()
+    pushed = dda.StaticAnalysis(model, verbose=False, update_geometry=False)
+    footing = model.facet_tags.find(model.boundary_tag("soil_footing"))
+    dofs = fem.locate_dofs_topological(pushed.V.sub(1), 1, footing)
+    plateau = [-r.reaction[dofs].sum() / C for r in pushed.steps([10, 20, 40, 70, 100])]
+    assert abs(plateau[-1] - plateau[-2]) < 1e-3 * plateau[-1]
+    assert run.limit.last_accepted <= plateau[-1] <= run.limit.load_factor
 
 
 def test_plastic_fields_are_written(tmp_path):

@@ -1,0 +1,89 @@
+"""The structured (mixed) LCP: M = H - Y A^-1 C kept in its blocks (dda_fenicsx.lcp.structured)."""
+
+import numpy as np
+import pytest
+import scipy.sparse
+import scipy.sparse.linalg
+
+from dda_fenicsx.lcp import LCPStatus, MixedLCP, lemke
+
+
+def mixed_problem(dofs, n, symmetric, seed):
+    """A sparse SPD A (a 1-D stiffness), random sparse C, Y and a diagonally dominant H.
+
+    H dominates |Y A^-1 C| row by row, so M is a P-matrix and the LCP has one solution.
+    """
+    rng = np.random.default_rng(seed)
+    main = 2.0 + rng.uniform(0.0, 0.5, dofs)
+    off = -np.ones(dofs - 1)
+    A = scipy.sparse.diags_array([off, main, off], offsets=[-1, 0, 1]).tocsc()
+    C = scipy.sparse.random_array((dofs, n), density=3.0 / dofs, rng=rng, format="csc")
+    if symmetric:
+        Y = C.T.tocsr()
+    else:
+        Y = scipy.sparse.random_array((n, dofs), density=3.0 / dofs, rng=rng, format="csr")
+    coupling = Y @ scipy.sparse.linalg.splu(A).solve(C.toarray())
+    dominance = np.abs(coupling).sum(axis=1) + rng.uniform(0.5, 1.0, n)
+    H = scipy.sparse.diags_array(dominance).tocsc()
+    H = H + 0.1 * scipy.sparse.random_array((n, n), density=2.0 / n, rng=rng)
+    return A, C, Y, H, rng
+
+
+@pytest.mark.parametrize(
+    "dofs, n, symmetric", [(40, 15, True), (120, 60, False), (1500, 600, True)]
+)
+def test_structured_and_dense_lcps_have_the_same_solution(dofs, n, symmetric):
+    A, C, Y, H, rng = mixed_problem(dofs, n, symmetric, seed=dofs)
+    mixed = MixedLCP(A, C, Y, H)
+    q = rng.normal(size=n)
+    dense = lemke(mixed.toarray(), q)
+    structured = lemke(mixed, q)
+    assert dense.status is LCPStatus.SOLVED and structured.status is LCPStatus.SOLVED
+    assert structured.pivots > 0
+    scale = max(1.0, float(np.abs(dense.z).max()))
+    np.testing.assert_allclose(structured.z, dense.z, rtol=0, atol=1e-10 * scale)
+    # the result solves the mixed LCP: A u - C z = f, w = H z - Y u + g, z _|_ w
+    f, g = rng.normal(size=dofs), rng.normal(size=n)
+    solution = lemke(mixed, mixed.lcp_vector(f, g))
+    z = solution.z
+    u = mixed.displacement(z, f)
+    np.testing.assert_allclose(A @ u - C @ z, f, atol=1e-10 * np.abs(f).max())
+    w = H @ z - Y @ u + g
+    assert w.min() > -1e-10 and z.min() >= 0.0
+    assert abs(z @ w) < 1e-10 * max(1.0, np.abs(z).max() * np.abs(w).max())
+
+
+def test_structured_lcp_warm_starts_from_a_basis():
+    A, C, Y, H, rng = mixed_problem(300, 120, False, seed=7)
+    mixed = MixedLCP(A, C, Y, H)
+    q = rng.normal(size=120)
+    first = lemke(mixed, q)
+    nearby = q + 0.02 * rng.normal(size=120)
+    warm = lemke(mixed, nearby, basis=first.basis)
+    cold = lemke(mixed, nearby)
+    assert warm.start.startswith("warm") and warm.pivots < cold.pivots
+    np.testing.assert_allclose(warm.z, lemke(mixed.toarray(), nearby).z, atol=1e-10)
+
+
+def test_structured_lcp_without_solution_ends_on_a_ray():
+    """C = 0 leaves M = H = -I: w = q - z >= 0 with q < 0 has no solution."""
+    A = scipy.sparse.identity(5, format="csc")
+    mixed = MixedLCP(A, scipy.sparse.csc_array((5, 3)), scipy.sparse.csr_array((3, 5)), -np.eye(3))
+    result = lemke(mixed, -np.ones(3))
+    assert result.status is LCPStatus.SECONDARY_RAY
+    assert result.ray is not None and np.all(result.ray >= 0)
+
+
+def test_mixed_lcp_rejects_bad_blocks():
+    A = scipy.sparse.diags_array([1.0, 2.0, 3.0]).tocsc()
+    C, Y, H = np.ones((3, 2)), np.ones((2, 3)), np.eye(2)
+    with pytest.raises(ValueError, match="A must be symmetric"):
+        MixedLCP(A + scipy.sparse.csc_array(([1.0], ([0], [2])), shape=(3, 3)), C, Y, H)
+    with pytest.raises(ValueError, match=r"C must have shape \(3, 2\)"):
+        MixedLCP(A, np.ones((3, 3)), Y, H)
+    with pytest.raises(ValueError, match="Y contains NaN"):
+        MixedLCP(A, C, np.full((2, 3), np.nan), H)
+    with pytest.raises(ValueError, match="H must be a square matrix"):
+        MixedLCP(A, C, Y, np.ones((2, 3)))
+    with pytest.raises(ValueError, match="A is singular"):
+        MixedLCP(scipy.sparse.csc_array((3, 3)), C, Y, H)
