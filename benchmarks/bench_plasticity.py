@@ -21,13 +21,26 @@ It checks these bounds on the finest mesh and exits with status 1 if one fails:
 * phi = 0, N = 24: within 3 % of 5.14 c;
 * phi = 20 deg, N = 24, associated flow: within 5 % of 14.83 c.
 
-Run: ``.venv/bin/python benchmarks/bench_plasticity.py`` (about 10 minutes on 2 cores);
+Each footing runs in a child process, which reports its peak resident memory. The
+plastic LCP is the structured one (``plastic_lcp="auto"``, :class:`dda_fenicsx.lcp.MixedLCP`).
+
+* ``--compare``: the 2,768- and 3,552-cell footings (phi = 20 deg, N = 24) with the
+  dense and the structured LCP side by side (limit pressures, pivots, time, memory);
+* ``--large``: footings of about 10,000, 20,000 and 50,000 cells (phi = 20 deg,
+  N = 24), with the growth exponent of the time per increment in the number of cells
+  (fitted from the 3,552-cell mesh up to 25,000 cells); ``--large-max N`` stops after
+  the first mesh of more than N cells.
+
+Run: ``.venv/bin/python benchmarks/bench_plasticity.py`` (about 5 minutes on 2 cores);
 ``--quick`` runs the two coarser meshes only (no bounds checked).
 """
 
 from __future__ import annotations
 
+import argparse
 import math
+import multiprocessing
+import resource
 import sys
 import time
 
@@ -51,8 +64,17 @@ def bearing_factor(phi: float) -> float:
     return (n_q - 1.0) / t
 
 
-def footing(phi: float, planes: int, edge_size: float, plastic_lcp: str = "auto") -> dict:
-    """Push the footing to its limit; return the limit pressure and the LCP statistics."""
+def footing(
+    phi: float,
+    planes: int,
+    edge_size: float,
+    plastic_lcp: str = "auto",
+    mesh_size: float | None = None,
+) -> dict:
+    """Push the footing to its limit; return the limit pressure and the LCP statistics.
+
+    ``mesh_size`` (far from the footing) defaults to 0.5 m for phi = 0 and 0.6 m else.
+    """
     width, depth, settlements = (
         (6.0, 3.0, [2, 4, 6, 8, 10, 13, 16, 20, 25, 30, 35, 40, 50, 60, 80, 100])
         if phi == 0.0
@@ -62,7 +84,7 @@ def footing(phi: float, planes: int, edge_size: float, plastic_lcp: str = "auto"
         half_width=1.0,
         width=width,
         depth=depth,
-        mesh_size=0.5 if phi == 0.0 else 0.6,
+        mesh_size=(0.5 if phi == 0.0 else 0.6) if mesh_size is None else mesh_size,
         footing_mesh_size=edge_size,
         grading=0.25,
     )
@@ -96,7 +118,78 @@ def footing(phi: float, planes: int, edge_size: float, plastic_lcp: str = "auto"
         "all_planes": result.plastic.total_planes,
         "pivots": float(np.mean(pivots)),
         "time": seconds / len(settlements),
+        "increments": len(settlements),
     }
+
+
+def _child(arguments: tuple) -> dict:
+    """Run :func:`footing` in this (child) process; add its peak resident memory (MB)."""
+    row = footing(*arguments)
+    row["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return row
+
+
+def measured(
+    phi: float,
+    planes: int,
+    edge_size: float,
+    plastic_lcp: str = "auto",
+    mesh_size: float | None = None,
+) -> dict:
+    """:func:`footing` in a fresh child process (its own peak memory)."""
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        return pool.apply(_child, ((phi, planes, edge_size, plastic_lcp, mesh_size),))
+
+
+def compare() -> None:
+    """The dense and the structured LCP side by side on two footings (phi = 20, N = 24)."""
+    print("| cells | LCP form | q / c | pivots / incr. | s / incr. | peak MB |")
+    print("|---|---|---|---|---|---|")
+    for size in (0.2, 0.05):
+        rows = {form: measured(20.0, 24, size, form) for form in ("dense", "auto")}
+        for form, row in rows.items():
+            label = "structured" if form == "auto" else form
+            print(
+                f"| {row['cells']} | {label} | {row['q']:.10f} | {row['pivots']:.0f} | "
+                f"{row['time']:.2f} | {row['peak_mb']:.0f} |",
+                flush=True,
+            )
+        dense, structured = rows["dense"]["q"], rows["auto"]["q"]
+        print(
+            f"| | speed-up {rows['dense']['time'] / rows['auto']['time']:.1f}x | "
+            f"relative difference of q {abs(dense - structured) / dense:.1e} | | | |",
+            flush=True,
+        )
+
+
+LARGE = ((0.6, 0.05), (0.3, 0.03), (0.2, 0.02), (0.125, 0.0125))  # (far, edge) sizes, m
+
+
+def large(max_cells: int) -> None:
+    """Footings of about 3,500 to 50,000 cells (phi = 20, N = 24) and the growth exponent."""
+    exact = bearing_factor(20.0)
+    print("| cells | q / c | ratio to Prandtl | pivots / incr. | s / incr. | peak MB |")
+    print("|---|---|---|---|---|---|")
+    rows = []
+    for far, edge in LARGE:
+        row = measured(20.0, 24, edge, "auto", far)
+        rows.append(row)
+        print(
+            f"| {row['cells']} | {row['q']:.4f} | {row['q'] / exact:.4f} | "
+            f"{row['pivots']:.0f} | {row['time']:.2f} | {row['peak_mb']:.0f} |",
+            flush=True,
+        )
+        if row["cells"] > max_cells:
+            break
+    fitted = [r for r in rows if r["cells"] <= 25_000]
+    if len(fitted) >= 2:
+        cells = np.log([r["cells"] for r in fitted])
+        times = np.log([r["time"] for r in fitted])
+        k = float(np.polyfit(cells, times, 1)[0])
+        print(
+            f"growth exponent of s / increment in cells, {fitted[0]['cells']} to "
+            f"{fitted[-1]['cells']} cells: {k:.2f}"
+        )
 
 
 def main(quick: bool = False) -> int:
@@ -131,4 +224,15 @@ def main(quick: bool = False) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(quick="--quick" in sys.argv))
+    parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    parser.add_argument("--quick", action="store_true", help="the two coarser meshes only")
+    parser.add_argument("--compare", action="store_true", help="dense and structured LCP")
+    parser.add_argument("--large", action="store_true", help="10,000 to 50,000 cells")
+    parser.add_argument("--large-max", type=int, default=60_000, help="largest mesh (cells)")
+    args = parser.parse_args()
+    if args.compare:
+        compare()
+    elif args.large:
+        large(args.large_max)
+    else:
+        sys.exit(main(quick=args.quick))

@@ -125,6 +125,11 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
             results are still yielded by ``steps`` and written to ``output``).
     """
 
+    _cold_start: bool = True
+    """Whether an LCP whose warm start fails follows the cold path (see
+    :func:`~dda_fenicsx.lcp.lemke`); a static plastic increment without pseudo-inertia
+    falls back on its retry with pseudo-inertia instead."""
+
     def __init__(
         self,
         model: Model,
@@ -459,7 +464,9 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
         if basis is not None and isinstance(system, ForceCondensedSystem) and system.deferred:
             solution = solve_basis(system, q, basis, atol)  # the warm basis, without M
         if solution is None:
-            solution = lemke(system.lcp_matrix(), q, basis=basis, atol=atol)
+            solution = lemke(
+                system.lcp_matrix(), q, basis=basis, atol=atol, cold_start=self._cold_start
+            )
         if solution.status is not LCPStatus.SOLVED:
             raise LCPFailure(
                 f"{where}: the LCP of {len(q)} unknowns was not solved: {solution.message}",

@@ -318,6 +318,10 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         """
         timings = dict.fromkeys(TIMING_KEYS, 0.0)
         start = time.perf_counter()
+        # a plastic increment whose warm start fails is retried with pseudo-inertia on
+        # every body (below): the cold path past a limit load can take tens of
+        # thousands of pivots to end on the same verdict (collapse)
+        self._cold_start = self.plastic is None or every_body or self._all_floating
         assembly = self._assemble(load_factor)
         pairs, elements, external = assembly.pairs, assembly.elements, assembly.external
         K, internal = assembly.stiffness, assembly.internal

@@ -19,8 +19,15 @@ import scipy.sparse
 from dda_fenicsx.lcp.blas import _one_blas_thread
 from dda_fenicsx.lcp.checks import _check_inputs, _check_resolution
 from dda_fenicsx.lcp.direct import _ActiveColumns, _direct_point, _without_degenerate
-from dda_fenicsx.lcp.path import MISSED_TOLERANCE, _cold_path, _from_complementary, _repair
-from dda_fenicsx.lcp.polish import _path_point, _Point
+from dda_fenicsx.lcp.path import (
+    MISSED_TOLERANCE,
+    _cold_path,
+    _from_complementary,
+    _PathEnd,
+    _repair,
+)
+from dda_fenicsx.lcp.polish import _path_point, _Point, _point
+from dda_fenicsx.lcp.rules import _PathRules
 from dda_fenicsx.lcp.scaling import _ScaledLCP
 from dda_fenicsx.lcp.sparse import _FINE_PERTURBATION, _SparseScaledLCP
 from dda_fenicsx.lcp.structured import MixedLCP, _MixedScaledLCP
@@ -78,6 +85,7 @@ def lemke(
     tol: float | None = None,
     max_pivots: int | None = None,
     atol: npt.ArrayLike | None = None,
+    cold_start: bool = True,
 ) -> LCPResult:
     """Solve the LCP ``w = M z + q, z >= 0, w >= 0, z^T w = 0`` by Lemke's method.
 
@@ -121,6 +129,12 @@ def lemke(
             between rigid blocks that abut exactly) is not counted; the result's ``w``
             is the computed one, and its ``error``/``row_error`` are those of the shrunk
             w (:mod:`~dda_fenicsx.lcp.polish`).
+        cold_start: Follow the cold path when the warm start from ``basis`` fails
+            (default). False reports how the warm path ended instead (its secondary ray,
+            the cap of ``max(50, n)`` pivots, or a basis missing the tolerance), for a
+            caller with a better fallback: a plastic increment past its limit load,
+            whose warm path from the last increment ends on the collapse mechanism
+            while a cold path can wander for tens of thousands of pivots.
 
     Returns:
         An :class:`~dda_fenicsx.lcp.LCPResult`. Its status is ``SOLVED`` only if
@@ -150,7 +164,7 @@ def lemke(
         point = _Point(empty, empty, 0.0, tol, 0.0, row_tol)
         return _result(point, LCPStatus.SOLVED, empty.astype(bool), 0, "cold", cap)
     with _one_blas_thread(n):
-        return _solve(M, q, d, basis, tol, cap, resolution)
+        return _solve(M, q, d, basis, tol, cap, resolution, cold_start)
 
 
 def _sparse_direct(
@@ -203,6 +217,37 @@ def _solved(
     return _result(point, LCPStatus.SOLVED, active, pivots, start, cap, degenerate_left=left)
 
 
+def _warm_failure(
+    prob: _ScaledLCP,
+    ended: list[tuple[_PathRules, _PathEnd]],
+    active: npt.NDArray[np.bool_],
+    pivots: int,
+    note: str,
+    cap: int,
+    tol: float | None,
+) -> LCPResult:
+    """The result of a failed warm start that is not followed by the cold path.
+
+    Its status is how the warm path ended (a ray, the cap) or, if it ended on a basis
+    that misses the tolerance or there was no path (an unusable basis), a numerical
+    failure; the point is the path's last basic solution (z0 dropped).
+    """
+    n = prob.n
+    start = f"warm only ({note})"
+    if not ended:
+        point = _point(prob, np.zeros(n), tol)
+        return _result(point, LCPStatus.NUMERICAL_FAILURE, active, pivots, start, cap, detail=note)
+    tab, end = ended[-1]
+    point, z0 = _path_point(prob, tab, tol)
+    if end.kind is LCPStatus.SOLVED:  # complementary, but missing the tolerance
+        return _result(point, LCPStatus.NUMERICAL_FAILURE, active, pivots, start, cap, detail=note)
+    ray = None
+    if end.ray_scaled is not None:
+        ray = prob.z_original(end.ray_scaled[n : 2 * n])
+        ray /= max(float(np.abs(ray).max()), np.finfo(float).tiny)
+    return _result(point, end.kind, active, pivots, start, cap, z0=z0, ray=ray, detail=end.detail)
+
+
 def _solve(
     M: npt.NDArray[np.float64] | scipy.sparse.csc_array | scipy.sparse.csr_array | MixedLCP,
     q: npt.NDArray[np.float64],
@@ -211,6 +256,7 @@ def _solve(
     tol: float | None,
     cap: int,
     atol: npt.NDArray[np.float64] | None = None,
+    cold_start: bool = True,
 ) -> LCPResult:
     """The body of :func:`lemke` for checked, non-empty data (rows' resolution ``atol``)."""
     n = q.size
@@ -234,7 +280,10 @@ def _solve(
     start = "cold"
     if basis is not None:
         warm_budget = min(cap, max(50, int(_WARM_PIVOTS_PER_N * n)))
-        point, active, used, note = _from_complementary(prob, basis.active, tol, warm_budget)
+        ended: list[tuple[_PathRules, _PathEnd]] = []
+        point, active, used, note = _from_complementary(
+            prob, basis.active, tol, warm_budget, ended=ended
+        )
         pivots += used
         if point is None and note.startswith(MISSED_TOLERANCE) and pivots < cap:
             # the path from the warm basis ended on a complementary basis that misses the
@@ -244,6 +293,8 @@ def _solve(
             note = "repaired" if point is not None else note
         if point is not None:
             return _solved(sparse, q, point, active, pivots, f"warm: {note}", cap, tol, atol)
+        if not cold_start:
+            return _warm_failure(prob, ended, active, pivots, note, cap, tol)
         start = f"warm: fell back to cold ({note})"
 
     tab, end, point, active, why_not, used = _cold_path(prob, tol, cap - pivots)

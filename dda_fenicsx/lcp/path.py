@@ -158,12 +158,14 @@ def _from_complementary(
     budget: int,
     perturbation: float | None = None,
     pivot_rtol: float | None = None,
+    ended: list[tuple[_PathRules, _PathEnd]] | None = None,
 ) -> tuple[_Point | None, npt.NDArray[np.bool_], int, str]:
     """Try a complementary basis directly, then pivot from it with cover ``B e``.
 
     ``perturbation`` is the shift of a degenerate start (sparse path; default
     ``_PERTURBATION``), ``pivot_rtol`` the pivot tolerance of that path (default
-    ``_PIVOT_RTOL``).
+    ``_PIVOT_RTOL``). If ``ended`` is a list, the tableau and the end of the path
+    followed (if one was) are appended to it.
 
     Returns the verified point (or None), the final active set, the pivots spent and a
     note on what happened.
@@ -178,6 +180,8 @@ def _from_complementary(
     tab = prob.tableau_class.from_complementary(prob, active, factor, perturbation)
     tab.pivot_rtol = pivot_rtol
     end = _follow_path(tab, budget)
+    if ended is not None:
+        ended.append((tab, end))
     point, active, why_not = _solution_at_end(prob, tab, tol)
     if not why_not:
         return point, active, end.pivots, "pivoted"

@@ -5,7 +5,7 @@ import pytest
 import scipy.sparse
 import scipy.sparse.linalg
 
-from dda_fenicsx.lcp import LCPStatus, MixedLCP, lemke
+from dda_fenicsx.lcp import LCPBasis, LCPStatus, MixedLCP, lemke
 
 
 def mixed_problem(dofs, n, symmetric, seed):
@@ -87,3 +87,16 @@ def test_mixed_lcp_rejects_bad_blocks():
         MixedLCP(A, C, Y, np.ones((2, 3)))
     with pytest.raises(ValueError, match="A is singular"):
         MixedLCP(scipy.sparse.csc_array((3, 3)), C, Y, H)
+
+
+def test_warm_start_without_cold_path_reports_the_warm_end():
+    """cold_start=False: a warm path that ends on a ray is reported as it ended."""
+    A = scipy.sparse.identity(4, format="csc")
+    H = np.array([[-1.0, 0.0], [0.0, 1.0]])
+    mixed = MixedLCP(A, scipy.sparse.csc_array((4, 2)), scipy.sparse.csr_array((2, 4)), H)
+    q = np.array([-1.0, 1.0])  # row 0: w = -z - 1 >= 0 has no solution
+    warm = lemke(mixed, q, basis=LCPBasis(np.array([False, True])), cold_start=False)
+    assert warm.status is LCPStatus.SECONDARY_RAY
+    assert warm.start.startswith("warm only")
+    cold = lemke(mixed, q, basis=LCPBasis(np.array([False, True])))
+    assert cold.status is LCPStatus.SECONDARY_RAY and "fell back to cold" in cold.start
