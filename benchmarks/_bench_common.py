@@ -108,3 +108,17 @@ def median(values: list[float]) -> float | None:
     ordered = sorted(values)
     n = len(ordered)
     return 0.5 * (ordered[(n - 1) // 2] + ordered[n // 2]) if n else None
+
+
+def commit_label(path: str) -> str:
+    """The short commit of the checkout at ``path`` (its path if it is not a git tree)."""
+    try:
+        commit = subprocess.run(
+            ["git", "-C", path, "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=30,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return commit or path

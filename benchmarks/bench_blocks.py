@@ -75,7 +75,6 @@ import contextlib
 import json
 import math
 import os
-import subprocess
 import sys
 import time
 import traceback
@@ -83,7 +82,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from _bench_common import median, report, run_child
+from _bench_common import commit_label, median, report, run_child
 
 G = 9.81
 DENSITY = 2000.0
@@ -270,16 +269,7 @@ class Code:
 
 def repository_code(path: str) -> Code:
     """The code of a checkout, labelled by its short commit (its path if not a git tree)."""
-    try:
-        commit = subprocess.run(
-            ["git", "-C", path, "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=30,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        commit = ""
-    return Code(commit or path, path)
+    return Code(commit_label(path), path)
 
 
 def child_command(name: str, threads: str, code: Code, args: argparse.Namespace):

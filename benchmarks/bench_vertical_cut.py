@@ -27,6 +27,8 @@ import subprocess
 import sys
 import time
 
+from _bench_common import commit_label
+
 CHEN = 6.69
 LENGTH, HEIGHT, COHESION = 1.2, 1.0, 3.45
 SQUARES = (20, 16)
@@ -151,7 +153,7 @@ def main() -> None:
     if args.child:
         run_child()
         return
-    codes = [("current", None)] + ([(os.path.basename(args.repo), args.repo)] if args.repo else [])
+    codes = [("current", None)] + ([(commit_label(args.repo), args.repo)] if args.repo else [])
     print(
         "| code | cells | limit bracket of gamma H / c | vs Chen 6.69 | total s | "
         "accepted increments (s) | failed trials (s) | worst failed / median accepted |"

@@ -131,7 +131,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             list with one entry per group of bodies); None (default) is undamped. Its
             dissipation is booked as ``energy["viscous_dissipation"]``.
         output_every: Write every this many steps to ``output`` (default 1: every step).
-        petsc_options, petsc_options_prefix, keep_results: See
+        plastic_lcp, petsc_options, petsc_options_prefix, keep_results: See
             :class:`~dda_fenicsx.analysis.IncrementalAnalysis`.
 
     Example::

@@ -90,7 +90,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             geometrically linear analysis of a single body (e.g. a limit load).
         condensation: ``"auto"`` (default), ``"paper"`` or ``"force"`` (see
             :class:`IncrementalAnalysis`).
-        initial, petsc_options, petsc_options_prefix, keep_results: See
+        plastic_lcp, initial, petsc_options, petsc_options_prefix, keep_results: See
             :class:`IncrementalAnalysis`.
 
     Example::

@@ -22,7 +22,7 @@ import scipy.linalg
 from scipy.linalg import blas, lapack
 
 from dda_fenicsx.lcp.blas import _matmul
-from dda_fenicsx.lcp.rules import _PathRules
+from dda_fenicsx.lcp.rules import _basis_partition, _PathRules
 from dda_fenicsx.lcp.types import _SingularBasis
 
 if TYPE_CHECKING:
@@ -44,14 +44,8 @@ class _BasisFactor:
         n = prob.n
         self.prob = prob
         self.cover = cover
-        is_w = basic < n
-        self.w_pos = np.flatnonzero(is_w)
-        self.s_pos = np.flatnonzero(~is_w)
-        self.w_rows = basic[self.w_pos]
+        self.w_pos, self.s_pos, self.w_rows, self.r_rows = _basis_partition(basic, n)
         self.s_codes = basic[self.s_pos]
-        uncovered = np.ones(n, dtype=bool)
-        uncovered[self.w_rows] = False
-        self.r_rows = np.flatnonzero(uncovered)
         self.lu = None
         self.rcond = 1.0
         if self.s_pos.size:

@@ -32,6 +32,24 @@ _Z0_RTOL = 1e-9  # z0 leaves when a step takes it below this x its first value
 _LEX_RTOL = 1e-11  # lexicographic comparison of B^-1 rows, relative to their max |entry|
 
 
+def _basis_partition(
+    basic: npt.NDArray[np.intp], n: int
+) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp], npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    """The parts of a basis with variable codes ``basic`` that its factors treat apart.
+
+    Returns ``(w_pos, s_pos, w_rows, r_rows)``: the basis positions of the basic w's and
+    of the structural (z and z0) columns, the rows W of the basic w's, and the rows R not
+    covered by a basic w (``|R| = |s_pos|``), on which the structural block is factorized.
+    """
+    is_w = basic < n
+    w_pos = np.flatnonzero(is_w)
+    s_pos = np.flatnonzero(~is_w)
+    w_rows = basic[w_pos]
+    uncovered = np.ones(n, dtype=bool)
+    uncovered[w_rows] = False
+    return w_pos, s_pos, w_rows, np.flatnonzero(uncovered)
+
+
 class _TableauClass(Protocol):
     """A class that holds a basis on Lemke's path: its two constructors.
 

@@ -45,7 +45,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from dda_fenicsx.lcp.blas import _matmul
-from dda_fenicsx.lcp.rules import _TIE_ATOL, _PathRules
+from dda_fenicsx.lcp.rules import _TIE_ATOL, _basis_partition, _PathRules
 from dda_fenicsx.lcp.scaling import _ruiz_scaling, _ScaledLCP
 from dda_fenicsx.lcp.types import _SingularBasis
 
@@ -200,6 +200,23 @@ class _SparseScaledLCP(_ScaledLCP):
         return scipy.sparse.csc_array(stacked[:, order])
 
 
+def _checked_splu(matrix: scipy.sparse.csc_array, n: int) -> scipy.sparse.linalg.SuperLU:
+    """``splu`` of a basis block; ``_SingularBasis`` if it is singular to working precision.
+
+    Singular means an exactly zero pivot, or pivots spanning more than
+    ``1 / (max(10, n) eps)`` (n the size of the LCP, or of the factorized system).
+    """
+    try:
+        lu = scipy.sparse.linalg.splu(matrix, permc_spec=_SPLU_ORDERING)
+    except RuntimeError as exc:  # "Factor is exactly singular"
+        raise _SingularBasis(f"basis matrix is exactly singular ({exc})") from exc
+    pivots = np.abs(lu.U.diagonal())
+    ratio = float(pivots.min()) / float(pivots.max())
+    if not ratio > max(10, n) * np.finfo(float).eps:
+        raise _SingularBasis(f"basis matrix is singular (pivot ratio {ratio:.1e})")
+    return lu
+
+
 class _SparseBasisFactor:
     """Sparse LU factors (``splu``) of a basis ``B = A[:, basic]``.
 
@@ -212,27 +229,13 @@ class _SparseBasisFactor:
         self, prob: _SparseScaledLCP, basic: npt.NDArray[np.intp], cover: npt.NDArray[np.float64]
     ) -> None:
         n = prob.n
-        is_w = basic < n
         self.n = n
-        self.w_pos = np.flatnonzero(is_w)
-        self.s_pos = np.flatnonzero(~is_w)
-        self.w_rows = basic[self.w_pos]
-        uncovered = np.ones(n, dtype=bool)
-        uncovered[self.w_rows] = False
-        self.r_rows = np.flatnonzero(uncovered)
+        self.w_pos, self.s_pos, self.w_rows, self.r_rows = _basis_partition(basic, n)
         self.lu = None
         self.coupled = None
         if self.s_pos.size:
             columns = prob.structural_columns(basic[self.s_pos], cover)
-            block = scipy.sparse.csc_array(columns[self.r_rows])
-            try:
-                self.lu = scipy.sparse.linalg.splu(block, permc_spec=_SPLU_ORDERING)
-            except RuntimeError as exc:  # "Factor is exactly singular"
-                raise _SingularBasis(f"basis matrix is exactly singular ({exc})") from exc
-            pivots = np.abs(self.lu.U.diagonal())
-            ratio = float(pivots.min()) / float(pivots.max())
-            if not ratio > max(10, n) * np.finfo(float).eps:
-                raise _SingularBasis(f"basis matrix is singular (pivot ratio {ratio:.1e})")
+            self.lu = _checked_splu(scipy.sparse.csc_array(columns[self.r_rows]), n)
             self.coupling = scipy.sparse.csr_array(columns[self.w_rows])  # A[W, C]
             self.coupled = np.zeros(n, dtype=bool)  # positions of w rows that A[W, C] couples
             self.coupled[self.w_pos] = np.diff(self.coupling.indptr) > 0

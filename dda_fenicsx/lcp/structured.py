@@ -44,9 +44,14 @@ import numpy.typing as npt
 import scipy.sparse
 import scipy.sparse.linalg
 
-from dda_fenicsx.lcp.rules import _TableauClass
+from dda_fenicsx.lcp.rules import _basis_partition, _TableauClass
 from dda_fenicsx.lcp.scaling import _ruiz_scaling, _ScaledLCP
-from dda_fenicsx.lcp.sparse import _SPLU_ORDERING, _abs_maxima, _RevisedTableau
+from dda_fenicsx.lcp.sparse import (
+    _SPLU_ORDERING,
+    _abs_maxima,
+    _checked_splu,
+    _RevisedTableau,
+)
 from dda_fenicsx.lcp.types import _SingularBasis
 
 _SYMMETRY_RTOL = 1e-12  # A is symmetric if max |A - A^T| <= this x max |A|
@@ -271,13 +276,7 @@ class _MixedBasisFactor:
         mixed = prob.M
         self.prob = prob
         self.n = n
-        is_w = basic < n
-        self.w_pos = np.flatnonzero(is_w)
-        self.s_pos = np.flatnonzero(~is_w)
-        self.w_rows = basic[self.w_pos]
-        uncovered = np.ones(n, dtype=bool)
-        uncovered[self.w_rows] = False
-        self.r_rows = np.flatnonzero(uncovered)
+        self.w_pos, self.s_pos, self.w_rows, self.r_rows = _basis_partition(basic, n)
         self.cover = cover
         codes = basic[self.s_pos]
         self.is_z = codes < 2 * n
@@ -325,14 +324,7 @@ class _MixedBasisFactor:
             augmented.shape[0], _abs_maxima(abs_csc.tocsr(), abs_csc)
         )
         scaled = scipy.sparse.csc_array(_diagonal(scale_row) @ augmented @ _diagonal(scale_col))
-        try:
-            self.lu = scipy.sparse.linalg.splu(scaled, permc_spec=_SPLU_ORDERING)
-        except RuntimeError as exc:  # "Factor is exactly singular"
-            raise _SingularBasis(f"basis matrix is exactly singular ({exc})") from exc
-        pivots = np.abs(self.lu.U.diagonal())
-        ratio = float(pivots.min()) / float(pivots.max())
-        if not ratio > max(10, augmented.shape[0]) * np.finfo(float).eps:
-            raise _SingularBasis(f"basis matrix is singular (pivot ratio {ratio:.1e})")
+        self.lu = _checked_splu(scaled, augmented.shape[0])
         self.scale_row, self.scale_col = scale_row, scale_col
         self.dofs = dofs
         # the blocks of the basic w rows: y_W needs H_WS and Y_W (B^T: their transposes)
