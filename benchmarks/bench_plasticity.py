@@ -31,7 +31,7 @@ plastic LCP is the structured one (``plastic_lcp="auto"``, :class:`dda_fenicsx.l
   (fitted from the 3,552-cell mesh up to 25,000 cells); ``--large-max N`` stops after
   the first mesh of more than N cells.
 
-Run: ``.venv/bin/python benchmarks/bench_plasticity.py`` (about 5 minutes on 2 cores);
+Run: ``.venv/bin/python benchmarks/bench_plasticity.py`` (about 2 minutes on 2 cores);
 ``--quick`` runs the two coarser meshes only (no bounds checked).
 """
 

@@ -381,7 +381,10 @@ class _RevisedTableau(_PathRules):
 
     def ftran(self, b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """``B^-1 b`` for a vector or an n x m array b."""
-        y = self.factor.solve(b)
+        return self._through_etas(self.factor.solve(b))
+
+    def _through_etas(self, y: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """``E_k^-1 ... E_1^-1 y`` for ``y = B_0^-1 b`` (the eta file of the pivots since)."""
         if self.k:
             rows = self.eta_rows[: self.k]
             c = self._eta_solve(y[rows], trans=False)
@@ -407,6 +410,15 @@ class _RevisedTableau(_PathRules):
             a_s = np.zeros(n)
             a_s[entering] = 1.0
         elif entering < 2 * n:
+            # a factor that solves with a structural column directly (the mixed LCP's:
+            # without forming the column) returns B_0^-1 A_s, else None
+            direct = getattr(self.factor, "solve_structural", None)
+            y = direct(entering - n) if direct is not None else None
+            if y is not None:
+                col = self._through_etas(y)
+                np.negative(col, out=col)
+                self._cached = (entering, col)
+                return col
             a_s = -self.prob.scaled_column(entering - n)
         else:
             a_s = -self.cover

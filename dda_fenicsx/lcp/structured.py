@@ -333,14 +333,22 @@ class _MixedBasisFactor:
         self.coupling_s = scipy.sparse.csr_array(mixed.C[:, self.z_columns].T)  # C_S^T
 
     def _augmented_solve(
-        self, rhs_r: npt.NDArray[np.float64], trans: bool = False
+        self,
+        rhs_r: npt.NDArray[np.float64],
+        trans: bool = False,
+        upper: npt.NDArray[np.float64] | None = None,
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-        """Solve the (transposed) augmented system with ``[0; rhs_r]``: returns (u part, S part)."""
+        """Solve the (transposed) augmented system with ``[upper; rhs_r]`` (upper 0 if None).
+
+        Returns its u part and its S part.
+        """
         assert self.lu is not None
         dofs = self.dofs
         shape = (dofs + rhs_r.shape[0],) + rhs_r.shape[1:]
         full = np.zeros(shape)
         full[dofs:] = rhs_r
+        if upper is not None:
+            full[:dofs] = upper
         if trans:  # (D_r K D_c)^T x' = D_c b  =>  K^T (D_r x') = b
             scaled = self.lu.solve(np.asfortranarray(_scale(self.scale_col, full)), trans="T")
             x = _scale(self.scale_row, scaled)
@@ -367,6 +375,33 @@ class _MixedBasisFactor:
         if not self.is_z.all():
             y0 = y_s[~self.is_z][0]
             y[self.w_pos] += _outer(self.cover[w_rows], y0)
+        return y
+
+    def solve_structural(self, j: int) -> npt.NDArray[np.float64] | None:
+        """``B y = -M~[:, j]`` (the column of ``z_j`` in ``A``) without forming the column.
+
+        The augmented system with the right-hand side ``[-C_j c_j; r_R H_Rj c_j]`` gives
+        ``y_S`` and ``v = A^-1 (C_S c_S y_S - C_j c_j)``, and
+        ``y_W = r_W (H_WS c_S y_S - H_Wj c_j - Y_W v)``: one sparse LU solve and no solve
+        with A. None if the basis has no structural column (then ``B = I``).
+        """
+        if self.lu is None:
+            return None
+        prob, mixed = self.prob, self.prob.M
+        c_j = float(prob.col_scale[j])
+        column_c = mixed.C[:, [j]].toarray()[:, 0] * c_j
+        column_h = mixed.H[:, [j]].toarray()[:, 0] * c_j
+        displacement, y_s = self._augmented_solve(
+            prob.row_scale[self.r_rows] * column_h[self.r_rows], upper=-column_c
+        )
+        y = np.empty(self.n)
+        y[self.s_pos] = y_s
+        w_rows = self.w_rows
+        local = self.local_w @ (prob.col_scale[self.z_columns] * y_s[self.is_z])
+        local -= column_h[w_rows]
+        y[self.w_pos] = prob.row_scale[w_rows] * (local - self.yield_w @ displacement)
+        if not self.is_z.all():
+            y[self.w_pos] += self.cover[w_rows] * y_s[~self.is_z][0]
         return y
 
     def solve_transpose(self, v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
