@@ -13,9 +13,11 @@ blocks instead; :func:`~dda_fenicsx.lcp.lemke` solves it by the revised method o
 :mod:`~dda_fenicsx.lcp.sparse` (the same path, rules, perturbation, polishing, repair
 and warm start), with the problem of this module:
 
-* **Products with M** (an entering column, the drift check, polishing): one solve with
-  A per product, through the factorization of A given by the caller (reused across the
-  pivots of a solve and across solves) or made once by ``splu``.
+* **Products with M** (the drift check, polishing, the start): one solve with A per
+  product, through the factorization of A given by the caller (reused across the pivots
+  of a solve and across solves) or made once by ``splu``. The entering column of a
+  pivot is not formed: it goes through the basis factors directly
+  (:meth:`_MixedBasisFactor.solve_structural`, one sparse LU solve).
 * **Basis factors** (:class:`_MixedBasisFactor`). The structural block of a basis,
   ``-M~[R, S]`` on its basic z (and z0) columns S and the rows R of nonbasic w, is the
   Schur complement of the sparse augmented matrix ``[[A, -C_S], [-Y_R, H_RS]]`` (scaled);
