@@ -23,7 +23,7 @@ and warm start), with the problem of this module:
   Schur complement of the sparse augmented matrix ``[[A, -C_S], [-Y_R, H_RS]]`` (scaled);
   that matrix is factorized by ``splu`` (Ruiz-equilibrated first), so a basis costs a
   sparse LU of ``dim(u) + |S|`` unknowns and never a dense ``|S| x |S|`` or n x n array.
-  The basic w rows follow with one more solve with A.
+  The basic w rows follow from the same solve (its u part is ``A^-1 C_S y_S``).
 * **Scaling** (Ruiz) is computed from the local block ``|H|``; for the plastic rows of
   a Mohr-Coulomb cell it bounds the diagonal of M (``0 <= M_kk <= H_kk`` for
   associated flow).
@@ -267,8 +267,9 @@ class _MixedBasisFactor:
          [ -diag(r_R) Y_R,  diag(r_R) H_RS diag(c_S),  cover_R ]]
 
     (r, c the row and column scales), which is factorized by ``splu`` after a Ruiz
-    equilibration. The basic w rows need ``M~[W, S] y_S``, one more solve with A; the
-    transposed solve (BTRAN) solves the transposed augmented matrix and A once.
+    equilibration. The basic w rows need ``M~[W, S] y_S``, which the u part of the same
+    solve gives (``v = A^-1 C_S c_S y_S``); the transposed solve (BTRAN) solves the
+    transposed augmented matrix and A once.
     """
 
     def __init__(
