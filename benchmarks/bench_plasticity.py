@@ -43,6 +43,7 @@ import multiprocessing
 import resource
 import sys
 import time
+from typing import Any
 
 from mpi4py import MPI  # noqa: F401  (before dolfinx)
 
@@ -129,16 +130,10 @@ def _child(arguments: tuple) -> dict:
     return row
 
 
-def measured(
-    phi: float,
-    planes: int,
-    edge_size: float,
-    plastic_lcp: str = "auto",
-    mesh_size: float | None = None,
-) -> dict:
-    """:func:`footing` in a fresh child process (its own peak memory)."""
+def measured(*arguments: Any) -> dict:
+    """:func:`footing` with these arguments in a fresh child process (its own peak memory)."""
     with multiprocessing.get_context("spawn").Pool(1) as pool:
-        return pool.apply(_child, ((phi, planes, edge_size, plastic_lcp, mesh_size),))
+        return pool.apply(_child, (arguments,))
 
 
 def compare() -> None:

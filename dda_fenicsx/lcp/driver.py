@@ -238,9 +238,29 @@ def _warm_failure(
         point = _point(prob, np.zeros(n), tol)
         return _result(point, LCPStatus.NUMERICAL_FAILURE, active, pivots, start, cap, detail=note)
     tab, end = ended[-1]
-    point, z0 = _path_point(prob, tab, tol)
     if end.kind is LCPStatus.SOLVED:  # complementary, but missing the tolerance
+        point, _ = _path_point(prob, tab, tol)
         return _result(point, LCPStatus.NUMERICAL_FAILURE, active, pivots, start, cap, detail=note)
+    return _unfinished(prob, tab, end, active, pivots, start, cap, tol)
+
+
+def _unfinished(
+    prob: _ScaledLCP,
+    tab: _PathRules,
+    end: _PathEnd,
+    active: npt.NDArray[np.bool_],
+    pivots: int,
+    start: str,
+    cap: int,
+    tol: float | None,
+) -> LCPResult:
+    """The result of a path that ended without z0 leaving (a ray, the cap, a breakdown).
+
+    Its point is the path's last basic solution (z0 dropped, z0 reported), its ray the
+    entering edge's direction in original units, scaled to a largest entry of 1.
+    """
+    n = prob.n
+    point, z0 = _path_point(prob, tab, tol)
     ray = None
     if end.ray_scaled is not None:
         ray = prob.z_original(end.ray_scaled[n : 2 * n])
@@ -315,12 +335,4 @@ def _solve(
             point, LCPStatus.NUMERICAL_FAILURE, active, pivots, start, cap, detail=why_not
         )
 
-    point, z0 = _path_point(prob, tab, tol)
-    ray = None
-    if end.ray_scaled is not None:
-        ray = prob.z_original(end.ray_scaled[n : 2 * n])
-        ray /= max(float(np.abs(ray).max()), np.finfo(float).tiny)
-    return _result(
-        point, end.kind, active, pivots, start, cap,
-        z0=z0, ray=ray, detail=end.detail,
-    )  # fmt: skip
+    return _unfinished(prob, tab, end, active, pivots, start, cap, tol)

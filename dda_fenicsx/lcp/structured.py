@@ -53,6 +53,7 @@ from dda_fenicsx.lcp.sparse import (
     _abs_maxima,
     _checked_splu,
     _RevisedTableau,
+    _weighted_column_max,
 )
 from dda_fenicsx.lcp.types import _SingularBasis
 
@@ -236,8 +237,6 @@ class _MixedScaledLCP(_ScaledLCP):
         self, weights: npt.NDArray[np.float64], columns: npt.NDArray[np.intp]
     ) -> npt.NDArray[np.float64]:
         """``max_k weights_k |H_kj|`` for the columns j in ``columns`` (the local part)."""
-        from dda_fenicsx.lcp.sparse import _weighted_column_max
-
         return _weighted_column_max(self.abs_H_csc, weights, columns)
 
     def scaled_matmul(self, x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
