@@ -102,16 +102,18 @@ def voigt(tensor: ufl.core.expr.Expr) -> ufl.core.expr.Expr:
 def average_stress_form(
     trial: ufl.Argument, test: ufl.Argument, material: Elastic, measure: ufl.Measure
 ) -> ufl.Form:
-    """Return b(u, q) = int (D eps(u))_voigt . q dx, for q in a cell-wise constant space.
+    """Return b(u, q) = int (D eps(u))_voigt . q dx, for q in a space of plastic points.
 
     Assembled with q in DG0 (3 components), row block e is |e| D E_e U: the cell's
     area times the stress of its element-average strain E_e = int B dx / |e| (docs/method.md,
-    section 3). Its transpose maps a cell's plastic strain (eps_x, eps_y, gamma_xy) to
-    the nodal forces int eps(v) : D eps^p dx, the plastic coupling C_p of eq. (16a).
+    section 3). With q in a quadrature space and the measure of its rule, row block p is
+    w_p D B(x_p) U, the point's weight times the stress of the strain there. Its
+    transpose maps the points' plastic strains (eps_x, eps_y, gamma_xy) to the nodal
+    forces int eps(v) : D eps^p dx, the plastic coupling C_p of eq. (16a).
 
     Args:
         trial: Displacement trial function u.
-        test: Test function q of the DG0 space of Voigt vectors.
+        test: Test function q of the DG0 or quadrature space of Voigt vectors.
         material: The body's material (its elastic law D).
         measure: Cell measure restricted to the body.
     """

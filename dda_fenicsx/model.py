@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 from mpi4py import MPI
 
@@ -33,6 +34,9 @@ from dda_fenicsx.geometry.gmsh_mesh import mesh_from_gmsh_model, mesh_from_msh_f
 from dda_fenicsx.geometry.tags import bodies_share_vertices, cells_by_tag, first_shared_vertices
 from dda_fenicsx.loads.values import BodyForce, LoadDefinitions, Pressure, Traction
 from dda_fenicsx.materials import Elastic, Joint
+
+PLASTIC_POINTS = ("quadrature", "cell")
+"""Where Mohr-Coulomb bodies' plastic unknowns live (``plastic_points`` of :class:`Model`)."""
 
 __all__ = ["Body", "BodyForce", "Model", "PrescribedDisplacement", "Pressure", "Traction"]
 
@@ -93,6 +97,12 @@ class Model(LoadDefinitions):
         boundary_names: Map from boundary name to facet tag value; by default
             ``"boundary<tag>"``.
         degree: Lagrange degree of the displacement (1 or 2).
+        plastic_points: Where the stresses of Mohr-Coulomb bodies meet their yield planes
+            and their plastic strains live: ``"quadrature"`` (default) at the points of
+            the Gauss rule of degree 2 (degree - 1), which integrates the stiffness
+            exactly (the centroid of a P1 cell, 3 points in a P2 cell), or ``"cell"``
+            once per cell, with the cell-average strain (for P2 the P2-P0 element). The
+            two are the same for P1.
 
     Attributes:
         bodies: The bodies by name (material and kind set by :meth:`body`).
@@ -116,6 +126,7 @@ class Model(LoadDefinitions):
     body_names: dict[str, int] | None = None
     boundary_names: dict[str, int] | None = None
     degree: int = 1
+    plastic_points: Literal["quadrature", "cell"] = "quadrature"
     bodies: dict[str, Body] = field(init=False)
     joints: list[tuple[tuple[str, int], tuple[str, int], Joint]] = field(init=False)
     default_joint: Joint | None = field(init=False, default=None)
@@ -148,6 +159,10 @@ class Model(LoadDefinitions):
             )
         if self.degree not in (1, 2):
             raise ValueError(f"degree must be 1 or 2, got {self.degree!r}")
+        if self.plastic_points not in PLASTIC_POINTS:
+            raise ValueError(
+                f"plastic_points must be one of {list(PLASTIC_POINTS)}, got {self.plastic_points!r}"
+            )
         tdim = self.mesh.topology.dim
         num_cells = self.mesh.topology.index_map(tdim).size_local
         tagged = np.zeros(num_cells, dtype=bool)
@@ -197,7 +212,14 @@ class Model(LoadDefinitions):
 
     # -- construction -----------------------------------------------------
     @classmethod
-    def from_gmsh(cls, source, *, degree: int = 1, comm: MPI.Comm = MPI.COMM_WORLD) -> Model:
+    def from_gmsh(
+        cls,
+        source,
+        *,
+        degree: int = 1,
+        plastic_points: Literal["quadrature", "cell"] = "quadrature",
+        comm: MPI.Comm = MPI.COMM_WORLD,
+    ) -> Model:
         """Build a model from a live gmsh model or a ``.msh`` file.
 
         One physical surface per body (its name is the body name) and physical
@@ -207,6 +229,7 @@ class Model(LoadDefinitions):
         Args:
             source: ``gmsh.model`` (meshed) or the path of a ``.msh`` file.
             degree: Lagrange degree of the displacement (1 or 2).
+            plastic_points: ``"quadrature"`` or ``"cell"`` (see :class:`Model`).
             comm: MPI communicator (serial only for now).
 
         Returns:
@@ -226,7 +249,9 @@ class Model(LoadDefinitions):
             raise ValueError(
                 "the gmsh model has no physical surfaces: add one physical surface per body"
             )
-        return cls(data.mesh, data.cell_tags, data.facet_tags, bodies, boundaries, degree)
+        return cls(
+            data.mesh, data.cell_tags, data.facet_tags, bodies, boundaries, degree, plastic_points
+        )
 
     @classmethod
     def from_mesh(
@@ -237,6 +262,7 @@ class Model(LoadDefinitions):
         body_names: dict[str, int] | None = None,
         boundary_names: dict[str, int] | None = None,
         degree: int = 1,
+        plastic_points: Literal["quadrature", "cell"] = "quadrature",
     ) -> Model:
         """Build a model from an existing DOLFINx mesh with cell (and facet) tags.
 
@@ -247,8 +273,9 @@ class Model(LoadDefinitions):
             body_names: Optional names of the cell tag values.
             boundary_names: Optional names of the facet tag values.
             degree: Lagrange degree of the displacement (1 or 2).
+            plastic_points: ``"quadrature"`` or ``"cell"`` (see :class:`Model`).
         """
-        return cls(mesh, cell_tags, facet_tags, body_names, boundary_names, degree)
+        return cls(mesh, cell_tags, facet_tags, body_names, boundary_names, degree, plastic_points)
 
     # -- names --------------------------------------------------------------
     def body_tag(self, name: Name) -> int:
@@ -503,9 +530,18 @@ class Model(LoadDefinitions):
             self._function_space = fem.functionspace(self.mesh, ("Lagrange", self.degree, (2,)))
         return self._function_space
 
-    def measure(self, body: Name | None = None) -> ufl.Measure:
-        """Return ``dx`` over the whole mesh, or ``dx(tag)`` over one body."""
-        dx = ufl.Measure("dx", domain=self.mesh, subdomain_data=self.cell_tags)
+    def measure(
+        self, body: Name | None = None, *, quadrature_degree: int | None = None
+    ) -> ufl.Measure:
+        """Return ``dx`` over the whole mesh, or ``dx(tag)`` over one body.
+
+        Args:
+            body: A body's name or tag; None for the whole mesh.
+            quadrature_degree: A fixed quadrature degree (e.g. to match a quadrature
+                element); None lets UFL estimate it.
+        """
+        metadata = {} if quadrature_degree is None else {"quadrature_degree": quadrature_degree}
+        dx = ufl.Measure("dx", domain=self.mesh, subdomain_data=self.cell_tags, metadata=metadata)
         return dx if body is None else dx(self.body_tag(body))
 
     def body_nodes(self, name: Name) -> npt.NDArray[np.integer]:

@@ -3,22 +3,24 @@
 The method is that of docs/method.md, sections 3 (yield planes, flow rule, one stress
 per cell), 5.2 (the increment equations) and 6.1 (the condensation).
 
-Each cell of a :class:`~dda_fenicsx.MohrCoulomb` body carries one stress for
-plasticity, the stress of its element-average strain (the paper's E_e =
-int B dx / |e|, exact for P1), and one plastic strain increment, constant
-over the cell. For P2 bodies this is the P2-P0 element: quadratic
-displacements with cell-average (constant) plastic strain. The yield check
-uses the cell-average stress; the stress field written to the results stays
-the full (linear, for P2) field. Constant-strain P1 triangles lock under
-isochoric plastic flow (Nagtegaal, Parks & Rice 1974) unless the mesh is
-crossed-diagonal; P2-P0 locks too on unstructured meshes (at collapse the
-elastic strain inside a cell must vanish), so limit loads need
-crossed-diagonal meshes (:func:`dda_fenicsx.geometry.strip_footing`), with P1
-or P2 (docs/implementation.md has the measurements).
+The plastic unknowns of a :class:`~dda_fenicsx.MohrCoulomb` body live at its plastic
+points (``plastic_points`` of :class:`~dda_fenicsx.Model`). With ``"quadrature"`` (the
+default) they are the points of the Gauss rule of degree 2 (p - 1), which integrates
+the stiffness exactly: for P1 the centroid (one point per cell: the stress of the
+constant strain), for P2 the 3 points of the degree-2 rule, each with its own stress,
+plastic strain and multipliers, as in return-mapping P2 codes. With ``"cell"`` a P2 cell
+has one point with the stress of its element-average strain E_e = int B dx / |e| (the
+P2-P0 element: quadratic displacements, constant plastic strain). For P2 with Gauss
+points the (linear, DG1) stress field written to the results takes each point's stress
+at that point. Constant-strain P1 triangles lock under isochoric plastic flow
+(Nagtegaal, Parks & Rice 1974) unless the mesh is crossed-diagonal; P2-P0 locks too on
+unstructured meshes (at collapse the elastic strain inside a cell must vanish), so limit
+loads with them need crossed-diagonal meshes (:func:`dda_fenicsx.geometry.strip_footing`;
+docs/implementation.md has the measurements).
 
-Per cell the linearized yield surface has N planes f_k = a_k . sigma - r_k
+Per point p the linearized yield surface has N planes f_k = a_k . sigma - r_k
 (:meth:`~dda_fenicsx.MohrCoulomb.yield_planes`). The increment of plastic
-strain is Delta eps^p_e = sum_k b_k Delta lambda_k, with the plastic
+strain is Delta eps^p_p = sum_k b_k Delta lambda_k, with the plastic
 multipliers Delta lambda_k as LCP unknowns beside the contact flows. The
 increment equations (16a, 16e-f) become
 
@@ -26,19 +28,22 @@ increment equations (16a, 16e-f) become
     w_p = r - a . sigma_t - Y Delta U + H_p Delta lambda >= 0,  Delta lambda >= 0,
     w_p . Delta lambda = 0,
 
-with C_p = sum_e |e| E_e^T D b (the plastic coupling), Y = a^T D E_e (the yield
-rate of the displacements) and H_p = a^T D b per cell, all from the UFL form
-:func:`~dda_fenicsx.elements.average_stress_form`.
+with C_p = sum_p w_p B_p^T D b (the plastic coupling), Y = a^T D B_p (the yield
+rate of the displacements) and H_p = a^T D b per point, w_p the point's weight (its
+quadrature weight times the cell's Jacobian; |e| for one point per cell) and B_p the
+strain at the point (E_e for one point per cell), all from the UFL form
+:func:`~dda_fenicsx.elements.average_stress_form` (tested with DG0 or with a quadrature
+element).
 
-Candidate set. Only planes near yield enter the LCP: of the cells whose
+Candidate set. Only planes near yield enter the LCP: of the points whose
 stress at the start of the increment is within ``margin`` of yield (relative
 to the local strength cos(pi/N) R(m)), the planes within 1 - cos(2 pi / N) of
 the critical one (at the current stress, and at the stress a repeat of the
 last increment's change would give), and the planes that flowed in the
-previous increment. After each solve every plane of every cell is checked on
+previous increment. After each solve every plane of every point is checked on
 the new stress; if one outside the set is violated, it and the planes near
 yield at the new stress join the set and the increment is solved again
-(warm-started), so no increment is accepted with a cell outside its yield
+(warm-started), so no increment is accepted with a point outside its yield
 surface.
 """
 
@@ -46,6 +51,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import basix
+import basix.ufl
 import numpy as np
 import numpy.typing as npt
 import scipy.sparse
@@ -90,21 +97,26 @@ class PlasticOperators:
 class PlasticResults:
     """The plastic state of the Mohr-Coulomb cells at the end of an increment.
 
+    With ``points_per_cell`` > 1 (P2 bodies with their Gauss points as plastic points,
+    see ``plastic_points`` of :class:`~dda_fenicsx.Model`) every array has a row per
+    point; :meth:`per_cell` reduces them to one value per cell.
+
     Attributes:
-        cells: (n,) mesh cell indices of the plastic cells.
+        cells: (n,) mesh cell index of each plastic point (the points of a cell consecutive).
         multipliers: (n, N) plastic multipliers Delta lambda_k of the increment (0 for
             planes not in the LCP; N the largest number of planes of a body).
         plastic_strain: (n, 3) accumulated plastic strain (eps_x, eps_y, gamma_xy).
         equivalent_plastic_strain: (n,) accumulated sum of sqrt(2/3 de:de), de the
             deviatoric part of the plane-strain plastic strain increment (eps_z = 0).
         zone: (n,) 0 elastic so far, 1 yielded in an earlier increment, 2 yielding now.
-        cell_stress: (n, 3) cell-average stress (sigma_x, sigma_y, tau_xy) used by the
-            yield check.
-        yield_value: (n,) largest f_k of the cell divided by its strength scale (<= tolerance).
+        cell_stress: (n, 3) stress (sigma_x, sigma_y, tau_xy) of the yield check: at the
+            point, or the stress of the cell-average strain.
+        yield_value: (n,) largest f_k of the point divided by its strength scale (<= tolerance).
         candidate_planes: Number of planes in the LCP of the increment.
         total_planes: Number of planes of all plastic cells (the LCP size without the
             candidate set).
         lcp_solves: LCP solves of the increment (the candidate set grows between them).
+        points_per_cell: Plastic points per cell (1, or 3 for P2 bodies' Gauss points).
     """
 
     cells: npt.NDArray[np.integer]
@@ -117,11 +129,36 @@ class PlasticResults:
     candidate_planes: int
     total_planes: int
     lcp_solves: int = 1
+    points_per_cell: int = 1
+
+    def per_cell(
+        self, values: npt.NDArray, reduction: str = "mean"
+    ) -> tuple[npt.NDArray[np.integer], npt.NDArray]:
+        """Reduce a per-point array (e.g. ``zone``) to one value per cell.
+
+        Args:
+            values: (n, ...) an array with a row per plastic point.
+            reduction: ``"mean"`` (with the rule's equal weights, the cell average),
+                ``"max"`` or ``"sum"`` over a cell's points.
+
+        Returns:
+            The mesh cells and their values, (cells,) and (cells, ...).
+        """
+        if reduction not in ("mean", "max", "sum"):
+            raise ValueError(f"reduction must be 'mean', 'max' or 'sum', got {reduction!r}")
+        values = np.asarray(values)
+        per_cell = self.points_per_cell
+        grouped = values.reshape(-1, per_cell, *values.shape[1:])
+        if reduction == "max":
+            reduced = grouped.max(axis=1)
+        else:
+            reduced = grouped.sum(axis=1) / (per_cell if reduction == "mean" else 1)
+        return self.cells[::per_cell], reduced
 
 
 @dataclass(eq=False)
 class PlasticState:
-    """The state of the Mohr-Coulomb cells after an accepted increment (per plastic cell).
+    """The state of the Mohr-Coulomb cells after an accepted increment (per plastic point).
 
     Attributes:
         cell_stress: (n, 3) cell stresses (sigma_x, sigma_y, tau_xy).
@@ -147,6 +184,10 @@ class PlasticState:
 class PlasticCells:
     """Yield planes, operators and plastic state of a model's Mohr-Coulomb cells.
 
+    The state arrays (``cell_stress``, ``plastic_strain``, ...) and the planes' "cells"
+    (``plane_cell``) are per plastic point: a cell, or one of the 3 Gauss points of a P2
+    cell (see the module docstring).
+
     Args:
         model: The model; the cells of its :class:`~dda_fenicsx.MohrCoulomb` bodies are
             plastic.
@@ -163,36 +204,58 @@ class PlasticCells:
         if not bodies:
             raise ValueError("the model has no MohrCoulomb body")
         mesh = model.mesh
-        self.cells = np.concatenate([b.cells for b in bodies]).astype(np.int32)
+        mesh_cells = np.concatenate([b.cells for b in bodies]).astype(np.int32)
+        quadrature = model.degree == 2 and model.plastic_points == "quadrature"
+        self.points_per_cell = 3 if quadrature else 1
+        """Plastic points per cell: 3 (the degree-2 Gauss points of a P2 cell) or 1."""
+        per_cell = self.points_per_cell
+        self.cells = np.repeat(mesh_cells, per_cell)
+        """(n,) the mesh cell of each plastic point (a cell's points consecutive)."""
         count = len(self.cells)
-        # UFL: row block e of P is |e| D E_e (the cell's area times its average-strain stress)
-        Q = fem.functionspace(mesh, ("DG", 0, (3,)))
+        # UFL: row block p of P is w_p D B(x_p) (a point's weight times the stress of the
+        # strain there); one point per cell: |e| D E_e, the cell-average strain's stress
+        if quadrature:
+            triangle = basix.CellType.triangle
+            points, _ = basix.make_quadrature(triangle, 2)
+            self._reference_points: npt.NDArray[np.float64] = np.asarray(points, dtype=float)
+            Q = fem.functionspace(mesh, basix.ufl.quadrature_element(triangle, (3,), degree=2))
+            Q0 = fem.functionspace(mesh, basix.ufl.quadrature_element(triangle, (), degree=2))
+            degree: int | None = 2
+        else:
+            Q = fem.functionspace(mesh, ("DG", 0, (3,)))
+            Q0 = fem.functionspace(mesh, ("DG", 0))
+            self._reference_points = np.full((1, 2), 1.0 / 3.0)  # the centroid
+            degree = None
         u, q = ufl.TrialFunction(function_space), ufl.TestFunction(Q)
-        forms = [average_stress_form(u, q, b.material, model.measure(b.tag)) for b in bodies]
+        forms = [
+            average_stress_form(u, q, b.material, model.measure(b.tag, quadrature_degree=degree))
+            for b in bodies
+        ]
         self._average_stress = fem.form(sum(forms[1:], start=forms[0]))
-        cell_dof = Q.dofmap.list[self.cells, 0].astype(np.int64)
-        self._rows = (3 * cell_dof[:, None] + np.arange(3)).ravel()
-        Q0 = fem.functionspace(mesh, ("DG", 0))
-        self._area = fem.form(ufl.TestFunction(Q0) * model.measure())
-        self._area_dofs = Q0.dofmap.list[self.cells, 0]
+        point_dof = Q.dofmap.list[mesh_cells].ravel().astype(np.int64)
+        self._rows = (3 * point_dof[:, None] + np.arange(3)).ravel()
+        self._weight = fem.form(ufl.TestFunction(Q0) * model.measure(quadrature_degree=degree))
+        self._weight_dofs = Q0.dofmap.list[mesh_cells].ravel()
         self.assemble()
-        # planes, flattened: the planes of plastic cell e are offsets[e]:offsets[e + 1]
+        # planes, flattened: the planes of plastic point p are offsets[p]:offsets[p + 1]
         a_rows, b_rows, r_rows, counts, D = [], [], [], [], []
         for body in bodies:
             a, b, r = body.material.yield_planes()
-            for _ in range(len(body.cells)):
-                a_rows.append(a)
-                b_rows.append(b)
-                r_rows.append(r)
-                counts.append(len(r))
-            D.extend([body.material.matrix()] * len(body.cells))
+            points = len(body.cells) * per_cell
+            a_rows.append(np.tile(a, (points, 1)))
+            b_rows.append(np.tile(b, (points, 1)))
+            r_rows.append(np.tile(r, points))
+            counts.append(np.full(points, len(r)))
+            D.append(np.broadcast_to(body.material.matrix(), (points, 3, 3)))
         self.a = np.vstack(a_rows)
         self.b = np.vstack(b_rows)
         self.r = np.concatenate(r_rows)
-        self.D = np.array(D)  # (n, 3, 3)
-        self.offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        self.plane_cell = np.repeat(np.arange(count), counts)
-        self.max_planes = int(max(counts))
+        self.D = np.concatenate(D)  # (n, 3, 3)
+        counts_array = np.concatenate(counts)
+        self.offsets = np.concatenate([[0], np.cumsum(counts_array)]).astype(np.int64)
+        self.plane_cell = np.repeat(np.arange(count), counts_array)
+        """The plastic point of each plane."""
+        self.max_planes = int(counts_array.max())
         # plastic state
         self.cell_stress = np.zeros((count, 3))
         self.plastic_strain = np.zeros((count, 3))
@@ -206,13 +269,15 @@ class PlasticCells:
         strength = np.array([b.material.cohesion for b in bodies])
         self._floor = 1e-6 * max(float(strength.max()), 1.0)
         # f_k - f_critical of the neighbouring plane at a face centre, relative: 1 - cos(2 pi/N)
-        planes_of = np.repeat(np.array(counts), counts)
+        planes_of = np.repeat(counts_array, counts_array)
         self._plane_spread = 1.0 - np.cos(2.0 * np.pi / planes_of)
 
     def assemble(self) -> None:
-        """Assemble P (row block e: |e| D E_e) and the cell areas on the current geometry."""
+        """Assemble P (row block p: w_p D B(x_p)) and the point weights on the current geometry."""
         self.P = assemble_rectangular_matrix(self._average_stress)[self._rows].tocsr()
-        self.area = fem.assemble_vector(self._area).array[self._area_dofs].copy()
+        self.weight = fem.assemble_vector(self._weight).array[self._weight_dofs].copy()
+        """(n,) each plastic point's weight: its quadrature weight times the cell's
+        Jacobian (a cell's area with one point per cell)."""
 
     @property
     def total_planes(self) -> int:
@@ -295,7 +360,7 @@ class PlasticCells:
         cols = (3 * cell[:, None] + np.arange(3)).ravel()
         shape = (m, 3 * len(self.cells))
         selector_a = scipy.sparse.csr_matrix(
-            ((self.a[planes] / self.area[cell][:, None]).ravel(), (rows, cols)), shape=shape
+            ((self.a[planes] / self.weight[cell][:, None]).ravel(), (rows, cols)), shape=shape
         )
         selector_b = scipy.sparse.csr_matrix((self.b[planes].ravel(), (rows, cols)), shape=shape)
         Y = (selector_a @ self.P).tocsr()
@@ -345,7 +410,7 @@ class PlasticCells:
         multipliers: npt.NDArray[np.float64],
     ) -> npt.NDArray[np.float64]:
         """Return the cell-average stress sigma_t + D (E_e Delta U - Delta eps^p_e), (n, 3)."""
-        elastic = (self.P @ displacement_increment).reshape(-1, 3) / self.area[:, None]
+        elastic = (self.P @ displacement_increment).reshape(-1, 3) / self.weight[:, None]
         return self.cell_stress + elastic - self.plastic_stress(planes, multipliers)
 
     def violations(
@@ -430,6 +495,7 @@ class PlasticCells:
             candidate_planes=int(planes.size),
             total_planes=self.total_planes,
             lcp_solves=int(lcp_solves),
+            points_per_cell=self.points_per_cell,
         )
 
     def correct_stress(
@@ -438,12 +504,27 @@ class PlasticCells:
         planes: npt.NDArray[np.integer],
         multipliers: npt.NDArray[np.float64],
     ) -> None:
-        """Subtract D Delta eps^p_e from the stress field in every plastic cell."""
+        """Subtract the plastic stress D Delta eps^p from the stress field.
+
+        With one point per cell the cell's correction is constant. With the 3 Gauss
+        points of a P2 cell the correction of the (linear, DG1) stress field is the
+        linear field through the 3 points' corrections, so that the field at each point
+        is that point's stress.
+        """
         plastic = self.plastic_stress(planes, multipliers)
         tensor = np.column_stack([plastic[:, 0], plastic[:, 2], plastic[:, 2], plastic[:, 1]])
         space = stress.function_space
-        dofs = space.dofmap.list[self.cells]  # (n, dofs per cell)
+        per_cell = self.points_per_cell
+        mesh_cells = self.cells[::per_cell]
+        dofs = space.dofmap.list[mesh_cells]  # (cells, dofs per cell)
         block = space.dofmap.bs
-        index = (block * dofs[:, :, None] + np.arange(block)).reshape(len(self.cells), -1)
-        values = np.repeat(tensor[:, None, :], dofs.shape[1], axis=1).reshape(len(self.cells), -1)
-        stress.x.array[index.ravel()] -= values.ravel()
+        index = (block * dofs[:, :, None] + np.arange(block)).reshape(len(mesh_cells), -1)
+        if per_cell == 1:
+            values = np.repeat(tensor[:, None, :], dofs.shape[1], axis=1)
+        else:
+            # the field's basis at the points: values at the points = basis @ nodal values
+            table = np.asarray(space.element.basix_element.tabulate(0, self._reference_points))
+            to_nodes = np.linalg.inv(table[0, :, :, 0])  # (nodes, points)
+            corrections = tensor.reshape(len(mesh_cells), per_cell, 4)
+            values = np.einsum("vq,cqj->cvj", to_nodes, corrections)
+        stress.x.array[index.ravel()] -= values.reshape(len(mesh_cells), -1).ravel()

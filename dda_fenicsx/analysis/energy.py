@@ -96,7 +96,7 @@ class EnergyBookkeeping(DynamicParts):
                 self.generalized.expand(increment), planes, multipliers
             )
             plastic_strain = self.plastic.plastic_strain_increment(planes, multipliers)
-            dissipation = float(np.einsum("e,ej,ej->", self.plastic.area, stress, plastic_strain))
+            dissipation = float(np.einsum("e,ej,ej->", self.plastic.weight, stress, plastic_strain))
             energy["plastic_dissipation"] += dissipation
             work -= dissipation
         energy["strain"] += float(work)

@@ -167,7 +167,7 @@ class LimitSearch(StaticParts):
         if state.first_stiffness is None:
             state.first_stiffness = stiffness
             return
-        flowing = int((plastic.zone == 2).sum())
+        flowing = int((plastic.per_cell(plastic.zone, "max")[1] == 2).sum())
         falls = stiffness < MECHANISM_STIFFNESS * state.first_stiffness
         jumps = previous is not None and stiffness < MECHANISM_JUMP * previous
         if not flowing or not (falls or jumps):

@@ -485,8 +485,8 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         if lost:
             flowing = 0
             if self.plastic is not None and multipliers.size:
-                cells = self.plastic.plane_cell[system.planes[multipliers > 0]]
-                flowing = int(np.unique(cells).size)
+                points = self.plastic.plane_cell[system.planes[multipliers > 0]]
+                flowing = int(np.unique(self.plastic.cells[points]).size)
             return IncrementFailure(pairs, delta, history, flowing, cause)
 
         start = time.perf_counter()
@@ -518,7 +518,9 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         timings["update"] += time.perf_counter() - start
         counts = contacts.states()
         plastic_line = (
-            f"  plastic cells {int((plastic.zone == 2).sum())}" if plastic is not None else ""
+            f"  plastic cells {int((plastic.per_cell(plastic.zone, 'max')[1] == 2).sum())}"
+            if plastic is not None
+            else ""
         )
         self._publish(
             result,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import gmsh
 
@@ -39,7 +39,9 @@ class Layout:
     boundaries: list[str]
     info: dict[str, Any] = field(default_factory=dict)
 
-    def to_model(self, degree: int = 1) -> Model:
+    def to_model(
+        self, degree: int = 1, plastic_points: Literal["quadrature", "cell"] = "quadrature"
+    ) -> Model:
         """Build a :class:`dda_fenicsx.Model` from this layout's mesh.
 
         Contact needs straight-sided triangles: mesh the layout with ``mesh_order=1``
@@ -47,6 +49,8 @@ class Layout:
 
         Args:
             degree: Lagrange degree of the displacement.
+            plastic_points: Where Mohr-Coulomb bodies' plastic unknowns live
+                (``"quadrature"`` or ``"cell"``, see :class:`~dda_fenicsx.Model`).
 
         Returns:
             The model, bodies and boundary parts named as in :attr:`bodies` and
@@ -55,7 +59,7 @@ class Layout:
         from dda_fenicsx.model import Model
 
         self._make_current()
-        return Model.from_gmsh(gmsh.model, degree=degree)
+        return Model.from_gmsh(gmsh.model, degree=degree, plastic_points=plastic_points)
 
     def _make_current(self) -> None:
         """Make this layout's gmsh model current, or explain why it is gone."""

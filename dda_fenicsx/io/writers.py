@@ -309,7 +309,8 @@ class ResultsWriter:
         ``plastic_strain`` (3 x 3 tensor, eps_xy = gamma_xy / 2, eps_zz = 0),
         ``equivalent_plastic_strain``, ``plastic_zone`` (0 elastic, 1 yielded earlier,
         2 yielding in this increment) and ``plastic_multiplier`` (sum over the cell's
-        planes of the increment's multipliers).
+        planes of the increment's multipliers); with several plastic points per cell,
+        their mean (the zone: their largest).
         """
         if not hasattr(self, "_plastic_functions"):
             tensor = fem.functionspace(self._mesh, ("DG", 0, (3, 3)))
@@ -318,8 +319,7 @@ class ResultsWriter:
                 name: fem.Function(tensor if name == "plastic_strain" else scalar, name=name)
                 for name in _PLASTIC_FIELDS
             }
-        cells = plastic.cells
-        strain = plastic.plastic_strain
+        cells, strain = plastic.per_cell(plastic.plastic_strain)
         tensor_values = np.zeros((len(cells), 9))
         tensor_values[:, 0] = strain[:, 0]
         tensor_values[:, 4] = strain[:, 1]
@@ -327,9 +327,9 @@ class ResultsWriter:
         values = {}
         for name, cell_values in (
             ("plastic_strain", tensor_values),
-            ("equivalent_plastic_strain", plastic.equivalent_plastic_strain[:, None]),
-            ("plastic_zone", plastic.zone.astype(float)[:, None]),
-            ("plastic_multiplier", plastic.multipliers.sum(axis=1)[:, None]),
+            ("equivalent_plastic_strain", plastic.per_cell(plastic.equivalent_plastic_strain)[1]),
+            ("plastic_zone", plastic.per_cell(plastic.zone, "max")[1].astype(float)),
+            ("plastic_multiplier", plastic.per_cell(plastic.multipliers.sum(axis=1))[1]),
         ):
             space = self._plastic_functions[name].function_space
             block = space.dofmap.bs

@@ -128,7 +128,8 @@ def result_picture(
 
     yielding = np.zeros(num_cells, dtype=bool)
     if result.plastic is not None:
-        yielding[result.plastic.cells[result.plastic.zone == 2]] = True
+        plastic_cells, cell_zone = result.plastic.per_cell(result.plastic.zone, "max")
+        yielding[plastic_cells[cell_zone == 2]] = True
     if scale is None:
         # the magnification comes from the part of the model that is not flowing now
         flowing = np.zeros(len(reference), dtype=bool)
@@ -144,7 +145,8 @@ def result_picture(
     cell_values = np.full(num_cells, np.nan)
     if component == "plastic_zone":
         zone = np.zeros(num_cells, dtype=int)
-        zone[result.plastic.cells] = result.plastic.zone
+        plastic_cells, cell_zone = result.plastic.per_cell(result.plastic.zone, "max")
+        zone[plastic_cells] = cell_zone
         for code, colour in ZONE_COLOURS.items():
             colours[(zone == code) & ~by_body] = _rgb(colour)
             count = int(np.sum((zone == code) & ~by_body))
@@ -153,7 +155,8 @@ def result_picture(
         label = ""
     elif component == "equivalent_plastic_strain":
         cell_values[:] = 0.0
-        cell_values[result.plastic.cells] = result.plastic.equivalent_plastic_strain
+        plastic_cells, strain = result.plastic.per_cell(result.plastic.equivalent_plastic_strain)
+        cell_values[plastic_cells] = strain
         label = "equivalent plastic strain"
     else:
         sxx, sxy, syy = sigma[:, 0], sigma[:, 1], sigma[:, 3]

@@ -208,6 +208,40 @@ def test_plastic_zone_is_categorical(on_elastic_base):
         )
 
 
+def test_plastic_zone_of_a_cell_is_the_largest_of_its_points(on_elastic_base):
+    """A cell shows the largest zone of its plastic points and their mean strain.
+
+    Three plastic points per cell, as for P2 bodies with Gauss points.
+    """
+    model, result = on_elastic_base
+    base = model.bodies["base"].cells
+    n = 3 * len(base)
+    zone = np.zeros(n, dtype=np.int8)
+    zone[1::6] = 2  # the second point of every other cell flows now
+    strain = np.arange(n, dtype=float)
+    plastic = PlasticResults(
+        cells=np.repeat(base, 3),
+        multipliers=np.zeros((n, 6)),
+        plastic_strain=np.zeros((n, 3)),
+        equivalent_plastic_strain=strain,
+        zone=zone,
+        cell_stress=np.zeros((n, 3)),
+        yield_value=np.zeros(n),
+        candidate_planes=0,
+        total_planes=6 * n,
+        points_per_cell=3,
+    )
+    shown = dataclasses.replace(with_bodies(result, model), plastic=plastic)
+    picture = plot.result_picture(shown, component="plastic_zone")
+    flowing = base[::2]
+    assert (f"yielding now ({len(flowing)} cells)", plot.ZONE_COLOURS[2]) in picture.legend
+    np.testing.assert_allclose(
+        picture.cell_colours[flowing], np.tile(rgb(plot.ZONE_COLOURS[2]), (len(flowing), 1))
+    )
+    picture = plot.result_picture(shown, component="equivalent_plastic_strain")
+    np.testing.assert_allclose(picture.cell_values[base], strain.reshape(-1, 3).mean(axis=1))
+
+
 # -- animation -------------------------------------------------------------------------------
 
 

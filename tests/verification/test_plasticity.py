@@ -4,6 +4,7 @@ import math
 
 from mpi4py import MPI
 
+import basix
 import numpy as np
 import pytest
 from dolfinx import fem
@@ -36,7 +37,7 @@ def independent_planes(c, phi_deg, psi, n):
     return f, flow
 
 
-def patch(material, strain_x, strain_y, degree=1):
+def patch(material, strain_x, strain_y, degree=1, plastic_points="quadrature"):
     """A unit square of 4 crossed triangles strained homogeneously: eps = lambda (ex, ey)."""
     msh = dmesh.create_unit_square(MPI.COMM_WORLD, 1, 1, diagonal=dmesh.DiagonalType.crossed)
     cells = np.arange(msh.topology.index_map(2).size_local, dtype=np.int32)
@@ -57,8 +58,9 @@ def patch(material, strain_x, strain_y, degree=1):
     facet_tags = dmesh.meshtags(
         msh, 1, indices[order].astype(np.int32), values[order].astype(np.int32)
     )
+    names = {n: t for t, n in enumerate(sides, 1)}
     model = dda.Model.from_mesh(
-        msh, cell_tags, facet_tags, {"soil": 1}, {n: t for t, n in enumerate(sides, 1)}, degree
+        msh, cell_tags, facet_tags, {"soil": 1}, names, degree, plastic_points
     )
     model.body("soil", material)
     model.fix("left", (0,))
@@ -74,7 +76,8 @@ def cell_average_stress(result):
     The average of a linear field over a triangle is the mean of its vertex values.
     """
     values = result.stress.x.array.reshape(-1, 4)
-    dofs = result.stress.function_space.dofmap.list[result.plastic.cells]
+    cells = result.plastic.per_cell(result.plastic.zone)[0]
+    dofs = result.stress.function_space.dofmap.list[cells]
     tensor = values[dofs].mean(axis=1)
     return np.column_stack([tensor[:, 0], tensor[:, 3], tensor[:, 1]])
 
@@ -111,43 +114,58 @@ def test_non_associated_flow_direction():
 # -- one element, proportional loading ------------------------------------------------
 
 
-@pytest.mark.parametrize("psi, degree", [(0.0, 1), (1.0, 1), (1.0, 2)])
-def test_one_element_stops_on_the_surface_and_unloads_elastically(psi, degree):
+@pytest.mark.parametrize(
+    "psi, degree, points",
+    [(0.0, 1, "cell"), (1.0, 1, "cell"), (1.0, 2, "cell"), (1.0, 2, "quadrature")],
+)
+def test_one_element_stops_on_the_surface_and_unloads_elastically(psi, degree, points):
+    """Every plastic point stops on the surface, with the flow rule.
+
+    The points are the cells, or the 3 Gauss points of each P2 cell. The stress is
+    homogeneous (the stress of an increment is unique; its plastic strains between the
+    points of a P2 cell need not be).
+    """
     material = dda.MohrCoulomb(E=E, nu=NU, cohesion=C, friction_angle=30.0, dilatancy=psi, planes=6)
-    model = patch(material, -1e-3, 0.6e-3, degree)
+    model = patch(material, -1e-3, 0.6e-3, degree, points)
     run = dda.StaticAnalysis(model, verbose=False)
     f, flow = independent_planes(C, 30.0, psi, 6)
     loading = list(run.steps(np.linspace(0.25, 4.0, 16)))
+    assert loading[0].plastic.points_per_cell == (3 if (degree, points) == (2, "quadrature") else 1)
     first_plastic = next(k for k, r in enumerate(loading) if (r.plastic.zone == 2).any())
     assert 0 < first_plastic < len(loading) - 3
     D = material.matrix()
     for result in loading[first_plastic:]:
         stress = cell_average_stress(result)
         assert np.allclose(stress, stress[0], rtol=1e-9, atol=1e-9 * C)  # homogeneous
+        point_stress = result.plastic.cell_stress
+        np.testing.assert_allclose(
+            point_stress, stress[:1].repeat(len(point_stress), 0), rtol=1e-9, atol=1e-9 * C
+        )
         # the stress stops on the linearized surface and stays there
         values = f(stress[0])
         assert abs(values.max()) <= 1e-10 * C
-        multipliers = result.plastic.multipliers[0]
+        multipliers = result.plastic.multipliers
         assert (multipliers >= 0).all() and (multipliers > 0).any()
         assert np.all(np.abs(multipliers * values) <= 1e-10 * C * multipliers.max())
-    # the flow rule: the plastic strain increment is sum_k dlambda_k dg_k/dsigma
+    # the flow rule at every point: the plastic strain increment is sum_k dlambda_k dg_k/dsigma
     last, before = loading[-1], loading[-2]
-    increment = last.plastic.plastic_strain[0] - before.plastic.plastic_strain[0]
-    np.testing.assert_allclose(
-        increment, flow.T @ last.plastic.multipliers[0], rtol=1e-9, atol=1e-15
-    )
-    volumetric = increment[0] + increment[1]
+    increment = last.plastic.plastic_strain - before.plastic.plastic_strain
+    np.testing.assert_allclose(increment, last.plastic.multipliers @ flow, rtol=1e-9, atol=1e-15)
+    volumetric = increment[:, 0] + increment[:, 1]
     if psi == 0.0:
-        assert abs(volumetric) <= 1e-12 * np.abs(increment).max()
+        assert np.abs(volumetric).max() <= 1e-12 * np.abs(increment).max()
     else:
         kappa, sin_phi = math.cos(math.pi / 6), math.sin(math.radians(30.0))
-        assert volumetric == pytest.approx(
-            kappa * sin_phi * last.plastic.multipliers[0].sum(), rel=1e-9
+        np.testing.assert_allclose(
+            volumetric,
+            kappa * sin_phi * last.plastic.multipliers.sum(axis=1),
+            rtol=1e-9,
+            atol=1e-15,
         )
     # unloading: the strain goes back by 0.2 of the path; the response is elastic
     unloaded = next(iter(run.steps([3.8])))
     assert (unloaded.plastic.multipliers == 0).all()
-    assert (unloaded.plastic.zone == 1).all()
+    assert (unloaded.plastic.per_cell(unloaded.plastic.zone, "max")[1] == 1).all()
     # (strains of the increment are measured on the configuration at its start)
     size = np.ptp(last.coordinates[:, :2], axis=0)
     strain_change = np.array([-1e-3 / size[0], 0.6e-3 / size[1], 0.0]) * (3.8 - 4.0)
@@ -200,11 +218,11 @@ def test_contracting_flow_is_accepted_within_bounds():
 # -- the candidate set -----------------------------------------------------------------
 
 
-def small_footing(planes=6, traction=None):
+def small_footing(planes=6, traction=None, degree=1, plastic_points="quadrature"):
     layout = dda.geometry.strip_footing(
         half_width=1.0, width=4.0, depth=2.0, mesh_size=0.8, footing_mesh_size=0.25
     )
-    model = layout.to_model()
+    model = layout.to_model(degree, plastic_points)
     model.body(
         "soil", dda.MohrCoulomb(E=1e8, nu=0.3, cohesion=C, friction_angle=0.0, planes=planes)
     )
@@ -231,12 +249,14 @@ def test_candidate_set_gives_the_same_answer_with_a_smaller_lcp():
     assert (a.plastic.zone == 2).any()
 
 
-@pytest.mark.parametrize("planes", [6, 24])
-def test_structured_and_dense_plastic_lcps_give_the_same_increments(planes):
+@pytest.mark.parametrize("planes, degree", [(6, 1), (24, 1), (6, 2)])
+def test_structured_and_dense_plastic_lcps_give_the_same_increments(planes, degree):
     """The plastic LCP kept in its sparse blocks (MixedLCP) against the dense M = H - Y A^-1 C."""
     factors = [2.0, 4.0, 6.0, 8.0]
-    structured = dda.StaticAnalysis(small_footing(planes), verbose=False)  # plastic_lcp="auto"
-    dense = dda.StaticAnalysis(small_footing(planes), verbose=False, plastic_lcp="dense")
+    structured = dda.StaticAnalysis(small_footing(planes, degree=degree), verbose=False)
+    dense = dda.StaticAnalysis(
+        small_footing(planes, degree=degree), verbose=False, plastic_lcp="dense"
+    )
     for a, b in zip(structured.steps(factors), dense.steps(factors), strict=True):
         scale = np.abs(b.displacement.x.array).max()
         np.testing.assert_allclose(
@@ -246,6 +266,44 @@ def test_structured_and_dense_plastic_lcps_give_the_same_increments(planes):
         np.testing.assert_allclose(a.reaction, b.reaction, atol=1e-10 * np.abs(b.reaction).max())
         assert a.lcp_size == b.lcp_size
     assert (b.plastic.zone == 2).any()  # the last increments flow
+
+
+def test_p2_stress_field_at_the_gauss_points_is_the_plastic_points_stress():
+    """P2 bodies with their Gauss points as plastic points: the field meets the points.
+
+    The linear (DG1) stress field, corrected by the plastic stress, takes each point's
+    stress at that point; every point is inside its yield surface, and the increments
+    are in equilibrium.
+    """
+    model = small_footing(degree=2)
+    run = dda.StaticAnalysis(model, verbose=False)
+    points, _ = basix.make_quadrature(basix.CellType.triangle, 2)
+    for result in run.steps([3.0, 6.0, 7.0]):
+        plastic = result.plastic
+        assert plastic.points_per_cell == 3
+        cells = plastic.cells[::3]
+        space = result.stress.function_space
+        basis = space.element.basix_element.tabulate(0, points)[0, :, :, 0]  # (points, nodes)
+        nodal = result.stress.x.array.reshape(-1, 4)[space.dofmap.list[cells]]
+        at_points = np.einsum("qv,cvj->cqj", basis, nodal).reshape(-1, 4)
+        voigt = np.column_stack([at_points[:, 0], at_points[:, 3], at_points[:, 1]])
+        np.testing.assert_allclose(voigt, plastic.cell_stress, rtol=0, atol=1e-9 * C)
+        np.testing.assert_allclose(at_points[:, 1], at_points[:, 2], rtol=0, atol=1e-12 * C)
+        assert plastic.yield_value.max() <= 1e-9
+        assert result.equilibrium_residual < 1e-9
+    assert (plastic.zone == 2).any()
+    assert plastic.per_cell(plastic.zone, "max")[1].max() == 2
+    # some cells flow at some of their points only: the points carry their own states
+    zones = plastic.zone.reshape(-1, 3)
+    assert ((zones.min(axis=1) < 2) & (zones.max(axis=1) == 2)).any()
+
+
+def test_plastic_points_option_is_checked():
+    layout = dda.geometry.strip_footing(
+        half_width=1.0, width=4.0, depth=2.0, mesh_size=0.8, footing_mesh_size=0.25
+    )
+    with pytest.raises(ValueError, match="plastic_points must be one of"):
+        layout.to_model(2, "gauss")
 
 
 def test_plastic_lcp_option_is_checked():
@@ -274,10 +332,16 @@ def test_limit_load_under_load_control_is_reported():
     assert run.limit.last_accepted <= plateau[-1] <= run.limit.load_factor
 
 
-def test_plastic_fields_are_written(tmp_path):
-    """The plastic state of every increment is in the BP output, with the result's values."""
+@pytest.mark.parametrize("degree", [1, 2])
+def test_plastic_fields_are_written(tmp_path, degree):
+    """The plastic state of every increment is in the BP output, with the result's values.
+
+    For P2, one value per cell: the zone the largest of its points', the rest their mean.
+    """
     adios2 = pytest.importorskip("adios2", reason="reading BP files needs the adios2 package")
-    run = dda.StaticAnalysis(small_footing(), output=tmp_path / "footing", verbose=False)
+    run = dda.StaticAnalysis(
+        small_footing(degree=degree), output=tmp_path / "footing", verbose=False
+    )
     results = run.run([3.0, 6.0])
     # in the stress file when the stress is DG0 (P1), else in a file of its own
     path = tmp_path / "footing_plastic.bp"
@@ -296,8 +360,11 @@ def test_plastic_fields_are_written(tmp_path):
     } <= names
     assert steps == 2
     last = results[-1].plastic
-    assert np.count_nonzero(zone == 2) == np.count_nonzero(last.zone == 2) > 0
-    assert multiplier.sum() == pytest.approx(last.multipliers.sum(), rel=1e-12)
+    cell_zone = last.per_cell(last.zone, "max")[1]
+    assert np.count_nonzero(zone == 2) == np.count_nonzero(cell_zone == 2) > 0
+    assert multiplier.sum() == pytest.approx(
+        last.multipliers.sum() / last.points_per_cell, rel=1e-12
+    )
 
 
 # -- plasticity and contact in one LCP ----------------------------------------------------
