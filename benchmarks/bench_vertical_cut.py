@@ -4,18 +4,22 @@ The model of dolfinx-external-operator's Mohr-Coulomb demo: a domain 1.2 x 1 (L 
 fixed at the bottom and on the right side, free on the left (the cut) and on top, of
 E = 6778, nu = 0.25, c = 3.45, phi = psi = 30 deg; the unit weight gamma rises with the
 load factor, which is gamma H / c. Chen's limit analysis gives gamma H / c = 6.69
-(W.-F. Chen, Limit Analysis and Soil Plasticity, Elsevier 1975). Crossed-diagonal P1
-mesh (20 x 16 squares, 1,280 cells), 24 planes, a geometrically linear analysis
+(W.-F. Chen, Limit Analysis and Soil Plasticity, Elsevier 1975). Crossed-diagonal
+mesh (20 x 16 squares, 1,280 cells), P2 with the plastic unknowns at the 3 Gauss points
+of each cell (the package's default for P2) or P1 (``--degrees``), 24 planes, a
+geometrically linear analysis
 (``update_geometry=False``), load factors 1, 2, ..., 6 and then steps of 0.25, the limit
 bracketed to 1e-3 in load factor.
 
 Printed per code: the bracket, its error against 6.69, the total time, and the time of
 the accepted increments and of the failed trials past the limit (each trial with its
 retry with pseudo-inertia). ``--repo PATH`` runs the same model with the package of
-another checkout beside the current one (its default LCP form), e.g. the previous
-commit's worktree.
+another checkout beside the current one (its default LCP form and plastic points: a
+checkout older than the Gauss points runs P2 as P2-P0), e.g. the previous commit's
+worktree.
 
-Run: ``.venv/bin/python benchmarks/bench_vertical_cut.py [--repo PATH]`` (about 1 minute).
+Run: ``.venv/bin/python benchmarks/bench_vertical_cut.py [--degrees 2 1] [--repo PATH]``
+(about 2.5 minutes for P2, 40 s for P1).
 """
 
 from __future__ import annotations
@@ -35,8 +39,8 @@ SQUARES = (20, 16)
 FACTORS = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0] + [6.0 + 0.25 * k for k in range(1, 9)]
 
 
-def cut_model():
-    """The vertical cut model (load factor = gamma H / c)."""
+def cut_model(degree: int = 2):
+    """The vertical cut model (load factor = gamma H / c), P1 or P2."""
     from mpi4py import MPI
 
     import numpy as np
@@ -69,7 +73,7 @@ def cut_model():
     first = np.concatenate([[True], facet[1:] != facet[:-1]])  # a corner facet: first side
     facet_tags = dmesh.meshtags(msh, 1, facet[first].astype(np.int32), tag[first].astype(np.int32))
     names = {name: t for t, name in enumerate(sides, start=1)}
-    model = dda.Model.from_mesh(msh, cell_tags, facet_tags, {"soil": 1}, names, 1)
+    model = dda.Model.from_mesh(msh, cell_tags, facet_tags, {"soil": 1}, names, degree)
     soil = dda.MohrCoulomb(
         E=6778.0,
         nu=0.25,
@@ -86,7 +90,7 @@ def cut_model():
     return model, len(cells)
 
 
-def run_child() -> None:
+def run_child(degree: int) -> None:
     """Run the cut in this process and print one JSON line of figures."""
     import dda_fenicsx as dda
     from dda_fenicsx.analysis import static
@@ -107,7 +111,7 @@ def run_child() -> None:
         return outcome
 
     static.StaticAnalysis._solve_increment = timed
-    model, cells = cut_model()
+    model, cells = cut_model(degree)
     run = dda.StaticAnalysis(model, verbose=False, update_geometry=False)
     start = time.perf_counter()
     list(run.steps(FACTORS, limit_tolerance=1e-3 / CHEN))
@@ -120,6 +124,7 @@ def run_child() -> None:
             {
                 "package": dda.__file__,
                 "cells": cells,
+                "degree": degree,
                 "low": None if limit is None else limit.last_accepted,
                 "high": None if limit is None else limit.load_factor,
                 "total": total,
@@ -139,7 +144,8 @@ def report(label: str, figures: dict) -> None:
     bracket = "no limit found" if low is None else f"[{low:.4f}, {high:.4f}]"
     error = "" if low is None else f"{100 * (low / CHEN - 1):+.2f} %"
     print(
-        f"| {label} | {figures['cells']} | {bracket} | {error} | {figures['total']:.1f} | "
+        f"| {label} | P{figures['degree']}, {figures['cells']} | {bracket} | {error} | "
+        f"{figures['total']:.1f} | "
         f"{len(accepted)}, median {median:.2f}, max {max(accepted, default=0.0):.2f} | "
         f"{len(failed)}, max {worst:.1f} | {worst / median:.0f} |"
     )
@@ -148,23 +154,26 @@ def report(label: str, figures: dict) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     parser.add_argument("--repo", help="a checkout whose package runs the same model too")
-    parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--degrees", type=int, nargs="+", default=[2], help="displacement degrees (1, 2)"
+    )
+    parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        run_child()
+        run_child(args.child)
         return
     codes = [("current", None)] + ([(commit_label(args.repo), args.repo)] if args.repo else [])
     print(
-        "| code | cells | limit bracket of gamma H / c | vs Chen 6.69 | total s | "
+        "| code | element, cells | limit bracket of gamma H / c | vs Chen 6.69 | total s | "
         "accepted increments (s) | failed trials (s) | worst failed / median accepted |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    for label, path in codes:
+    for degree, (label, path) in ((d, code) for d in args.degrees for code in codes):
         env = dict(os.environ)
         if path is not None:
             env["PYTHONPATH"] = os.path.abspath(path) + os.pathsep + env.get("PYTHONPATH", "")
         done = subprocess.run(
-            [sys.executable, os.path.abspath(__file__), "--child"],
+            [sys.executable, os.path.abspath(__file__), "--child", str(degree)],
             env=env,
             capture_output=True,
             text=True,

@@ -288,12 +288,14 @@ def _encode(state: AnalysisState) -> tuple[dict[str, npt.NDArray], dict[str, str
 def _decode(arrays: dict[str, npt.NDArray], layout: dict[str, str]) -> AnalysisState:
     """Rebuild the state from the arrays and layout of :func:`_encode`."""
     names = [item.name for item in fields(AnalysisState)]
-    missing = sorted(set(names) - set(layout))
+    # fields added since a checkpoint was written start at their default None
+    optional = {item.name for item in fields(AnalysisState) if item.default is None}
+    missing = sorted(set(names) - set(layout) - optional)
     if missing:
         raise ValueError(f"the checkpoint lacks the state fields {missing}")
     values: dict[str, Any] = {}
     for name in names:
-        kind = layout[name]
+        kind = layout.get(name, "none")
         if kind == "none":
             values[name] = None
         elif kind == "array":

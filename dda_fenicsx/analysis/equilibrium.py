@@ -50,6 +50,19 @@ EXTRAPOLATION_ALIGNMENT = 0.99
 :meth:`StaticAnalysis._extrapolate`)."""
 
 
+PLASTIC_PIVOT_BUDGET = 2.0
+"""A static plastic increment without pseudo-inertia gets Lemke pivots (over all its
+rounds of the candidate set) up to PLASTIC_PIVOT_BUDGET times the last plastic
+increment's, at least :data:`PLASTIC_PIVOT_MINIMUM`; past them the retry with
+pseudo-inertia on every body solves it (it decides a failed plastic increment anyway).
+Past a limit load the path without pseudo-inertia is long (on the P2 vertical cut of
+``benchmarks/bench_vertical_cut.py``: 3,000-10,000 pivots over 4 rounds, 77-157 s,
+against 400-1,300 pivots for the accepted increments next to the limit)."""
+
+PLASTIC_PIVOT_MINIMUM = 500
+"""The smallest pivot budget of a static plastic increment (:data:`PLASTIC_PIVOT_BUDGET`)."""
+
+
 PLATEAU_RATIO = 0.9
 """An out-of-balance that falls by less than this factor per iteration, three iterations
 in a row with unchanged joint strengths, has stopped decreasing (no static equilibrium)."""

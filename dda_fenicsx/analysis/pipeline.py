@@ -130,6 +130,11 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
     :func:`~dda_fenicsx.lcp.lemke`); a static plastic increment without pseudo-inertia
     falls back on its retry with pseudo-inertia instead."""
 
+    _pivot_budget: int | None = None
+    """Lemke pivots left to the increment's LCPs (None: no budget beyond Lemke's own cap);
+    a static plastic increment without pseudo-inertia has one (see
+    :data:`~dda_fenicsx.analysis.equilibrium.PLASTIC_PIVOT_BUDGET`)."""
+
     def __init__(
         self,
         model: Model,
@@ -465,8 +470,15 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
             solution = solve_basis(system, q, basis, atol)  # the warm basis, without M
         if solution is None:
             solution = lemke(
-                system.lcp_matrix(), q, basis=basis, atol=atol, cold_start=self._cold_start
+                system.lcp_matrix(),
+                q,
+                basis=basis,
+                atol=atol,
+                cold_start=self._cold_start,
+                max_pivots=self._pivot_budget,
             )
+            if self._pivot_budget is not None:
+                self._pivot_budget = max(self._pivot_budget - solution.pivots, 0)
         if solution.status is not LCPStatus.SOLVED:
             raise LCPFailure(
                 f"{where}: the LCP of {len(q)} unknowns was not solved: {solution.message}",

@@ -65,6 +65,9 @@ class AnalysisState:
         first_stiffness: The secant stiffness of the first plastic increment (statics: the
             reference of the collapse-mechanism warning), or None.
         previous_stiffness: The secant stiffness of the last plastic increment, or None.
+        previous_pivots: The Lemke pivots of the last plastic increment (statics: the
+            pivot budget of the next one, see
+            :data:`~dda_fenicsx.analysis.equilibrium.PLASTIC_PIVOT_BUDGET`), or None.
     """
 
     coordinates: npt.NDArray[np.float64]
@@ -91,6 +94,7 @@ class AnalysisState:
     support_work_booked: float = 0.0
     first_stiffness: float | None = None
     previous_stiffness: float | None = None
+    previous_pivots: int | None = None
 
     def copy(self) -> AnalysisState:
         """Return a copy that shares nothing mutable with this state.

@@ -64,7 +64,14 @@ from dda_fenicsx.lcp import LCPBasis, LCPStatus
 from dda_fenicsx.model import Model
 from dda_fenicsx.results import TIMING_KEYS, IncrementResult
 
-from .equilibrium import PLATEAU_RATIO, RETRY_INERTIA, ROUND_OFF_FLOOR, EquilibriumIteration
+from .equilibrium import (
+    PLASTIC_PIVOT_BUDGET,
+    PLASTIC_PIVOT_MINIMUM,
+    PLATEAU_RATIO,
+    RETRY_INERTIA,
+    ROUND_OFF_FLOOR,
+    EquilibriumIteration,
+)
 from .limit import MAX_HALVINGS, ZERO_BRACKET, LimitSearch
 from .outcomes import IncrementFailure, LCPFailure, LimitReached, Solution
 from .pipeline import IncrementalAnalysis
@@ -322,6 +329,13 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         # every body (below): the cold path past a limit load can take tens of
         # thousands of pivots to end on the same verdict (collapse)
         self._cold_start = self.plastic is None or every_body or self._all_floating
+        # ... and its pivots are budgeted: past a limit load its path is long
+        last_pivots = self.state.previous_pivots
+        self._pivot_budget = (
+            None
+            if self._cold_start or last_pivots is None
+            else max(PLASTIC_PIVOT_MINIMUM, int(PLASTIC_PIVOT_BUDGET * last_pivots))
+        )
         assembly = self._assemble(load_factor)
         pairs, elements, external = assembly.pairs, assembly.elements, assembly.external
         K, internal = assembly.stiffness, assembly.internal
@@ -515,6 +529,8 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             equilibrium_residual=equilibrium_residual,
         )
         self._store_basis(pairs, system, basis)
+        if self.plastic is not None:
+            self.state.previous_pivots = pivots
         timings["update"] += time.perf_counter() - start
         counts = contacts.states()
         plastic_line = (

@@ -200,14 +200,29 @@ class _SparseScaledLCP(_ScaledLCP):
         return scipy.sparse.csc_array(stacked[:, order])
 
 
-def _checked_splu(matrix: scipy.sparse.csc_array, n: int) -> scipy.sparse.linalg.SuperLU:
+def _checked_splu(
+    matrix: scipy.sparse.csc_array, n: int, symmetric: bool = False
+) -> scipy.sparse.linalg.SuperLU:
     """``splu`` of a basis block; ``_SingularBasis`` if it is singular to working precision.
 
     Singular means an exactly zero pivot, or pivots spanning more than
     ``1 / (max(10, n) eps)`` (n the size of the LCP, or of the factorized system).
+    ``symmetric=True`` is for matrices of nearly symmetric structure with a strong
+    diagonal (the augmented basis of a mixed LCP, whose first block is a stiffness):
+    SuperLU's symmetric mode (the ordering of A + A^T, diagonal pivots unless one is
+    below 0.1 of its column's largest entry) gives there about a third of the fill of
+    COLAMD's, and solves 2-3 times faster.
     """
     try:
-        lu = scipy.sparse.linalg.splu(matrix, permc_spec=_SPLU_ORDERING)
+        if symmetric:
+            lu = scipy.sparse.linalg.splu(
+                matrix,
+                permc_spec="MMD_AT_PLUS_A",
+                diag_pivot_thresh=0.1,
+                options={"SymmetricMode": True},
+            )
+        else:
+            lu = scipy.sparse.linalg.splu(matrix, permc_spec=_SPLU_ORDERING)
     except RuntimeError as exc:  # "Factor is exactly singular"
         raise _SingularBasis(f"basis matrix is exactly singular ({exc})") from exc
     pivots = np.abs(lu.U.diagonal())

@@ -326,7 +326,7 @@ class _MixedBasisFactor:
             augmented.shape[0], _abs_maxima(abs_csc.tocsr(), abs_csc)
         )
         scaled = scipy.sparse.csc_array(_diagonal(scale_row) @ augmented @ _diagonal(scale_col))
-        self.lu = _checked_splu(scaled, augmented.shape[0])
+        self.lu = _checked_splu(scaled, augmented.shape[0], symmetric=True)
         self.scale_row, self.scale_col = scale_row, scale_col
         self.dofs = dofs
         # the blocks of the basic w rows: y_W needs H_WS and Y_W (B^T: their transposes)
