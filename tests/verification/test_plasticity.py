@@ -298,6 +298,21 @@ def test_p2_stress_field_at_the_gauss_points_is_the_plastic_points_stress():
     assert ((zones.min(axis=1) < 2) & (zones.max(axis=1) == 2)).any()
 
 
+def test_plastic_increments_record_their_pivots_for_the_next_budget():
+    """The state keeps the Lemke pivots of the last plastic increment.
+
+    They are the next increment's pivot budget without pseudo-inertia; an analysis
+    started from the state carries them.
+    """
+    run = dda.StaticAnalysis(small_footing(), verbose=False)
+    assert run.state.previous_pivots is None
+    results = run.run([3.0, 6.0])
+    assert results[-1].pivots > 0
+    assert run.state.previous_pivots == results[-1].pivots
+    again = dda.StaticAnalysis(small_footing(), verbose=False, initial=run.state)
+    assert again.state.previous_pivots == results[-1].pivots
+
+
 def test_plastic_points_option_is_checked():
     layout = dda.geometry.strip_footing(
         half_width=1.0, width=4.0, depth=2.0, mesh_size=0.8, footing_mesh_size=0.25
