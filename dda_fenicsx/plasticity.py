@@ -1,7 +1,7 @@
 """Elasto-plastic generalized elements: Mohr-Coulomb yield planes in the LCP.
 
-The method is that of docs/method.md, sections 3 (yield planes, flow rule, one stress
-per cell), 5.2 (the increment equations) and 6.1 (the condensation).
+The method is that of docs/method.md, sections 3 (yield planes, flow rule, plastic
+points), 5.2 (the increment equations) and 6.1 (the condensation).
 
 The plastic unknowns of a :class:`~dda_fenicsx.MohrCoulomb` body live at its plastic
 points (``plastic_points`` of :class:`~dda_fenicsx.Model`). With ``"quadrature"`` (the
@@ -32,7 +32,7 @@ with C_p = sum_p w_p B_p^T D b (the plastic coupling), Y = a^T D B_p (the yield
 rate of the displacements) and H_p = a^T D b per point, w_p the point's weight (its
 quadrature weight times the cell's Jacobian; |e| for one point per cell) and B_p the
 strain at the point (E_e for one point per cell), all from the UFL form
-:func:`~dda_fenicsx.elements.average_stress_form` (tested with DG0 or with a quadrature
+:func:`~dda_fenicsx.elements.average_stress_form` (assembled with DG0 or with a quadrature
 element).
 
 Candidate set. Only planes near yield enter the LCP: of the points whose
