@@ -77,6 +77,9 @@ _OPTIONS: tuple[str, ...] = (
 )
 _OPTIONS += ("max_halvings", "tolerance", "max_iterations", "update_geometry", "condensation")
 _OPTIONS += ("plastic_lcp",)
+_ADDED_FIELDS = ("previous_pivots",)
+"""State fields added after checkpoints of this format were first written: one missing
+from a checkpoint reads as None (its default); any other missing field is an error."""
 
 
 def write_checkpoint(path: str | os.PathLike, analysis: IncrementalAnalysis) -> Path:
@@ -288,9 +291,7 @@ def _encode(state: AnalysisState) -> tuple[dict[str, npt.NDArray], dict[str, str
 def _decode(arrays: dict[str, npt.NDArray], layout: dict[str, str]) -> AnalysisState:
     """Rebuild the state from the arrays and layout of :func:`_encode`."""
     names = [item.name for item in fields(AnalysisState)]
-    # fields added since a checkpoint was written start at their default None
-    optional = {item.name for item in fields(AnalysisState) if item.default is None}
-    missing = sorted(set(names) - set(layout) - optional)
+    missing = sorted(set(names) - set(layout) - set(_ADDED_FIELDS))
     if missing:
         raise ValueError(f"the checkpoint lacks the state fields {missing}")
     values: dict[str, Any] = {}

@@ -1,5 +1,7 @@
 """Checkpoint and restart: a run split by a checkpoint reproduces the uninterrupted run."""
 
+import json
+
 from mpi4py import MPI
 
 import numpy as np
@@ -125,6 +127,37 @@ def test_static_plastic_restart_reproduces_the_uninterrupted_run(tmp_path):
         uninterrupted.results[-1].plastic.multipliers,
         "plastic multipliers",
     )
+
+
+def _drop_state_field(path, name):
+    """Rewrite a checkpoint's state file without the state field ``name`` (an older file)."""
+    entry = path / (path / "current").read_text().strip()
+    with np.load(entry / "state.npz", allow_pickle=True) as stored:
+        arrays = dict(stored)
+    metadata = json.loads(str(arrays["__metadata__"]))
+    del metadata["layout"][name]
+    arrays = {key: value for key, value in arrays.items() if key.split(".")[0] != name}
+    arrays["__metadata__"] = np.array(json.dumps(metadata))
+    with open(entry / "state.npz", "wb") as stream:
+        np.savez(stream, allow_pickle=True, **arrays)
+
+
+def test_a_checkpoint_without_a_field_added_later_reads_its_default(tmp_path):
+    """A checkpoint without previous_pivots (added after the format) reads it as None.
+
+    Any other missing field is refused.
+    """
+    run = dda.StaticAnalysis(punch_model(), verbose=False)
+    run.run([2.0, 3.0])
+    assert run.state.previous_pivots is not None
+    path = run.checkpoint(tmp_path / "punch")
+    _drop_state_field(path, "previous_pivots")
+    restarted = dda.StaticAnalysis.restart(path, punch_model(), verbose=False)
+    assert restarted.state.previous_pivots is None
+    assert restarted.load_factor == run.load_factor
+    _drop_state_field(path, "plastic")
+    with pytest.raises(ValueError, match="lacks the state fields"):
+        dda.StaticAnalysis.restart(path, punch_model(), verbose=False)
 
 
 def test_a_checkpoint_of_another_model_or_kind_is_refused(tmp_path):
