@@ -12,14 +12,17 @@ geometrically linear analysis
 bracketed to 1e-3 in load factor.
 
 Printed per code: the bracket, its error against 6.69, the total time, and the time of
-the accepted increments and of the failed trials past the limit (each trial with its
-retry with pseudo-inertia). ``--repo PATH`` runs the same model with the package of
+the accepted increments, of the failed trials past the limit (each with its retry with
+pseudo-inertia on every body, which decides it) and of the undecided ones (the LCP
+without pseudo-inertia failed and the limit search deferred the retry: it decides a
+load factor only if the bracket closes on it; older code decides every trial at once).
+``--repo PATH`` runs the same model with the package of
 another checkout beside the current one (its default LCP form and plastic points: a
 checkout older than the Gauss points runs P2 as P2-P0), e.g. the previous commit's
 worktree.
 
 Run: ``.venv/bin/python benchmarks/bench_vertical_cut.py [--degrees 2 1] [--repo PATH]``
-(about 2.5 minutes for P2, 40 s for P1).
+(about 30 s for P2, 10 s for P1).
 """
 
 from __future__ import annotations
@@ -106,8 +109,11 @@ def run_child(degree: int) -> None:
             outcome = solve(self, *args, **kwargs)
         finally:
             depth[0] -= 1
-        if depth[0] == 0:
-            trials.append((hasattr(outcome, "load_factor"), time.perf_counter() - start))
+        if depth[0] == 0:  # accepted; failed: decided or not (the limit search defers)
+            kind = "accepted" if hasattr(outcome, "load_factor") else "failed"
+            if kind == "failed" and not getattr(outcome, "decided", True):
+                kind = "undecided"
+            trials.append((kind, time.perf_counter() - start))
         return outcome
 
     static.StaticAnalysis._solve_increment = timed
@@ -117,8 +123,9 @@ def run_child(degree: int) -> None:
     list(run.steps(FACTORS, limit_tolerance=1e-3 / CHEN))
     total = time.perf_counter() - start
     limit = run.limit
-    accepted = sorted(t for ok, t in trials if ok)
-    failed = sorted(t for ok, t in trials if not ok)
+    accepted = sorted(t for kind, t in trials if kind == "accepted")
+    failed = sorted(t for kind, t in trials if kind == "failed")
+    undecided = sorted(t for kind, t in trials if kind == "undecided")
     print(
         json.dumps(
             {
@@ -130,6 +137,7 @@ def run_child(degree: int) -> None:
                 "total": total,
                 "accepted": accepted,
                 "failed": failed,
+                "undecided": undecided,
             }
         )
     )
@@ -139,15 +147,18 @@ def report(label: str, figures: dict) -> None:
     """One table row of a code's figures."""
     low, high = figures["low"], figures["high"]
     accepted, failed = figures["accepted"], figures["failed"]
+    undecided = figures.get("undecided", [])
     median = accepted[len(accepted) // 2] if accepted else float("nan")
-    worst = max(failed) if failed else float("nan")
+    worst = max(failed + undecided) if failed or undecided else float("nan")
     bracket = "no limit found" if low is None else f"[{low:.4f}, {high:.4f}]"
     error = "" if low is None else f"{100 * (low / CHEN - 1):+.2f} %"
     print(
         f"| {label} | P{figures['degree']}, {figures['cells']} | {bracket} | {error} | "
         f"{figures['total']:.1f} | "
         f"{len(accepted)}, median {median:.2f}, max {max(accepted, default=0.0):.2f} | "
-        f"{len(failed)}, max {worst:.1f} | {worst / median:.0f} |"
+        f"{len(failed)}, max {max(failed, default=float('nan')):.1f} | "
+        f"{len(undecided)}, max {max(undecided, default=float('nan')):.1f} | "
+        f"{worst / median:.1f} |"
     )
 
 
@@ -165,9 +176,10 @@ def main() -> None:
     codes = [("current", None)] + ([(commit_label(args.repo), args.repo)] if args.repo else [])
     print(
         "| code | element, cells | limit bracket of gamma H / c | vs Chen 6.69 | total s | "
-        "accepted increments (s) | failed trials (s) | worst failed / median accepted |"
+        "accepted increments (s) | failed trials (s) | undecided trials (s) | "
+        "worst failed or undecided / median accepted |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for degree, (label, path) in ((d, code) for d in args.degrees for code in codes):
         env = dict(os.environ)
         if path is not None:

@@ -46,7 +46,7 @@ import functools
 import math
 import os
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Literal
@@ -238,6 +238,15 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         the first increment as such ("the first increment (load factor ...) has no static
         equilibrium ...") with what to check.
 
+        With a ``limit_tolerance``, a plastic increment whose LCP without pseudo-inertia
+        fails (a ray, or its pivot budget) is not decided at once: the retry with
+        pseudo-inertia on every body that decides it is costly far past a limit (the
+        plastic zone spreads over the body in its first iterations), so the load factor
+        is taken as an upper bound of the bracket and decided only if the bracket closes
+        on it. If it then has an equilibrium, it is accepted and the search goes on
+        above it. The reported bracket is always a proven equilibrium and a decided
+        failure.
+
         Args:
             load_factors: The load factors of the increments, in order.
             limit_tolerance: Relative width to which the limit load is bracketed, a number
@@ -272,42 +281,93 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             load_factor = float(value)
             if not math.isfinite(load_factor):
                 raise ValueError(f"load factor {value!r} is not finite")
-            outcome = self._transaction(functools.partial(self._solve_increment, load_factor))
+            # with a bisection to follow, a failure is decided only where it is needed
+            outcome = self._trial(load_factor, defer=limit_tolerance is not None)
             if isinstance(outcome, IncrementResult):
                 yield outcome
                 continue
-            failed, halvings, unresolved = load_factor, 0, False
-            while limit_tolerance is not None:
-                accepted = self.load_factor
-                if abs(failed - accepted) <= limit_tolerance * abs(failed):
-                    break  # the limit is bracketed
-                if abs(failed) <= ZERO_BRACKET * abs(load_factor):
-                    break  # no equilibrium even at load factor ~0
-                trial = 0.5 * (accepted + failed)
-                if halvings >= MAX_HALVINGS or trial in (accepted, failed):
-                    unresolved = True  # the bound of the search, or no float in between
-                    break
+            if (yield from self._search_limit(load_factor, outcome, limit_tolerance)):
+                return
+
+    def _trial(
+        self, load_factor: float, *, defer: bool = False, every_body: bool = False
+    ) -> IncrementResult | IncrementFailure:
+        """One increment to ``load_factor`` in a transaction (see :meth:`_solve_increment`)."""
+        outcome = self._transaction(
+            functools.partial(self._solve_increment, load_factor, every_body, defer=defer)
+        )
+        if self.verbose and isinstance(outcome, IncrementFailure) and not outcome.decided:
+            print(
+                f"load factor {load_factor:.6g}: {outcome.cause}; decided only if the "
+                "limit's bracket closes on it",
+                flush=True,
+            )
+        return outcome
+
+    def _search_limit(
+        self, load_factor: float, outcome: IncrementFailure, limit_tolerance: float | None
+    ) -> Generator[IncrementResult, None, bool]:
+        """Bracket the limit below the failed ``load_factor`` (:meth:`steps`).
+
+        Yields the increments accepted on the way. An undecided failure that the bracket
+        closes on is decided (pseudo-inertia on every body); if it has an equilibrium after
+        all, it is accepted and the search goes on above it.
+
+        Returns:
+            True if the limit was reported (:attr:`limit` set); False if the failed load
+            factor turned out to have an equilibrium (the run goes on).
+        """
+        # the load factors without an accepted increment, decreasing: the last one bounds
+        # the bracket
+        failures: list[tuple[float, IncrementFailure]] = [(load_factor, outcome)]
+        halvings, unresolved = 0, False
+        while failures:
+            failed, outcome = failures[-1]
+            accepted = self.load_factor
+            closed = (
+                limit_tolerance is None
+                or abs(failed - accepted) <= limit_tolerance * abs(failed)
+                or abs(failed) <= ZERO_BRACKET * abs(load_factor)  # nothing holds at ~0
+            )
+            trial = 0.5 * (accepted + failed)
+            if not closed and (halvings >= MAX_HALVINGS or trial in (accepted, failed)):
+                closed = unresolved = True  # the bound of the search, or no float between
+            if not closed:
                 halvings += 1
-                attempt = self._transaction(functools.partial(self._solve_increment, trial))
+                attempt = self._trial(trial, defer=True)
                 if isinstance(attempt, IncrementResult):
                     yield attempt
                 else:
-                    failed, outcome = trial, attempt
-            self._report_limit(
-                failed,
-                outcome,
-                first_failed=load_factor,
-                halvings=halvings,
-                unresolved=unresolved,
-            )
-            return
+                    failures.append((trial, attempt))
+                continue
+            if outcome.decided:
+                break
+            decision = self._trial(failed, every_body=True)  # the bracket closes on it
+            if isinstance(decision, IncrementFailure):
+                failures[-1] = (failed, decision)
+                break
+            yield decision  # an equilibrium after all: the search goes on above it
+            failures.pop()
+            unresolved = False
+        if not failures:
+            return False
+        failed, outcome = failures[-1]
+        self._report_limit(
+            failed, outcome, first_failed=load_factor, halvings=halvings, unresolved=unresolved
+        )
+        return True
 
     def run(self, load_factors: Sequence[float]) -> list[IncrementResult]:
         """Run all increments and return the accepted results (see :meth:`steps`)."""
         return list(self.steps(load_factors))
 
     def _solve_increment(
-        self, load_factor: float, every_body: bool = False, inertia: float = 1.0
+        self,
+        load_factor: float,
+        every_body: bool = False,
+        inertia: float = 1.0,
+        *,
+        defer: bool = False,
     ) -> IncrementResult | IncrementFailure:
         """Solve one increment.
 
@@ -318,6 +378,9 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             inertia: Factor on the pseudo-inertia c: RETRY_INERTIA in the retry of an
                 increment whose LCP failed numerically (the converged answer does not
                 depend on c, only the conditioning of the LCP and the convergence rate).
+            defer: Return an undecided :class:`IncrementFailure` instead of the retry with
+                pseudo-inertia on every body, when the plastic LCP without it fails (the
+                limit search decides it later, if it bounds the bracket).
 
         Returns:
             Its result, or the evidence (:class:`IncrementFailure`) if no static
@@ -375,7 +438,8 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         # see it without the rounding errors of the rigid motion
         deformation = increment.copy()
         basis = self._warm_basis(pairs, system)
-        pivots, history, lost, settled, cause = 0, [], False, 0, None
+        history: list[float] = []
+        pivots, lost, settled, cause = 0, False, 0, None
         bonded_now = self.state.bonded.lookup(pairs.key, True)
         lcp_error = 0.0
         scale = max(np.linalg.norm(external), np.linalg.norm(internal), 1e-300)
@@ -417,6 +481,16 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
                     # past a plastic collapse load the LCP of anchored bodies has no
                     # solution; with pseudo-inertia on every body it has one, and the lost
                     # equilibrium shows as plastic flow that does not stop
+                    if defer:  # the limit search decides it if it bounds the bracket
+                        return IncrementFailure(
+                            pairs,
+                            np.zeros(0),
+                            history,
+                            0,
+                            f"the LCP without pseudo-inertia was not solved "
+                            f"({failure.status.value}); not decided",
+                            decided=False,
+                        )
                     return self._solve_increment(load_factor, every_body=True)
                 if failure.status is not LCPStatus.SECONDARY_RAY:
                     raise

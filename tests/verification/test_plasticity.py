@@ -337,6 +337,7 @@ def test_limit_load_under_load_control_is_reported():
     # the bracket lies between the inscribed hexagon's bound and the exact 2 + pi (coarse mesh)
     assert accepted[-1].load_factor == run.limit.last_accepted
     assert 0.8 * (2 + math.pi) < run.limit.load_factor < 1.3 * (2 + math.pi)
+    assert_limit_top_fails_at_once(run)
     # and it holds the plateau of the same mesh pushed under displacement control (5.215 c)
     model = small_footing()
     pushed = dda.StaticAnalysis(model, verbose=False, update_geometry=False)
@@ -345,6 +346,44 @@ def test_limit_load_under_load_control_is_reported():
     plateau = [-r.reaction[dofs].sum() / C for r in pushed.steps([10, 20, 40, 70, 100])]
     assert abs(plateau[-1] - plateau[-2]) < 1e-3 * plateau[-1]
     assert run.limit.last_accepted <= plateau[-1] <= run.limit.load_factor
+
+
+def assert_limit_top_fails_at_once(run):
+    """The top of a limit bracket fails from the last accepted state when solved at once."""
+    top = dda.StaticAnalysis(small_footing(traction=C), verbose=False, initial=run.state)
+    assert top.load_factor == run.limit.last_accepted
+    assert not list(top.steps([run.limit.load_factor], limit_tolerance=None))
+    assert top.limit is not None and top.limit.load_factor == run.limit.load_factor
+
+
+@pytest.mark.slow
+def test_undecided_trials_below_the_limit_are_accepted_when_decided(monkeypatch):
+    """A trial whose LCP without pseudo-inertia fails is decided when the bracket closes on it.
+
+    With a budget of one pivot for that LCP, nearly every plastic trial is left undecided
+    at first: the search halves below it, and when the bracket closes on a trial that
+    has an equilibrium, the trial is accepted and the search goes on above it (a load
+    factor of the ramp accepted after trials below it). The bracket's ends check.
+    """
+    from dda_fenicsx.analysis import static
+
+    monkeypatch.setattr(static, "PLASTIC_PIVOT_BUDGET", 0.0)
+    monkeypatch.setattr(static, "PLASTIC_PIVOT_MINIMUM", 1)
+    factors = [2.0, 4.0, 6.0]
+    run = dda.StaticAnalysis(small_footing(traction=C), verbose=False)
+    accepted = [r.load_factor for r in run.steps(factors, limit_tolerance=0.05)]
+    assert run.limit is not None and accepted[-1] == run.limit.last_accepted
+    decided_later = [
+        f
+        for f in factors
+        if f in accepted
+        and accepted.index(f) > 0
+        and accepted[accepted.index(f) - 1] not in factors
+    ]
+    print(f"accepted {accepted}; bracket [{run.limit.last_accepted}, {run.limit.load_factor}]")
+    assert decided_later  # accepted after the search went below it
+    assert 0.8 * (2 + math.pi) < run.limit.last_accepted < 1.3 * (2 + math.pi)
+    assert_limit_top_fails_at_once(run)
 
 
 @pytest.mark.parametrize("degree", [1, 2])
