@@ -22,7 +22,7 @@ checkout older than the Gauss points runs P2 as P2-P0), e.g. the previous commit
 worktree.
 
 Run: ``.venv/bin/python benchmarks/bench_vertical_cut.py [--degrees 2 1] [--repo PATH]``
-(about 30 s for P2, 10 s for P1).
+(about 50 s for P2, 15 s for P1).
 """
 
 from __future__ import annotations

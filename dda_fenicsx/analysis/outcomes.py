@@ -71,10 +71,10 @@ class IncrementFailure:
         flowing: Its number of plastically flowing cells.
         cause: Why it failed, if not the out-of-balance (e.g. a Lemke ray), or None.
         decided: True when the increment was judged to have no equilibrium (its
-            equilibrium iteration stagnated, or its LCP had no solution); False when only
-            the plastic LCP without pseudo-inertia failed (a ray or its pivot budget) and
-            the retry with pseudo-inertia that judges it was deferred: the limit search
-            decides such a load factor only if the bracket closes on it
+            equilibrium iteration stagnated, or its LCP had no solution); False when the
+            plastic LCP without pseudo-inertia failed and the retry with pseudo-inertia
+            that judges it ran out of its pivot budget: the limit search decides such a
+            load factor only if the bracket closes on it
             (:meth:`~dda_fenicsx.StaticAnalysis.steps`).
     """
 

@@ -239,13 +239,13 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         equilibrium ...") with what to check.
 
         With a ``limit_tolerance``, a plastic increment whose LCP without pseudo-inertia
-        fails (a ray, or its pivot budget) is not decided at once: the retry with
-        pseudo-inertia on every body that decides it is costly far past a limit (the
-        plastic zone spreads over the body in its first iterations), so the load factor
-        is taken as an upper bound of the bracket and decided only if the bracket closes
-        on it. If it then has an equilibrium, it is accepted and the search goes on
-        above it. The reported bracket is always a proven equilibrium and a decided
-        failure.
+        fails (a ray, or its pivot budget) is retried with pseudo-inertia on every body
+        under the same pivot budget: far past a limit that retry is costly (the plastic
+        zone spreads over the body in its first iterations). If it runs out too, the load
+        factor is left undecided: it bounds the bracket from above, and is decided (the
+        retry without a budget) only if the bracket closes on it; if it then has an
+        equilibrium, it is accepted and the search goes on above it. The reported bracket
+        is always an accepted increment and a decided failure.
 
         Args:
             load_factors: The load factors of the increments, in order.
@@ -378,9 +378,9 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             inertia: Factor on the pseudo-inertia c: RETRY_INERTIA in the retry of an
                 increment whose LCP failed numerically (the converged answer does not
                 depend on c, only the conditioning of the LCP and the convergence rate).
-            defer: Return an undecided :class:`IncrementFailure` instead of the retry with
-                pseudo-inertia on every body, when the plastic LCP without it fails (the
-                limit search decides it later, if it bounds the bracket).
+            defer: Budget the pivots of the retry with pseudo-inertia on every body too,
+                and return an undecided :class:`IncrementFailure` when they run out (the
+                limit search decides it later, if the bracket closes on it).
 
         Returns:
             Its result, or the evidence (:class:`IncrementFailure`) if no static
@@ -392,12 +392,20 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         # every body (below): the cold path past a limit load can take tens of
         # thousands of pivots to end on the same verdict (collapse)
         self._cold_start = self.plastic is None or every_body or self._all_floating
-        # ... and its pivots are budgeted: past a limit load its path is long
+        # ... and its pivots are budgeted: past a limit load its path is long; so is the
+        # retry's, whose plastic zone spreads over the body (budgeted where it may stay
+        # undecided: the limit search decides it only if the bracket closes on it)
         last_pivots = self.state.previous_pivots
+        budgeted = (
+            self.plastic is not None
+            and last_pivots is not None
+            and not self._all_floating
+            and (defer or not every_body)
+        )
         self._pivot_budget = (
-            None
-            if self._cold_start or last_pivots is None
-            else max(PLASTIC_PIVOT_MINIMUM, int(PLASTIC_PIVOT_BUDGET * last_pivots))
+            max(PLASTIC_PIVOT_MINIMUM, int(PLASTIC_PIVOT_BUDGET * last_pivots))
+            if budgeted and last_pivots is not None
+            else None
         )
         assembly = self._assemble(load_factor)
         pairs, elements, external = assembly.pairs, assembly.elements, assembly.external
@@ -474,24 +482,25 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
                             f"{RETRY_INERTIA:g} times larger pseudo-inertia",
                             flush=True,
                         )
-                    return self._solve_increment(load_factor, every_body, RETRY_INERTIA)
+                    return self._solve_increment(
+                        load_factor, every_body, RETRY_INERTIA, defer=defer
+                    )
                 if self.plastic is None:
                     raise
                 if not (every_body or self._all_floating):
                     # past a plastic collapse load the LCP of anchored bodies has no
                     # solution; with pseudo-inertia on every body it has one, and the lost
                     # equilibrium shows as plastic flow that does not stop
-                    if defer:  # the limit search decides it if it bounds the bracket
-                        return IncrementFailure(
-                            pairs,
-                            np.zeros(0),
-                            history,
-                            0,
-                            f"the LCP without pseudo-inertia was not solved "
-                            f"({failure.status.value}); not decided",
-                            decided=False,
-                        )
-                    return self._solve_increment(load_factor, every_body=True)
+                    return self._solve_increment(load_factor, every_body=True, defer=defer)
+                if budgeted and failure.status is LCPStatus.MAX_PIVOTS:
+                    return IncrementFailure(  # the limit search decides it if needed
+                        pairs,
+                        np.zeros(0),
+                        history,
+                        0,
+                        "the retry with pseudo-inertia ran out of its pivot budget",
+                        decided=False,
+                    )
                 if failure.status is not LCPStatus.SECONDARY_RAY:
                     raise
                 # perfect plasticity: a ray at growing load is the collapse mechanism; its

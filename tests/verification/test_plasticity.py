@@ -358,12 +358,13 @@ def assert_limit_top_fails_at_once(run):
 
 @pytest.mark.slow
 def test_undecided_trials_below_the_limit_are_accepted_when_decided(monkeypatch):
-    """A trial whose LCP without pseudo-inertia fails is decided when the bracket closes on it.
+    """A trial whose retry runs out of pivots is decided when the bracket closes on it.
 
-    With a budget of one pivot for that LCP, nearly every plastic trial is left undecided
-    at first: the search halves below it, and when the bracket closes on a trial that
-    has an equilibrium, the trial is accepted and the search goes on above it (a load
-    factor of the ramp accepted after trials below it). The bracket's ends check.
+    With a budget of one pivot (for the LCP without pseudo-inertia and for the retry with
+    it), nearly every plastic trial is left undecided at first: the search halves below
+    it, and when the bracket closes on a trial that has an equilibrium, the trial is
+    accepted and the search goes on above it (a load factor of the ramp accepted after
+    trials below it). The bracket's ends check.
     """
     from dda_fenicsx.analysis import static
 
