@@ -81,6 +81,7 @@ class PlasticOperators:
         C_p: (N x m) plastic coupling, column k = |e| E_e^T D b_k.
         H_p: (m x m) block-diagonal a_k^T D b_l for the planes k, l of one cell.
         margin: (m,) -f_k(sigma_t) = r_k - a_k . sigma_t at the start of the increment.
+        points: (m,) the plastic point of each plane (None if not known).
     """
 
     planes: npt.NDArray[np.integer]
@@ -88,6 +89,7 @@ class PlasticOperators:
     C_p: scipy.sparse.csc_matrix
     H_p: scipy.sparse.csr_matrix
     margin: npt.NDArray[np.float64]
+    points: npt.NDArray[np.integer] | None = None
 
     def __len__(self) -> int:
         return int(self.planes.size)
@@ -386,7 +388,7 @@ class PlasticCells:
             shape=(m, m),
         )
         margin = -self.yield_values(self.cell_stress)[planes]
-        return PlasticOperators(planes, Y, C_p, H_p, margin)
+        return PlasticOperators(planes, Y, C_p, H_p, margin, cell)
 
     # -- states ----------------------------------------------------------------
     def plastic_strain_increment(

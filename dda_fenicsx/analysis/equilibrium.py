@@ -53,7 +53,9 @@ EXTRAPOLATION_ALIGNMENT = 0.99
 PLASTIC_PIVOT_BUDGET = 2.0
 """A static plastic increment without pseudo-inertia gets Lemke pivots (over all its
 rounds of the candidate set) up to PLASTIC_PIVOT_BUDGET times the last plastic
-increment's, at least :data:`PLASTIC_PIVOT_MINIMUM`; past them the retry with
+increment's (or its basis changes, if more: an increment solved by block exchanges,
+:mod:`~dda_fenicsx.lcp.block_pivoting`, takes few pivots or none), at least
+:data:`PLASTIC_PIVOT_MINIMUM`; past them the retry with
 pseudo-inertia on every body solves it (it decides a failed plastic increment anyway).
 Past a limit load the path without pseudo-inertia is long (on the P2 vertical cut of
 ``benchmarks/bench_vertical_cut.py``: 3,000-10,000 pivots over 4 rounds, 77-157 s,

@@ -135,6 +135,12 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
     a static plastic increment without pseudo-inertia has one (see
     :data:`~dda_fenicsx.analysis.equilibrium.PLASTIC_PIVOT_BUDGET`)."""
 
+    _basis_changes: int = 0
+    """The most unknowns whose basic member changed between the warm basis of one of the
+    increment's LCPs and its solution: at most the pivots of a Lemke path, more after
+    block exchanges (:mod:`~dda_fenicsx.lcp.block_pivoting`); the next pivot budget
+    reads it."""
+
     def __init__(
         self,
         model: Model,
@@ -403,7 +409,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
             force f_int(sigma_t), all on the generalized dofs (reduced by T on rigid bodies
             and DDA blocks).
         """
-        self._lcp_solves = 0
+        self._lcp_solves = self._basis_changes = 0
         generalized = self.generalized
         generalized.update()  # T on the current geometry
         start = perf_counter()
@@ -479,6 +485,9 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
             )
             if self._pivot_budget is not None:
                 self._pivot_budget = max(self._pivot_budget - solution.pivots, 0)
+            if basis is not None and basis.active.size == solution.basis.active.size:
+                changed = int(np.count_nonzero(basis.active != solution.basis.active))
+                self._basis_changes = max(self._basis_changes, changed)
         if solution.status is not LCPStatus.SOLVED:
             raise LCPFailure(
                 f"{where}: the LCP of {len(q)} unknowns was not solved: {solution.message}",

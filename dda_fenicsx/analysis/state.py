@@ -65,8 +65,8 @@ class AnalysisState:
         first_stiffness: The secant stiffness of the first plastic increment (statics: the
             reference of the collapse-mechanism warning), or None.
         previous_stiffness: The secant stiffness of the last plastic increment, or None.
-        previous_pivots: The Lemke pivots of the last plastic increment (statics: the
-            pivot budget of the next one, see
+        previous_pivots: The Lemke pivots of the last plastic increment, or its basis
+            changes if more (statics: the pivot budget of the next one, see
             :data:`~dda_fenicsx.analysis.equilibrium.PLASTIC_PIVOT_BUDGET`), or None.
     """
 

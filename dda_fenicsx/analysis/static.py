@@ -613,7 +613,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         )
         self._store_basis(pairs, system, basis)
         if self.plastic is not None:
-            self.state.previous_pivots = pivots
+            self.state.previous_pivots = max(pivots, self._basis_changes)
         timings["update"] += time.perf_counter() - start
         counts = contacts.states()
         plastic_line = (

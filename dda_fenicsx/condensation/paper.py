@@ -359,7 +359,12 @@ def condense(
         # M = H_p - Y A^-1 C_p in its sparse blocks (count == 0: no contact rows)
         A_free = scipy.sparse.csr_matrix(A)[free][:, free]
         system.M = MixedLCP(
-            A_free, plastic.C_p[free], plastic.Y[:, free], plastic.H_p, factor.solve
+            A_free,
+            plastic.C_p[free],
+            plastic.Y[:, free],
+            plastic.H_p,
+            factor.solve,
+            groups=plastic.points,  # a point's planes enter block exchanges one at a time
         )
         system.plastic = plastic
         system.gap_influence = np.zeros((0, len(plastic)))

@@ -302,7 +302,7 @@ def _solve(
         warm_budget = min(cap, max(50, int(_WARM_PIVOTS_PER_N * n)))
         ended: list[tuple[_PathRules, _PathEnd]] = []
         point, active, used, note = _from_complementary(
-            prob, basis.active, tol, warm_budget, ended=ended
+            prob, basis.active, tol, warm_budget, ended=ended, block=True
         )
         pivots += used
         if point is None and note.startswith(MISSED_TOLERANCE) and pivots < cap:

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from dda_fenicsx.lcp.block_pivoting import block_exchanges
 from dda_fenicsx.lcp.polish import _Point, _polish
 from dda_fenicsx.lcp.sparse import _FINE_PERTURBATION
 from dda_fenicsx.lcp.types import LCPStatus, _SingularBasis
@@ -159,13 +160,16 @@ def _from_complementary(
     perturbation: float | None = None,
     pivot_rtol: float | None = None,
     ended: list[tuple[_PathRules, _PathEnd]] | None = None,
+    block: bool = False,
 ) -> tuple[_Point | None, npt.NDArray[np.bool_], int, str]:
     """Try a complementary basis directly, then pivot from it with cover ``B e``.
 
     ``perturbation`` is the shift of a degenerate start (sparse path; default
     ``_PERTURBATION``), ``pivot_rtol`` the pivot tolerance of that path (default
     ``_PIVOT_RTOL``). If ``ended`` is a list, the tableau and the end of the path
-    followed (if one was) are appended to it.
+    followed (if one was) are appended to it. With ``block`` (a warm start) and a
+    problem that takes them (``prob.block_pivoting``), block principal pivots improve
+    the basis first (:func:`~dda_fenicsx.lcp.block_pivoting.block_exchanges`).
 
     Returns the verified point (or None), the final active set, the pivots spent and a
     note on what happened.
@@ -177,6 +181,14 @@ def _from_complementary(
     polished = _polish(prob, active, tol, factor)
     if polished.ok:
         return polished, active, 0, "direct"
+    note = "pivoted"
+    if block and prob.block_pivoting:
+        start = block_exchanges(prob, active, factor, tol)
+        if start.point is not None:
+            return start.point, start.active, 0, f"{start.exchanges} block exchanges"
+        active, factor = start.active, start.factor
+        if start.exchanges:
+            note = f"pivoted after {start.exchanges} block exchanges"
     tab = prob.tableau_class.from_complementary(prob, active, factor, perturbation)
     tab.pivot_rtol = pivot_rtol
     end = _follow_path(tab, budget)
@@ -184,7 +196,7 @@ def _from_complementary(
         ended.append((tab, end))
     point, active, why_not = _solution_at_end(prob, tab, tol)
     if not why_not:
-        return point, active, end.pivots, "pivoted"
+        return point, active, end.pivots, note
     if end.kind is LCPStatus.SOLVED:
         return None, active, end.pivots, why_not
     return None, active, end.pivots, f"pivoting from it ended in {end.kind.value}"

@@ -124,6 +124,12 @@ class _ScaledLCP:
             or None; set by :func:`~dda_fenicsx.lcp.lemke` after :meth:`build`.
     """
 
+    block_pivoting: bool = False
+    """Whether a warm start tries block principal pivots before Lemke's path
+    (:mod:`~dda_fenicsx.lcp.block_pivoting`)."""
+    groups: npt.NDArray[np.intp] | None = None
+    """The group of each unknown for those block pivots (None: every unknown alone)."""
+
     atol: npt.NDArray[np.float64] | None = None
 
     @property

@@ -105,6 +105,10 @@ class MixedLCP:
         solve: ``b -> A^-1 b`` for a vector or an N x k array b (e.g. the ``solve`` of
             a Cholesky factorization the caller keeps); None: A is factorized here by
             ``splu``.
+        groups: (n,) a group label per complementarity unknown, or None: of the
+            unknowns of one group (the yield planes of one plastic point, nearly
+            dependent) only one enters the basis per block exchange of a warm start
+            (:mod:`~dda_fenicsx.lcp.block_pivoting`).
 
     Raises:
         ValueError: On blocks of mismatched shapes, NaN or inf, or a nonsymmetric A.
@@ -123,10 +127,16 @@ class MixedLCP:
         Y: Blocks,
         H: Blocks,
         solve: Solve | None = None,
+        groups: npt.ArrayLike | None = None,
     ) -> None:
         self.A = _finite_sparse("A", A)
         self.H = _finite_sparse("H", H)
         size, n = int(self.A.shape[0]), int(self.H.shape[0])
+        self.groups = None if groups is None else np.asarray(groups, dtype=np.intp)
+        if self.groups is not None and self.groups.shape != (n,):
+            raise ValueError(
+                f"groups must have one label per unknown ({n}), got {self.groups.shape}"
+            )
         self.C = _finite_sparse("C", C, (size, n))
         self.Y = scipy.sparse.csr_array(_finite_sparse("Y", Y, (n, size)))
         asymmetry = abs(self.A - self.A.T)
@@ -202,6 +212,7 @@ class _MixedScaledLCP(_ScaledLCP):
         abs_H = abs_csc.tocsr()
         scaling = _ruiz_scaling(q.size, _abs_maxima(abs_H, abs_csc))
         prob = cls(M, q, d, *scaling)  # type: ignore[arg-type]
+        prob.groups = M.groups
         prob.abs_H = abs_H
         prob.abs_H_csc = abs_csc
         prob.abs_Y = abs(M.Y)
@@ -210,6 +221,7 @@ class _MixedScaledLCP(_ScaledLCP):
     abs_H: scipy.sparse.csr_array
     abs_H_csc: scipy.sparse.csc_array
     abs_Y: scipy.sparse.csr_array
+    block_pivoting = True  # a pivot costs a sparse solve: exchange many at once first
     refactor_every: int = _MIXED_REFACTOR_EVERY
     """Pivots between two sparse LUs of the augmented basis: a LU costs many solves,
     an eta column one n-vector product (measured on the footing LCPs)."""

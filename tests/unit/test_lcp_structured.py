@@ -65,6 +65,51 @@ def test_structured_lcp_warm_starts_from_a_basis():
     np.testing.assert_allclose(warm.z, lemke(mixed.toarray(), nearby).z, atol=1e-10)
 
 
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_block_exchanges_solve_a_warm_start_far_from_the_solution(symmetric):
+    """A warm basis that misses most of the solution's basis is exchanged in blocks.
+
+    On a P-matrix (H dominates Y A^-1 C) the block principal pivots from the empty basis
+    reach the solution in a few factorizations and no pivot of Lemke's path; the
+    answer is the dense LCP's.
+    """
+    A, C, Y, H, rng = mixed_problem(1500, 600, symmetric, seed=11)
+    mixed = MixedLCP(A, C, Y, H)
+    q = rng.normal(size=600)
+    warm = lemke(mixed, q, basis=LCPBasis(np.zeros(600, dtype=bool)))
+    assert warm.status is LCPStatus.SOLVED
+    assert warm.start.endswith("block exchanges") and warm.pivots == 0
+    assert warm.basis.active.sum() > 200  # most of the basis came in by the exchanges
+    dense = lemke(mixed.toarray(), q)
+    np.testing.assert_allclose(warm.z, dense.z, rtol=0, atol=1e-10 * np.abs(dense.z).max())
+
+
+def test_block_exchanges_enter_one_unknown_of_a_group_at_a_time():
+    """Of the violated unknowns of one group (one point's planes) the most violated enters.
+
+    Nearly dependent planes do not enter together. Each group is a nearly singular 2 x 2
+    block of H with both rows violated at the start; its solution has the more violated one
+    basic. With the groups, one exchange reaches it (no pivot); the answer is the dense
+    LCP's.
+    """
+    n_groups = 40
+    block = np.array([[1.001, 1.0], [1.0, 1.001]])
+    H = scipy.sparse.block_diag([scipy.sparse.csc_array(block)] * n_groups, format="csc")
+    A = scipy.sparse.identity(3, format="csc")
+    C, Y = scipy.sparse.csc_array((3, 2 * n_groups)), scipy.sparse.csr_array((2 * n_groups, 3))
+    q = np.tile([-1.0, -0.5], n_groups)
+    groups = np.repeat(np.arange(n_groups), 2)
+    mixed = MixedLCP(A, C, Y, H, groups=groups)
+    warm = lemke(mixed, q, basis=LCPBasis(np.zeros(2 * n_groups, dtype=bool)))
+    dense = lemke(mixed.toarray(), q)
+    assert warm.status is LCPStatus.SOLVED and dense.status is LCPStatus.SOLVED
+    assert warm.start == "warm: 1 block exchanges" and warm.pivots == 0
+    np.testing.assert_allclose(warm.z, dense.z, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(warm.basis.active, np.tile([True, False], n_groups))
+    with pytest.raises(ValueError, match="groups must have one label per unknown"):
+        MixedLCP(A, C, Y, H, groups=groups[:-1])
+
+
 def test_structured_lcp_without_solution_ends_on_a_ray():
     """C = 0 leaves M = H = -I: w = q - z >= 0 with q < 0 has no solution."""
     A = scipy.sparse.identity(5, format="csc")

@@ -307,10 +307,11 @@ def test_plastic_increments_record_their_pivots_for_the_next_budget():
     run = dda.StaticAnalysis(small_footing(), verbose=False)
     assert run.state.previous_pivots is None
     results = run.run([3.0, 6.0])
-    assert results[-1].pivots > 0
-    assert run.state.previous_pivots == results[-1].pivots
+    assert results[-1].plastic is not None and (results[-1].plastic.zone == 2).any()
+    assert run.state.previous_pivots is not None
+    assert run.state.previous_pivots >= results[-1].pivots  # or the basis changes, if more
     again = dda.StaticAnalysis(small_footing(), verbose=False, initial=run.state)
-    assert again.state.previous_pivots == results[-1].pivots
+    assert again.state.previous_pivots == run.state.previous_pivots
 
 
 def test_plastic_points_option_is_checked():
