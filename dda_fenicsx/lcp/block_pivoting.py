@@ -133,8 +133,8 @@ def block_exchanges(
     best = BlockStart(active, factor, None, 0, int(infeasible.sum()))
     if best.infeasible < _FEW:
         return best
-    stalls, damping = 0, 1.0
-    for exchange in range(1, _BLOCK_EXCHANGES + 1):
+    stalls, damping, exchange = 0, 1.0, 0
+    for _ in range(_BLOCK_EXCHANGES):
         trial = None
         for share in _SHARES:  # a singular basis (a mechanism): fewer unknowns enter
             trial = _exchanged(active, y, infeasible, prob.groups, share * damping)
@@ -145,7 +145,7 @@ def block_exchanges(
                 trial = None
         if trial is None:
             break
-        active = trial
+        active, exchange = trial, exchange + 1
         y, infeasible = _infeasible(prob, factor)
         count = int(infeasible.sum())
         if count == 0:  # a solution, unless it misses the tolerance (the path repairs)
