@@ -244,8 +244,9 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         zone spreads over the body in its first iterations). If it runs out too, the load
         factor is left undecided: it bounds the bracket from above, and is decided (the
         retry without a budget) only if the bracket closes on it; if it then has an
-        equilibrium, it is accepted and the search goes on above it. The reported bracket
-        is always an accepted increment and a decided failure.
+        equilibrium, it is accepted and the search goes on above it (so a hard increment
+        below a limit may come in halved steps). The reported bracket is always an
+        accepted increment and a decided failure.
 
         Args:
             load_factors: The load factors of the increments, in order.
