@@ -397,17 +397,15 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
         # retry's, whose plastic zone spreads over the body (budgeted where it may stay
         # undecided: the limit search decides it only if the bracket closes on it)
         last_pivots = self.state.previous_pivots
-        budgeted = (
+        self._pivot_budget = None
+        if (
             self.plastic is not None
             and last_pivots is not None
             and not self._all_floating
             and (defer or not every_body)
-        )
-        self._pivot_budget = (
-            max(PLASTIC_PIVOT_MINIMUM, int(PLASTIC_PIVOT_BUDGET * last_pivots))
-            if budgeted and last_pivots is not None
-            else None
-        )
+        ):
+            self._pivot_budget = max(PLASTIC_PIVOT_MINIMUM, int(PLASTIC_PIVOT_BUDGET * last_pivots))
+        budgeted = self._pivot_budget is not None
         assembly = self._assemble(load_factor)
         pairs, elements, external = assembly.pairs, assembly.elements, assembly.external
         K, internal = assembly.stiffness, assembly.internal

@@ -106,7 +106,7 @@ def _exchanged(
     if share < 1.0:
         keep = max(1, int(share * candidates.size))
         candidates = candidates[np.argsort(y[candidates], kind="stable")[:keep]]
-    exchanged = active & ~(infeasible & active)
+    exchanged = active & ~infeasible  # the infeasible z leave
     exchanged[candidates] = True
     return exchanged
 
