@@ -344,15 +344,15 @@ class GeneralizedCoordinates:
         """Return the nodal displacement of an accepted increment q, with exact rotations.
 
         FE dofs move by q. A rigid body's dofs move by ``(u0, v0) + (R(theta) - I)(x - c)``;
-        a DDA block's also by its constant strain times (x - c).
+        a DDA block's also by its constant strain times (x - c). The lever arms ``x - c``
+        are those of T, on the geometry of the last :meth:`update`.
         """
         if self.identity:
             return q
         nodal = self._map() @ q
         offset = self.reduced_offsets[self._node_body]
         u0, v0, theta = q[offset], q[offset + 1], q[offset + 2]
-        coordinates = self.space.tabulate_dof_coordinates()[:, :2]
-        relative = coordinates[self._nodes] - self.centers[self._node_body]
+        relative = self._lever
         cos, sin = np.cos(theta), np.sin(theta)
         moved_x = u0 + (cos - 1.0) * relative[:, 0] - sin * relative[:, 1]
         moved_y = v0 + sin * relative[:, 0] + (cos - 1.0) * relative[:, 1]

@@ -15,7 +15,8 @@ every row of ``w = M z + q`` is evaluated through the operators,
     w = s P^T (W P z) + E z + q,    W P z = G A^{-1} G^T (P z) + D_k P z,
 
 with A^{-1} by blocks. The basic rows are refined against that w while their residual
-falls, as the direct start does.
+falls, as the direct start does, until it is below 16 eps times the size of their terms
+(``q_a`` and ``M_aa z_a``; the acceptance test allows 64 eps).
 
 **Acceptance without M.** Lemke's acceptance (:mod:`dda_fenicsx.lcp.polish`) reads
 ``|M|`` and the equilibration of the whole M; this test reads only z, w and q. With
@@ -57,7 +58,9 @@ from dda_fenicsx.sparse_products import compressed_matrix
 
 __all__ = ["solve_basis"]
 
-_ROUNDING = 64 * float(np.finfo(float).eps)  # a basic row's residual below this is rounding
+_EPS = float(np.finfo(float).eps)
+_ROUNDING = 64 * _EPS  # a basic row's residual below this is rounding
+_REFINED = 16 * _EPS  # the basic rows are refined until their residual is below this
 _SIGNS = np.array([1.0, -1.0, 1.0, 0.0])  # P^T: rows n, -t, t of a pair; none for lam
 
 
@@ -103,8 +106,12 @@ def solve_basis(
         z[a] = factor.solve(-q[a])
     product = _lcp_product(system, z)
     residual = float(np.abs(product[a] + q[a]).max(initial=0.0))
+    # refined while it helps, down to the rounding of the rows' terms (q_a and M_aa z_a)
+    floor = _REFINED * max(
+        float(np.abs(q[a]).max(initial=0.0)), float(np.abs(product[a]).max(initial=0.0))
+    )
     for _ in range(_REFINE_STEPS if factor is not None else 0):
-        if residual == 0.0:
+        if residual <= floor:
             break
         trial = z.copy()
         trial[a] -= factor.solve(product[a] + q[a])  # type: ignore[union-attr]

@@ -238,6 +238,25 @@ class NormalForceCondensedSystem(ForceCondensedSystem):
         return super().recover(expanded.ravel(), free_gap, acting)
 
 
+def _force_scale(diagonal: npt.NDArray[np.float64]) -> float:
+    """The force scale ``s = 1 / median |diag W|`` over its nonzero entries (1 if none).
+
+    The median of ``np.median`` (the mean of the two middle values of an even count),
+    from one ``np.partition``: ``np.median``'s own checks cost some 30 us a step on a
+    small block system.
+    """
+    positive = np.abs(diagonal)
+    positive = positive[positive > 0]
+    count = positive.size
+    if not count:
+        return 1.0
+    middle = count // 2
+    if count % 2:
+        return 1.0 / float(np.partition(positive, middle)[middle])
+    lower, upper = np.partition(positive, (middle - 1, middle))[middle - 1 : middle + 1]
+    return 1.0 / float((lower + upper) / 2.0)
+
+
 def condense_force_based(
     A: scipy.sparse.spmatrix,
     elements: ContactForceElements,
@@ -311,8 +330,7 @@ def condense_force_based(
     small_only = isinstance(inverse, BlockDiagonalInverse) and not inverse.pattern.large.size
     if deferred and count and small_only:
         assert inverse is not None
-        diagonal = np.abs(delassus_diagonal(G_free, inverse, elements.compliance))
-        positive = diagonal[diagonal > 0]
+        diagonal = delassus_diagonal(G_free, inverse, elements.compliance)
         system = kind(
             free,
             factor,
@@ -323,7 +341,7 @@ def condense_force_based(
             None,
             elements,
             timings={**timings, "schur": time.perf_counter() - start},
-            force_scale=1.0 / float(np.median(positive)) if positive.size else 1.0,
+            force_scale=_force_scale(diagonal),
             blocks=inverse,
             cache=cache,
         )
@@ -339,8 +357,7 @@ def condense_force_based(
     else:
         influence, W = _solved_delassus(G_free, factor, elements, dof_body, pair_bodies)
         diagonal = W.diagonal()
-    diagonal = np.abs(diagonal)
-    force_scale = 1.0 / float(np.median(diagonal[diagonal > 0])) if (diagonal > 0).any() else 1.0
+    force_scale = _force_scale(diagonal)
     system = kind(
         free,
         factor,

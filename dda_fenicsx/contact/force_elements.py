@@ -24,6 +24,7 @@ its opposite on body j. Per pair, :func:`contact_force_elements` builds
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -31,6 +32,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse
 
+from dda_fenicsx.contact import kernels
 from dda_fenicsx.contact.pairs import ContactPairs
 from dda_fenicsx.sparse_products import as_csr, compressed_matrix, transposed
 
@@ -49,17 +51,41 @@ class ContactForceElements:
         gap: (2P,) initial gap vector (g0, 0) per pair.
         friction: (P,) tan(phi) per pair.
         dilation: (P,) tan(psi) per pair.
+
+    H and M_c follow from the friction and dilation; they are formed at their first use
+    (the paper's condensation reads them, the force-based one does not).
     """
 
     G: scipy.sparse.csr_matrix
     C_R: scipy.sparse.csc_matrix
-    H: scipy.sparse.csr_matrix
-    M_c: scipy.sparse.csr_matrix
     K_fc: npt.NDArray[np.float64]
     compliance: npt.NDArray[np.float64]
     gap: npt.NDArray[np.float64]
     friction: npt.NDArray[np.float64]
     dilation: npt.NDArray[np.float64]
+
+    @functools.cached_property
+    def H(self) -> scipy.sparse.csr_matrix:
+        """(2P x 3P) block-diagonal flow directions: row n (tan psi, tan psi, 1), row t (1, -1)."""
+        count = self.friction.size
+        ones = np.ones(count)
+        values = np.column_stack([self.dilation, self.dilation, ones, ones, -ones]).ravel()
+        columns = (3 * np.arange(count)[:, None] + np.array([0, 1, 2, 0, 1])).ravel()
+        indptr = np.concatenate([[0], np.cumsum(np.tile([3, 2], count))])
+        return compressed_matrix(
+            values, columns, indptr, (2 * count, 3 * count), sorted_indices=True
+        )
+
+    @functools.cached_property
+    def M_c(self) -> scipy.sparse.csr_matrix:
+        """(3P x 2P) strength matrix: F1 = tau - p tan phi, F2 = -tau - p tan phi, F3 = -p."""
+        count = self.friction.size
+        ones = np.ones(count)
+        tan_phi = self.friction
+        values = np.column_stack([-tan_phi, ones, -tan_phi, -ones, -ones]).ravel()
+        columns = (2 * np.arange(count)[:, None] + np.array([0, 1, 0, 1, 0])).ravel()
+        indptr = np.concatenate([[0], np.cumsum(np.tile([2, 2, 1], count))])
+        return compressed_matrix(values, columns, indptr, (3 * count, 2 * count))
 
 
 def work_conjugate(G: scipy.sparse.spmatrix) -> scipy.sparse.csc_matrix:
@@ -98,25 +124,37 @@ def contact_force_elements(
         The operators; the virtual-work identity R . (J G dU) = (C_R R) . dU holds exactly.
     """
     count = len(pairs)
-    n, t = pairs.normal, pairs.tangent
     k = pairs.segment_dofs.shape[1]
     # each local row (n or t) has 2 entries for the point and 2 k for the segment, on the
     # same columns (the two bodies' dofs differ): laid out in CSR, sorted by column
-    blocks = np.column_stack([pairs.point_dof[:, None], pairs.segment_dofs])  # (P, 1 + k)
-    coefficient = np.column_stack([np.ones(count), -pairs.weights])  # (P, 1 + k)
     width = 2 * (1 + k)
-    columns = (2 * blocks[:, :, None] + np.arange(2)).reshape(count, width)
-    order = np.argsort(columns, axis=1, kind="stable")
-    columns = np.take_along_axis(columns, order, axis=1)
-    values = [
-        np.take_along_axis(
-            (coefficient[:, :, None] * direction[:, None, :]).reshape(count, width), order, axis=1
+    if kernels.enabled():
+        data, indices = kernels.kinematic_rows(
+            pairs.point_dof.astype(np.int64, copy=False),
+            pairs.segment_dofs.astype(np.int64, copy=False),
+            pairs.weights,
+            pairs.normal,
         )
-        for direction in (n, t)
-    ]
+    else:
+        n, t = pairs.normal, pairs.tangent
+        blocks = np.column_stack([pairs.point_dof[:, None], pairs.segment_dofs])  # (P, 1 + k)
+        coefficient = np.column_stack([np.ones(count), -pairs.weights])  # (P, 1 + k)
+        columns = (2 * blocks[:, :, None] + np.arange(2)).reshape(count, width)
+        order = np.argsort(columns, axis=1, kind="stable")
+        columns = np.take_along_axis(columns, order, axis=1)
+        values = [
+            np.take_along_axis(
+                (coefficient[:, :, None] * direction[:, None, :]).reshape(count, width),
+                order,
+                axis=1,
+            )
+            for direction in (n, t)
+        ]
+        data = np.stack(values, axis=1).ravel()
+        indices = np.repeat(columns[:, None, :], 2, axis=1).ravel()
     G = compressed_matrix(
-        np.stack(values, axis=1).ravel(),
-        np.repeat(columns[:, None, :], 2, axis=1).ravel(),
+        data,
+        indices,
         np.arange(0, 2 * count * width + 1, width),
         (2 * count, num_dofs),
         sorted_indices=True,
@@ -125,20 +163,7 @@ def contact_force_elements(
         G = as_csr(reduce_columns(G))
     C_R = work_conjugate(G)
     tan_psi, tan_phi = pairs.dilation, pairs.friction
-    ones = np.ones(count)
-    # H: row n of a pair (tan psi, tan psi, 1), row t (1, -1), on its three flows
-    h_vals = np.column_stack([tan_psi, tan_psi, ones, ones, -ones]).ravel()
-    h_cols = (3 * np.arange(count)[:, None] + np.array([0, 1, 2, 0, 1])).ravel()
-    h_ptr = np.concatenate([[0], np.cumsum(np.tile([3, 2], count))])
-    H = compressed_matrix(h_vals, h_cols, h_ptr, (2 * count, 3 * count), sorted_indices=True)
-    # F1 = tau - p tan phi - c ; F2 = -tau - p tan phi - c ; F3 = -p - T  (R = (p, tau))
-    m_vals = np.column_stack([-tan_phi, ones, -tan_phi, -ones, -ones]).ravel()
-    m_cols = (2 * np.arange(count)[:, None] + np.array([0, 1, 0, 1, 0])).ravel()
-    m_ptr = np.concatenate([[0], np.cumsum(np.tile([2, 2, 1], count))])
-    M_c = compressed_matrix(m_vals, m_cols, m_ptr, (3 * count, 2 * count))
     K_fc = np.column_stack([pairs.cohesion, pairs.cohesion, pairs.tension]).ravel()
     compliance = np.column_stack([pairs.normal_compliance, pairs.shear_compliance]).ravel()
     gap = np.column_stack([pairs.gap, np.zeros(count)]).ravel()
-    return ContactForceElements(
-        G, C_R, H, M_c, K_fc, compliance, gap, tan_phi.copy(), tan_psi.copy()
-    )
+    return ContactForceElements(G, C_R, K_fc, compliance, gap, tan_phi.copy(), tan_psi.copy())

@@ -47,8 +47,10 @@ __all__ = [
     "enabled",
     "end_normals",
     "facing_sides",
+    "kinematic_rows",
     "point_bodies",
     "point_tags",
+    "tributary_shares",
     "within_reach",
 ]
 
@@ -204,6 +206,136 @@ def _covered_lengths(
             total += max(0.0, min(upper[e], run_end) - max(lower[e], run_begin))
         covered[e] = total
     return covered
+
+
+def _kinematic_rows(
+    point_dof: npt.NDArray[np.int64],
+    segment_dofs: npt.NDArray[np.int64],
+    weights: npt.NDArray[np.float64],
+    normal: npt.NDArray[np.float64],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
+    """The CSR values and columns of G's rows n and t per pair (:func:`contact_force_elements`).
+
+    A pair's row has the point's two dofs with coefficient 1 and each segment node's two
+    dofs with ``-weight``, times the direction's x (even dof) or y (odd dof) component,
+    ``t = (-n_y, n_x)``; its entries sorted by column (the columns of a row are distinct).
+    """
+    count, nodes = segment_dofs.shape
+    width = 2 * (1 + nodes)
+    values = np.empty((count, 2, width))
+    columns = np.empty((count, 2, width), dtype=np.int64)
+    block = np.empty(1 + nodes, dtype=np.int64)
+    coefficient = np.empty(1 + nodes)
+    order = np.empty(1 + nodes, dtype=np.int64)
+    for i in range(count):
+        block[0], coefficient[0] = point_dof[i], 1.0
+        for j in range(nodes):
+            block[1 + j], coefficient[1 + j] = segment_dofs[i, j], -weights[i, j]
+        for j in range(1 + nodes):  # insertion sort of the dof blocks (distinct)
+            k = j
+            while k > 0 and block[order[k - 1]] > block[j]:
+                order[k] = order[k - 1]
+                k -= 1
+            order[k] = j
+        nx, ny = normal[i, 0], normal[i, 1]
+        for j in range(1 + nodes):
+            b = order[j]
+            for c in range(2):
+                column = 2 * j + c
+                columns[i, 0, column] = columns[i, 1, column] = 2 * block[b] + c
+                values[i, 0, column] = coefficient[b] * (nx if c == 0 else ny)
+                values[i, 1, column] = coefficient[b] * (-ny if c == 0 else nx)
+    return values.ravel(), columns.ravel()
+
+
+_covered_lengths_inner = jit()(_covered_lengths)
+""":func:`_covered_lengths` as a compiled function that other kernels call."""
+
+
+def _tributary_shares(
+    points: npt.NDArray[np.int64],
+    segment_body: npt.NDArray[np.int64],
+    body_pair: npt.NDArray[np.int64],
+    point_facets: npt.NDArray[np.int64],
+    point_position: npt.NDArray[np.float64],
+    facet_nodes: npt.NDArray[np.int64],
+    point_of_node: npt.NDArray[np.int64],
+    facet_length: npt.NDArray[np.float64],
+    lower: npt.NDArray[np.float64],
+    upper: npt.NDArray[np.float64],
+    weight: npt.NDArray[np.float64],
+    alone_rule: bool,
+    num_bodies: int,
+    code: npt.NDArray[np.int64],
+    facet: npt.NDArray[np.int64],
+    segment: npt.NDArray[np.int64],
+    midpoint: npt.NDArray[np.float64],
+    reach: npt.NDArray[np.float64],
+    start: npt.NDArray[np.float64],
+    end: npt.NDArray[np.float64],
+    facet_normal: npt.NDArray[np.float64],
+    facing_limit: float,
+) -> npt.NDArray[np.float64]:
+    """The tributary lengths of :func:`~dda_fenicsx.contact.tributary.grouped_tributary_lengths`.
+
+    Its entries (each pair's one or two facets, the point's slot 0, 1/2 or 1 on each and
+    the slot's share ``[lower, upper]`` and weight; with ``alone_rule`` (P1) the whole
+    facet where its other end is not paired in the same body pair), their covered
+    lengths (:func:`_covered_lengths`) and the weighted sum per pair, in the order of
+    the array code (entries of the first facets, then of the second ones).
+    """
+    count = len(points)
+    entries = count
+    for i in range(count):
+        if point_facets[points[i], 1] != point_facets[points[i], 0]:
+            entries += 1
+    entry_pair = np.empty(entries, dtype=np.int64)
+    entry_facet = np.empty(entries, dtype=np.int64)
+    slot = np.empty(entries, dtype=np.int64)
+    k = count
+    for i in range(count):
+        first, second = point_facets[points[i], 0], point_facets[points[i], 1]
+        entry_pair[i], entry_facet[i] = i, first
+        slot[i] = np.int64(np.rint(2.0 * point_position[points[i]]))
+        if second != first:
+            entry_pair[k], entry_facet[k], slot[k] = i, second, 2
+            k += 1
+    lo, hi, part = lower[slot], upper[slot], weight[slot]
+    if alone_rule:
+        num_pairs = 0
+        for i in range(count):
+            num_pairs = max(num_pairs, body_pair[i] + 1)
+        paired = np.sort(points * num_pairs + body_pair)
+        for e in range(entries):
+            other_point = point_of_node[facet_nodes[entry_facet[e], 1 if slot[e] == 0 else 0]]
+            alone = other_point < 0
+            if not alone:
+                wanted = other_point * num_pairs + body_pair[entry_pair[e]]
+                where = min(np.searchsorted(paired, wanted), count - 1)
+                alone = paired[where] != wanted
+            if alone:
+                lo[e], hi[e], part[e] = 0.0, 1.0, 1.0
+    entry_code = entry_facet * num_bodies + segment_body[entry_pair]
+    covered = _covered_lengths_inner(
+        entry_code,
+        lo,
+        hi,
+        code,
+        facet,
+        segment,
+        midpoint,
+        reach,
+        start,
+        end,
+        facet_normal,
+        facing_limit,
+    )
+    lengths = np.zeros(count)
+    for e in range(entries):
+        lengths[entry_pair[e]] += (
+            part[e] * facet_length[entry_facet[e]] * (covered[e] / (hi[e] - lo[e]))
+        )
+    return lengths
 
 
 def _within_reach(
@@ -581,6 +713,16 @@ def within_reach(*args: Any) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool
 def covered_lengths(*args: Any) -> npt.NDArray[np.float64]:
     """The compiled :func:`_covered_lengths`."""
     return _compiled(_covered_lengths)(*args)
+
+
+def kinematic_rows(*args: Any) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
+    """The compiled :func:`_kinematic_rows`."""
+    return _compiled(_kinematic_rows)(*args)
+
+
+def tributary_shares(*args: Any) -> npt.NDArray[np.float64]:
+    """The compiled :func:`_tributary_shares`."""
+    return _compiled(_tributary_shares)(*args)
 
 
 def closest_candidates(

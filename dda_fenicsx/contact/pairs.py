@@ -143,7 +143,12 @@ class FoundPairs:
     def select(self, mask: npt.NDArray[np.bool_] | npt.NDArray[np.integer]) -> FoundPairs:
         """The pairs where ``mask`` is True (or at the indices ``mask``, in their order)."""
         return FoundPairs(
-            **{item.name: getattr(self, item.name)[mask] for item in dataclasses.fields(self)}
+            point=self.point[mask],
+            segment_facet=self.segment_facet[mask],
+            xi=self.xi[mask],
+            gap=self.gap[mask],
+            normal=self.normal[mask],
+            tributary=self.tributary[mask],
         )
 
 

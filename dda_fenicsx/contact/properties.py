@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import warnings
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,6 +65,9 @@ def pair_properties(
 
     A pair without a defined joint takes the model's default joint; without one either,
     a frictionless :class:`~dda_fenicsx.materials.Joint` (with a warning per body pair).
+    The joints of the last call's pairs are kept: a call with the same model, joints and
+    pairs (an analysis' steady state) reuses them, without looking them up or warning
+    again.
 
     Args:
         model: The model (its joints).
@@ -79,7 +83,6 @@ def pair_properties(
         The pairs' properties.
     """
     topology = geometry.topology
-    count = len(point)
     signature = np.column_stack(
         [
             topology.point_body[point],
@@ -88,7 +91,68 @@ def pair_properties(
             topology.facet_tag[segment_facet],
         ]
     ).astype(np.int64)
-    if count:
+    constants = _kept_constants(model, signature)
+    if constants is None:
+        constants = _joint_constants(model, signature)
+        constants.flags.writeable = False  # kept for the next call
+        _KEPT[:] = [(weakref.ref(model), _joint_definitions(model), signature, constants)]
+    friction, dilation, cohesion, tension, residual_cohesion, residual_tension = constants[:, :6].T
+    cohesion, tension = cohesion * tributary, tension * tributary
+    residual_cohesion, residual_tension = (
+        residual_cohesion * tributary,
+        residual_tension * tributary,
+    )
+    if debonded is not None:
+        cohesion = np.where(debonded, residual_cohesion, cohesion)
+        tension = np.where(debonded, residual_tension, tension)
+    return PairProperties(
+        friction=np.ascontiguousarray(friction),
+        dilation=np.ascontiguousarray(dilation),
+        cohesion=cohesion,
+        tension=tension,
+        residual_cohesion=residual_cohesion,
+        residual_tension=residual_tension,
+        normal_compliance=_compliance(constants[:, 6], tributary),
+        shear_compliance=_compliance(constants[:, 7], tributary),
+    )
+
+
+_KEPT: list[tuple[weakref.ref[Model], tuple, npt.NDArray[np.int64], npt.NDArray[np.float64]]] = []
+"""The last model (a weak reference), its joint definitions, the pairs' signatures and
+their constants (:func:`_kept_constants`)."""
+
+
+def _joint_definitions(model: Model) -> tuple:
+    """What the joints of the pairs depend on: the model's joints and default joint."""
+    return (tuple(model.joints), model.default_joint)
+
+
+def _kept_constants(
+    model: Model, signature: npt.NDArray[np.int64]
+) -> npt.NDArray[np.float64] | None:
+    """The constants of the last call if it had this model, its joints and these pairs.
+
+    In the steady state of an analysis the same pairs are found increment after
+    increment: their joints need not be looked up again.
+    """
+    if not _KEPT:
+        return None
+    kept_model, definitions, kept_signature, constants = _KEPT[0]
+    if (
+        kept_model() is model
+        and np.array_equal(kept_signature, signature)
+        and definitions == _joint_definitions(model)
+    ):
+        return constants
+    return None
+
+
+def _joint_constants(model: Model, signature: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
+    """The (P, 8) constants of each pair's joint (:func:`_constants`), from its signature.
+
+    The signature rows are (point body, segment body, point part, segment part).
+    """
+    if len(signature):
         unique, first, inverse = _unique_rows(signature)
     else:
         unique, first, inverse = signature, np.zeros(0, dtype=np.int64), np.zeros(0, np.int64)
@@ -116,25 +180,7 @@ def pair_properties(
         [[np.nan if value is None else value for value in _constants(j)] for j in joints],
         dtype=np.float64,
     )[joint_index][inverse]
-    friction, dilation, cohesion, tension, residual_cohesion, residual_tension = constants[:, :6].T
-    cohesion, tension = cohesion * tributary, tension * tributary
-    residual_cohesion, residual_tension = (
-        residual_cohesion * tributary,
-        residual_tension * tributary,
-    )
-    if debonded is not None:
-        cohesion = np.where(debonded, residual_cohesion, cohesion)
-        tension = np.where(debonded, residual_tension, tension)
-    return PairProperties(
-        friction=np.ascontiguousarray(friction),
-        dilation=np.ascontiguousarray(dilation),
-        cohesion=cohesion,
-        tension=tension,
-        residual_cohesion=residual_cohesion,
-        residual_tension=residual_tension,
-        normal_compliance=_compliance(constants[:, 6], tributary),
-        shear_compliance=_compliance(constants[:, 7], tributary),
-    )
+    return constants
 
 
 def _constants(joint: Joint) -> tuple[float | None, ...]:

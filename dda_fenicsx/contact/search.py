@@ -206,7 +206,9 @@ class ContactSearch:
         pair_code = low * num_bodies + high
         near_low = np.minimum(point_body[near_point], near_other)
         near_high = np.maximum(point_body[near_point], near_other)
-        pairs_code = np.unique(near_low * num_bodies + near_high)
+        pairs_code = np.sort(near_low * num_bodies + near_high)  # np.unique, without its overhead
+        if len(pairs_code):
+            pairs_code = pairs_code[np.r_[True, pairs_code[1:] != pairs_code[:-1]]]
         if len(pairs_code) == 0:
             return self._finish(geometry, candidates, lower, upper, near_code, [], bonded)
         point_giver = self._point_bodies(geometry, pairs_code, near_point, near_other)

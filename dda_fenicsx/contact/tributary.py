@@ -26,6 +26,21 @@ _SHARE = {
     2: {0.0: (0.0, 1 / 6), 1.0: (5 / 6, 1.0), 0.5: (1 / 6, 5 / 6)},
 }
 _WEIGHT = {1: {0.0: 0.5, 1.0: 0.5}, 2: {0.0: 1 / 6, 1.0: 1 / 6, 0.5: 2 / 3}}
+_SLOTS = {
+    degree: tuple(
+        np.array(column)
+        for column in zip(
+            *(
+                (*_SHARE[degree].get(p, (0.0, 0.0)), _WEIGHT[degree].get(p, 0.0))
+                for p in (0.0, 0.5, 1.0)
+            ),
+            strict=True,
+        )
+    )
+    for degree in (1, 2)
+}
+"""Per degree, the share's (lower, upper) ends and the weight of a point at the facet
+parameter 0, 1/2 and 1 (slots 0, 1, 2), as arrays."""
 
 
 def tributary_lengths(
@@ -194,10 +209,32 @@ def grouped_tributary_lengths(
     if count == 0:
         return np.zeros(0)
     num_bodies = int(segment_body_of_facet.max()) + 1
-    positions = (0.0, 0.5, 1.0)
-    lower = np.array([_SHARE[degree].get(p, (0.0, 0.0))[0] for p in positions])
-    upper = np.array([_SHARE[degree].get(p, (0.0, 0.0))[1] for p in positions])
-    weight = np.array([_WEIGHT[degree].get(p, 0.0) for p in positions])
+    lower, upper, weight = _SLOTS[degree]
+    if kernels.enabled():
+        return kernels.tributary_shares(
+            points.astype(np.int64, copy=False),
+            segment_body.astype(np.int64, copy=False),
+            body_pair.astype(np.int64, copy=False),
+            topology.point_facets.astype(np.int64, copy=False),
+            topology.point_position,
+            topology.facet_nodes.astype(np.int64, copy=False),
+            point_of_node.astype(np.int64, copy=False),
+            geometry.facet_length,
+            lower,
+            upper,
+            weight,
+            degree == 1,
+            num_bodies,
+            coverage.code,
+            coverage.facet.astype(np.int64, copy=False),
+            coverage.segment.astype(np.int64, copy=False),
+            coverage.midpoint,
+            coverage.reach,
+            geometry.facet_start,
+            geometry.facet_end,
+            geometry.facet_normal,
+            _FACING,
+        )
     # the entries: each pair's (one or two) facets with the point's position on them
     first, second = topology.point_facets[points, 0], topology.point_facets[points, 1]
     has_second = second != first
@@ -226,26 +263,9 @@ def grouped_tributary_lengths(
     entry_code = entry_facet.astype(np.int64) * num_bodies + segment_body[entry_pair]
 
     # the coverage intervals of the (facet, segment body) groups the entries need
-    start, end, facet_normal = geometry.facet_start, geometry.facet_end, geometry.facet_normal
-    if kernels.enabled():
-        covered = kernels.covered_lengths(
-            entry_code,
-            lo,
-            hi,
-            coverage.code,
-            coverage.facet.astype(np.int64, copy=False),
-            coverage.segment.astype(np.int64, copy=False),
-            coverage.midpoint,
-            coverage.reach,
-            start,
-            end,
-            facet_normal,
-            _FACING,
-        )
-    else:
-        facet, segment = coverage.rows(np.unique(entry_code))
-        code = facet.astype(np.int64) * num_bodies + segment_body_of_facet[segment]
-        covered = _covered_lengths(entry_code, lo, hi, code, facet, segment, geometry)
+    facet, segment = coverage.rows(np.unique(entry_code))
+    code = facet.astype(np.int64) * num_bodies + segment_body_of_facet[segment]
+    covered = _covered_lengths(entry_code, lo, hi, code, facet, segment, geometry)
     share = part * geometry.facet_length[entry_facet] * (covered / (hi - lo))
     return np.bincount(entry_pair, weights=share, minlength=count)
 

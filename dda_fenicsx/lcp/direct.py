@@ -43,6 +43,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 import numpy.typing as npt
+import scipy.linalg.lapack
 import scipy.sparse
 import scipy.sparse.linalg
 
@@ -192,6 +193,44 @@ class _SymmetricLDL:
         return self.scale * self.solver.solve(self.scale * b)  # type: ignore[attr-defined]
 
 
+_DENSE_CHOLESKY = 64
+"""A symmetric basis block of at most this size is factorized dense (LAPACK's Cholesky):
+for the 40 basic rows of a 10-block stack, 10 us against 40 us for qdldl's update and
+the copy of its factor L that reading its pivots takes."""
+
+
+class _DenseCholesky:
+    """LAPACK Cholesky ``R^T R`` of a small unit-diagonal ``D M_aa D``: solves ``M_aa x = b``.
+
+    The counterpart of :class:`_SymmetricLDL` for a block of at most ``_DENSE_CHOLESKY``
+    rows, with the same test: a pivot ``R_ii^2`` that is not positive, or pivots that
+    span more than ``1 / (max(10, n) eps)``, count as failed.
+    """
+
+    def __init__(self, upper: npt.NDArray[np.float64], scale: npt.NDArray[np.float64]) -> None:
+        self.upper = upper
+        self.scale = scale
+
+    @classmethod
+    def factor(
+        cls, unit: tuple[npt.NDArray[np.float64], scipy.sparse.csc_array], n: int
+    ) -> _DenseCholesky | None:
+        """Factorize ``D M_aa D`` from its upper triangle; None if it is not definite."""
+        scale, scaled = unit
+        upper, info = scipy.linalg.lapack.dpotrf(scaled.toarray(), lower=0, clean=0)
+        if info != 0:
+            return None
+        pivots = np.diagonal(upper) ** 2
+        if not pivots.min() > max(10, n) * _EPS * pivots.max():
+            return None
+        return cls(upper, scale)
+
+    def solve(self, b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """``M_aa^-1 b = D (D M_aa D)^-1 D b``."""
+        x, _ = scipy.linalg.lapack.dpotrs(self.upper, self.scale * b, lower=0)
+        return self.scale * x
+
+
 @dataclass(eq=False)
 class _EquilibratedLU:
     """``splu`` of ``R M_aa C`` (Ruiz scaling of ``M_aa`` alone): solves ``M_aa x = b``."""
@@ -226,8 +265,11 @@ def _basis_factor(
     block: scipy.sparse.csc_array,
     unit: tuple[npt.NDArray[np.float64], scipy.sparse.csc_array] | None,
     n: int,
-) -> _SymmetricLDL | _EquilibratedLU | None:
+) -> _SymmetricLDL | _DenseCholesky | _EquilibratedLU | None:
     """The factorization of a basis block ``M_aa``: LDL^T if it can, else LU; None if singular.
+
+    A symmetric block of at most ``_DENSE_CHOLESKY`` rows is factorized dense
+    (:class:`_DenseCholesky`), a larger one by ``qdldl`` (:class:`_SymmetricLDL`).
 
     Args:
         block: ``M_aa`` (CSC).
@@ -235,7 +277,11 @@ def _basis_factor(
             None if it is not symmetric with a positive diagonal.
         n: The size of the LCP (for the singularity threshold ``max(10, n) eps``).
     """
-    factor = _SymmetricLDL.factor(unit, n)
+    factor: _SymmetricLDL | _DenseCholesky | None = None
+    if unit is not None and 0 < unit[1].shape[0] <= _DENSE_CHOLESKY:
+        factor = _DenseCholesky.factor(unit, n)
+    else:
+        factor = _SymmetricLDL.factor(unit, n)
     return factor if factor is not None else _EquilibratedLU.factor(block, n)
 
 

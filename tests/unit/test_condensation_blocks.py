@@ -185,8 +185,6 @@ def _drop_pairs(elements, keep):
         elements,
         G=elements.G[rows],
         C_R=elements.C_R[:, rows],
-        H=elements.H[rows][:, strength],
-        M_c=elements.M_c[strength][:, rows],
         K_fc=elements.K_fc[strength],
         compliance=elements.compliance[rows],
         gap=elements.gap[rows],

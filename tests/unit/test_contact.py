@@ -189,6 +189,32 @@ def test_virtual_work_identity(block_on_base):
         assert abs(left - right) <= 1e-13 * (np.abs(R).sum() * np.abs(dU).max() * 2)
 
 
+@pytest.mark.parametrize("degree", [1, 2])
+def test_compiled_kinematic_rows_equal_the_array_code(rock, monkeypatch, degree):
+    """G and C_R of the compiled kernel are those of the numpy code, entry for entry."""
+    from dda_fenicsx import compiled
+
+    if not compiled.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    model = dda.geometry.block_on_base(mesh_size=0.15, block_mesh_size=0.1, conforming=False)
+    model = model.to_model(degree=degree)
+    model.body("base", rock, fixed="base_bottom")
+    model.body("block", rock)
+    model.default_joint = dda.Joint(friction_angle=30.0)
+    pairs = _pairs(model)
+    assert len(pairs) > 0
+    num_dofs = 2 * model.function_space.dofmap.index_map.size_local
+    built = {}
+    for mode in (True, False):
+        monkeypatch.setattr(compiled, "USE_NUMBA", mode)
+        built[mode] = contact_force_elements(pairs, num_dofs)
+    for name in ("G", "C_R"):
+        kernel, array = getattr(built[True], name), getattr(built[False], name)
+        np.testing.assert_array_equal(kernel.indptr, array.indptr, err_msg=name)
+        np.testing.assert_array_equal(kernel.indices, array.indices, err_msg=name)
+        np.testing.assert_array_equal(kernel.data, array.data, err_msg=name)
+
+
 def test_relative_displacement_is_body_j_minus_body_i(block_on_base):
     """Moving the block up by d opens every pair by d; sliding it by s slips it by s."""
     model = block_on_base(dda.Joint(friction_angle=30.0))
