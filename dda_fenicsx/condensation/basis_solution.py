@@ -18,6 +18,12 @@ with A^{-1} by blocks. The basic rows are refined against that w while their res
 falls, as the direct start does, until it is below 16 eps times the size of their terms
 (``q_a`` and ``M_aa z_a``; the acceptance test allows 64 eps).
 
+A system of a few pairs (at most ``_DENSE_UNKNOWNS`` unknowns) is the exception: there the
+operators' arrays hold a few dozen entries and each of their calls costs more than the
+arithmetic, so M itself is formed dense from the dense G and A^{-1} (40 x 30 and 30 x 30 on
+a 10-block stack) and its basic block factorized by LAPACK; the acceptance test is the
+same.
+
 **Acceptance without M.** Lemke's acceptance (:mod:`dda_fenicsx.lcp.polish`) reads
 ``|M|`` and the equilibration of the whole M; this test reads only z, w and q. With
 ``atol`` the rows' resolution, ``w~`` the computed w shrunk towards zero by it, and
@@ -40,6 +46,9 @@ is left to lemke, which forms M (None is returned).
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+
 import numpy as np
 import numpy.typing as npt
 import scipy.sparse
@@ -50,7 +59,7 @@ from dda_fenicsx.condensation.delassus import block_delassus
 from dda_fenicsx.condensation.force_based import ForceCondensedSystem
 from dda_fenicsx.condensation.force_matrix import coupling_entries
 from dda_fenicsx.lcp import LCPBasis, LCPResult, LCPStatus, default_max_pivots
-from dda_fenicsx.lcp.direct import _basis_factor
+from dda_fenicsx.lcp.direct import _basis_factor, _DenseCholesky, _EquilibratedLU
 from dda_fenicsx.lcp.kernels import _unit_diagonal
 from dda_fenicsx.lcp.polish import _REFINE_STEPS, _norm
 from dda_fenicsx.lcp.types import DEFAULT_ROW_TOL, DEFAULT_TOL
@@ -61,6 +70,12 @@ __all__ = ["solve_basis"]
 _EPS = float(np.finfo(float).eps)
 _ROUNDING = 64 * _EPS  # a basic row's residual below this is rounding
 _REFINED = 16 * _EPS  # the basic rows are refined until their residual is below this
+_DENSE_UNKNOWNS = 100
+"""An LCP of at most this many unknowns (25 pairs) is solved from its dense M, formed
+from the dense G and A^{-1} (see the module docstring). Measured (``timeit``, the best of
+9 x 300 calls on one system): a 10-block stack's 80 unknowns 214 us dense against 347 us
+through the operators; a 10-brick wall's 160 unknowns 221-316 us against 154-201 us (the
+dense arrays' work grows with the square of the unknowns)."""
 _SIGNS = np.array([1.0, -1.0, 1.0, 0.0])  # P^T: rows n, -t, t of a pair; none for lam
 
 
@@ -95,16 +110,31 @@ def solve_basis(
         return None
     resolution = np.zeros(q.size) if atol is None else np.broadcast_to(atol, q.size)
     a = np.flatnonzero(basis.active)
+    if q.size <= _DENSE_UNKNOWNS:  # a few pairs: M itself, dense, is the cheapest form
+        matrix = _dense_lcp_matrix(system)
+
+        def product_of(z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+            return matrix @ z
+
+    else:
+        matrix = None
+
+        def product_of(z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+            return _lcp_product(system, z)
+
     factor = None
     if a.size:
-        block = _basic_block(system, a)
-        factor = _basis_factor(block, _unit_diagonal(block), q.size)
+        if matrix is not None:
+            factor = _dense_basis_factor(matrix[np.ix_(a, a)], q.size)
+        else:
+            block = _basic_block(system, a)
+            factor = _basis_factor(block, _unit_diagonal(block), q.size)
         if factor is None:
             return None
     z = np.zeros(q.size)
     if factor is not None:
         z[a] = factor.solve(-q[a])
-    product = _lcp_product(system, z)
+    product = product_of(z)
     residual = float(np.abs(product[a] + q[a]).max(initial=0.0))
     # refined while it helps, down to the rounding of the rows' terms (q_a and M_aa z_a)
     floor = _REFINED * max(
@@ -115,12 +145,12 @@ def solve_basis(
             break
         trial = z.copy()
         trial[a] -= factor.solve(product[a] + q[a])  # type: ignore[union-attr]
-        trial_product = _lcp_product(system, trial)
+        trial_product = product_of(trial)
         trial_residual = float(np.abs(trial_product[a] + q[a]).max(initial=0.0))
         if not trial_residual < residual:
             break
         z, product, residual = trial, trial_product, trial_residual
-    return _accepted(system, z, product, q, basis, a, resolution)
+    return _accepted(product_of, z, product, q, basis, a, resolution)
 
 
 def _basic_block(system: ForceCondensedSystem, a: npt.NDArray[np.intp]) -> scipy.sparse.csc_array:
@@ -160,6 +190,70 @@ def _basic_block(system: ForceCondensedSystem, a: npt.NDArray[np.intp]) -> scipy
     block = scipy.sparse.csc_array(W + _coupling_block(system, a, pair[lam]))
     block.sort_indices()
     return block
+
+
+def _dense_lcp_matrix(system: ForceCondensedSystem) -> npt.NDArray[np.float64]:
+    """M = s P^T W P + E (or s W_nn for the normal-force LCP) as a dense array.
+
+    W = G A^{-1} G^T + D_k from the dense G (2P rows) and A^{-1} by blocks, symmetrized,
+    so that M's Delassus part is exactly symmetric as the compiled block kernel's is
+    (the sticking basis is factorized by Cholesky). ``P^T W P`` is gathered from W:
+    unknown k of pair i reads W's row n (p + T l) or t (tau_1 with sign -1, tau_2 +1).
+    """
+    assert system.blocks is not None
+    G = system.G_free.toarray()
+    W = G @ (system.blocks.inverse @ G.T)
+    W = 0.5 * (W + W.T)
+    W[np.diag_indices_from(W)] += system.elements.compliance
+    count = W.shape[0] // 2
+    if system.unknowns_per_pair == 1:
+        return system.force_scale * W[0::2, 0::2]
+    rows, signs, coupling = _force_layout(count)
+    matrix = W[np.ix_(rows, rows)]
+    matrix *= system.force_scale * np.outer(signs, signs)
+    flat = matrix.reshape(-1)  # E: the slip multiplier's coupling of each pair's rows
+    ones = np.ones(count)
+    flat[coupling] = np.concatenate(
+        [-system.elements.dilation, ones, ones, system.elements.friction, -ones, -ones]
+    )
+    return matrix
+
+
+@functools.lru_cache(maxsize=8)
+def _force_layout(
+    count: int,
+) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.float64], npt.NDArray[np.intp]]:
+    """The row of W and the sign of each of the 4P unknowns, and E's flat positions in M.
+
+    E's positions are those of :func:`~dda_fenicsx.condensation.force_matrix.coupling_entries`,
+    one block of P each: (4i, 4i + 3), (4i + 1, 4i + 3), (4i + 2, 4i + 3),
+    (4i + 3, 4i), (4i + 3, 4i + 1), (4i + 3, 4i + 2); M is 0 there before E is set (the
+    slip multiplier has sign 0).
+    """
+    first = 4 * np.arange(count)
+    rows = (2 * np.arange(count)[:, None] + np.array([0, 1, 1, 0])).ravel()
+    signs = np.tile(_SIGNS, count)
+    size = 4 * count
+    entries = [(0, 3), (1, 3), (2, 3), (3, 0), (3, 1), (3, 2)]
+    coupling = np.concatenate([(first + r) * size + first + c for r, c in entries])
+    return rows, signs, coupling
+
+
+def _dense_basis_factor(
+    block: npt.NDArray[np.float64], n: int
+) -> _DenseCholesky | _EquilibratedLU | None:
+    """The factorization of a dense basis block ``M_aa`` (:func:`_basis_factor`'s tests).
+
+    Symmetric with a positive diagonal: LAPACK's Cholesky of its unit-diagonal form;
+    otherwise the LU of its sparse form. None if it is singular.
+    """
+    diagonal = np.diagonal(block)
+    if np.all(diagonal > 0.0) and np.array_equal(block, block.T):
+        scale = 1.0 / np.sqrt(diagonal)
+        factor = _DenseCholesky.of(scale[:, None] * block * scale[None, :], scale, n)
+        if factor is not None:
+            return factor
+    return _EquilibratedLU.factor(scipy.sparse.csc_array(block), n)
 
 
 def _pairs_and_kinds(
@@ -210,7 +304,7 @@ def _lcp_product(
 
 
 def _accepted(
-    system: ForceCondensedSystem,
+    product_of: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]],
     z: npt.NDArray[np.float64],
     product: npt.NDArray[np.float64],
     q: npt.NDArray[np.float64],
@@ -218,13 +312,16 @@ def _accepted(
     a: npt.NDArray[np.intp],
     resolution: npt.NDArray[np.float64],
 ) -> LCPResult | None:
-    """The result of the basic point ``z`` if it passes the test of the module docstring."""
+    """The result of the basic point ``z`` if it passes the test of the module docstring.
+
+    ``product_of(z)`` is ``M z``.
+    """
     basic = z[a]
     if basic.size and basic.min() < 0.0:
         if basic.min() < -_ROUNDING * basic.max(initial=0.0):
             return None
         z = np.maximum(z, 0.0)  # rounding of a degenerate basis
-        product = _lcp_product(system, z)
+        product = product_of(z)
     w = product + q
     resolved = np.copysign(np.maximum(np.abs(w) - resolution, 0.0), w)
     q_max = float(np.abs(q).max(initial=0.0))

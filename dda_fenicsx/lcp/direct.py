@@ -217,7 +217,14 @@ class _DenseCholesky:
     ) -> _DenseCholesky | None:
         """Factorize ``D M_aa D`` from its upper triangle; None if it is not definite."""
         scale, scaled = unit
-        upper, info = scipy.linalg.lapack.dpotrf(scaled.toarray(), lower=0, clean=0)
+        return cls.of(scaled.toarray(), scale, n)
+
+    @classmethod
+    def of(
+        cls, dense: npt.NDArray[np.float64], scale: npt.NDArray[np.float64], n: int
+    ) -> _DenseCholesky | None:
+        """Factorize the dense ``D M_aa D`` (its upper triangle is read); None if not definite."""
+        upper, info = scipy.linalg.lapack.dpotrf(dense, lower=0, clean=0)
         if info != 0:
             return None
         pivots = np.diagonal(upper) ** 2

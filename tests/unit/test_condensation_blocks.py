@@ -53,6 +53,8 @@ MODELS = {
     "stack": lambda: _model(dda.geometry.stack(3, mesh_size=0.5), ["rigid"] * 4),
     "wall": lambda: _model(dda.geometry.brick_wall(2, 3, mesh_size=0.4), ["rigid"] + ["rigid"] * 7),
     "dda stack": lambda: _model(dda.geometry.stack(3, mesh_size=0.5), ["rigid"] + ["dda"] * 3),
+    # more than the 100 unknowns whose warm basis solve_basis solves from the dense M
+    "larger wall": lambda: _model(dda.geometry.brick_wall(4, 6, mesh_size=0.4), ["rigid"] * 27),
     "mixed": lambda: _model(dda.geometry.stack(3, mesh_size=0.25), ["fe", "rigid", "fe", "dda"]),
     "fe": lambda: _model(dda.geometry.stack(1, mesh_size=0.25), ["fe", "fe"]),
 }
