@@ -7,6 +7,7 @@ commits it), and the increment's :class:`~dda_fenicsx.IncrementResult` is built.
 
 from __future__ import annotations
 
+import functools
 from time import perf_counter
 
 import numpy as np
@@ -32,6 +33,12 @@ from .parts import AnalysisParts
 
 class Commit(AnalysisParts):
     """The update of the state by an accepted increment (a part of IncrementalAnalysis)."""
+
+    @functools.cached_property
+    def _vertex_dofs(self) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+        """The geometry nodes that carry a displacement dof block, and their blocks."""
+        nodes = np.flatnonzero(self.topology.dof_of_node >= 0)
+        return nodes, self.topology.dof_of_node[nodes]
 
     def _publish(self, result: IncrementResult, line: str | None) -> None:
         """Publish an accepted increment's result once its state is committed."""
@@ -154,8 +161,7 @@ class Commit(AnalysisParts):
         # geometry update (vertex dofs)
         if self.update_geometry:
             x = self.model.mesh.geometry.x
-            nodes = np.flatnonzero(self.topology.dof_of_node >= 0)
-            blocks = self.topology.dof_of_node[nodes]
+            nodes, blocks = self._vertex_dofs
             x[nodes, 0] += motion[2 * blocks]
             x[nodes, 1] += motion[2 * blocks + 1]
             state.coordinates[:] = x
@@ -176,9 +182,10 @@ class Commit(AnalysisParts):
         state[flows[:, 2] > self.state_tolerance] = PairState.OPEN
         accumulated = self.state.accumulated_slip.lookup(pairs.key, 0.0) + relative[:, 1]
         self.state.accumulated_slip = self.state.accumulated_slip.merged(pairs.key, accumulated)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            length = np.where(pairs.tributary > 0, pairs.tributary, np.nan)
-            normal_stress, shear_stress = p / length, tau / length
+        # corner pairs (no contact length) have no stress: NaN (a division by NaN, which
+        # raises no floating-point warning)
+        length = np.where(pairs.tributary > 0, pairs.tributary, np.nan)
+        normal_stress, shear_stress = p / length, tau / length
         return ContactResults(
             position=pairs.position + self._point_motion(pairs, motion),
             normal=pairs.normal,
