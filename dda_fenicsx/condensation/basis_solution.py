@@ -15,8 +15,7 @@ every row of ``w = M z + q`` is evaluated through the operators,
     w = s P^T (W P z) + E z + q,    W P z = G A^{-1} G^T (P z) + D_k P z,
 
 with A^{-1} by blocks. The basic rows are refined against that w while their residual
-falls, as the direct start does, until it is below 16 eps times the size of their terms
-(``q_a`` and ``M_aa z_a``; the acceptance test allows 64 eps).
+falls, as the direct start does.
 
 A system of a few pairs (at most ``_DENSE_UNKNOWNS`` unknowns) is the exception: there the
 operators' arrays hold a few dozen entries and each of their calls costs more than the
@@ -69,7 +68,6 @@ __all__ = ["solve_basis"]
 
 _EPS = float(np.finfo(float).eps)
 _ROUNDING = 64 * _EPS  # a basic row's residual below this is rounding
-_REFINED = 16 * _EPS  # the basic rows are refined until their residual is below this
 _DENSE_UNKNOWNS = 100
 """An LCP of at most this many unknowns (25 pairs) is solved from its dense M, formed
 from the dense G and A^{-1} (see the module docstring). Measured (``timeit``, the best of
@@ -136,12 +134,8 @@ def solve_basis(
         z[a] = factor.solve(-q[a])
     product = product_of(z)
     residual = float(np.abs(product[a] + q[a]).max(initial=0.0))
-    # refined while it helps, down to the rounding of the rows' terms (q_a and M_aa z_a)
-    floor = _REFINED * max(
-        float(np.abs(q[a]).max(initial=0.0)), float(np.abs(product[a]).max(initial=0.0))
-    )
     for _ in range(_REFINE_STEPS if factor is not None else 0):
-        if residual <= floor:
+        if residual == 0.0:
             break
         trial = z.copy()
         trial[a] -= factor.solve(product[a] + q[a])  # type: ignore[union-attr]
