@@ -35,7 +35,7 @@ class Commit(AnalysisParts):
     """The update of the state by an accepted increment (a part of IncrementalAnalysis)."""
 
     @functools.cached_property
-    def _vertex_dofs(self) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    def _vertex_dofs(self) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.integer]]:
         """The geometry nodes that carry a displacement dof block, and their blocks."""
         nodes = np.flatnonzero(self.topology.dof_of_node >= 0)
         return nodes, self.topology.dof_of_node[nodes]

@@ -58,7 +58,12 @@ from dda_fenicsx.condensation.delassus import block_delassus
 from dda_fenicsx.condensation.force_based import ForceCondensedSystem
 from dda_fenicsx.condensation.force_matrix import coupling_entries
 from dda_fenicsx.lcp import LCPBasis, LCPResult, LCPStatus, default_max_pivots
-from dda_fenicsx.lcp.direct import _basis_factor, _DenseCholesky, _EquilibratedLU
+from dda_fenicsx.lcp.direct import (
+    _basis_factor,
+    _DenseCholesky,
+    _EquilibratedLU,
+    _SymmetricLDL,
+)
 from dda_fenicsx.lcp.kernels import _unit_diagonal
 from dda_fenicsx.lcp.polish import _REFINE_STEPS, _norm
 from dda_fenicsx.lcp.types import DEFAULT_ROW_TOL, DEFAULT_TOL
@@ -120,7 +125,7 @@ def solve_basis(
         def product_of(z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
             return _lcp_product(system, z)
 
-    factor = None
+    factor: _SymmetricLDL | _DenseCholesky | _EquilibratedLU | None = None
     if a.size:
         if matrix is not None:
             factor = _dense_basis_factor(matrix[np.ix_(a, a)], q.size)

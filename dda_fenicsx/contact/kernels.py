@@ -281,8 +281,9 @@ def _tributary_shares(
     Its entries (each pair's one or two facets, the point's slot 0, 1/2 or 1 on each and
     the slot's share ``[lower, upper]`` and weight; with ``alone_rule`` (P1) the whole
     facet where its other end is not paired in the same body pair), their covered
-    lengths (:func:`_covered_lengths`) and the weighted sum per pair, in the order of
-    the array code (entries of the first facets, then of the second ones).
+    lengths (:func:`_covered_lengths`) and the weighted sum per pair, summed in the
+    order of the numpy code (the entries of the first facets, then those of the second
+    ones), so that the lengths are the same.
     """
     count = len(points)
     entries = count
