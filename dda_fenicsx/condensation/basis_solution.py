@@ -235,6 +235,8 @@ def _force_layout(
     size = 4 * count
     entries = [(0, 3), (1, 3), (2, 3), (3, 0), (3, 1), (3, 2)]
     coupling = np.concatenate([(first + r) * size + first + c for r, c in entries])
+    for kept in (rows, signs, coupling):  # shared by the calls of the cache
+        kept.flags.writeable = False
     return rows, signs, coupling
 
 

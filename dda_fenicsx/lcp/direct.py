@@ -195,8 +195,9 @@ class _SymmetricLDL:
 
 _DENSE_CHOLESKY = 64
 """A symmetric basis block of at most this size is factorized dense (LAPACK's Cholesky):
-for the 40 basic rows of a 10-block stack, 10 us against 40 us for qdldl's update and
-the copy of its factor L that reading its pivots takes."""
+on a 40-row block 12-19 us against 49-112 us for qdldl's update and the copy of its
+factor L that reading its pivots takes (best of 5 x 2,000 calls, three runs on a busy
+machine)."""
 
 
 class _DenseCholesky:
