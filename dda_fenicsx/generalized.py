@@ -23,6 +23,7 @@ geometry update uses the exact rotation ``x' = c + (u0, v0) + R(theta) (x - c)``
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 
 import numpy as np
@@ -31,6 +32,7 @@ import scipy.sparse
 from dolfinx import fem
 
 from dda_fenicsx._compat import geometry_dofmap
+from dda_fenicsx.compiled import enabled, jit
 from dda_fenicsx.sparse_products import as_csr, compressed_matrix, structural_product
 
 BODY_KINDS = ("fe", "rigid", "dda")
@@ -243,6 +245,13 @@ class GeneralizedCoordinates:
         self._lever = np.zeros((len(self._nodes), 2))
         """The lever arms x - c of the reduced nodes on the current geometry."""
 
+    @functools.cached_property
+    def _cell_vertices(self) -> npt.NDArray[np.int64]:
+        """(n, 3) the geometry nodes of the reduced bodies' cells' vertices (fixed topology)."""
+        return np.ascontiguousarray(
+            geometry_dofmap(self.mesh)[self.reduced_cells, :3], dtype=np.int64
+        )
+
     def cell_areas_and_centroids(
         self, x: npt.NDArray[np.float64] | None = None
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
@@ -258,7 +267,7 @@ class GeneralizedCoordinates:
             (areas (n,), centroids (n, 2)).
         """
         x = self.mesh.geometry.x[:, :2] if x is None else x[:, :2]
-        vertices = geometry_dofmap(self.mesh)[self.reduced_cells, :3]
+        vertices = self._cell_vertices
         a, b, c = x[vertices[:, 0]], x[vertices[:, 1]], x[vertices[:, 2]]
         area = 0.5 * np.abs(
             (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
@@ -313,8 +322,11 @@ class GeneralizedCoordinates:
         Args:
             x: The geometry nodes' positions (default: the mesh's current ones).
         """
-        area, centroid = self.cell_areas_and_centroids(x)
         count = len(self.reduced)
+        if enabled():  # one pass over the cells, the same arithmetic in the same order
+            nodes = self.mesh.geometry.x if x is None else x
+            return _body_centroids(nodes, self._cell_vertices, self.reduced_cell_body, count)
+        area, centroid = self.cell_areas_and_centroids(x)
         body_area = np.bincount(self.reduced_cell_body, weights=area, minlength=count)
         centers = np.empty((count, 2))
         for axis in (0, 1):
@@ -525,3 +537,33 @@ class GeneralizedCoordinates:
             values.append(fit)
             scaled.append(np.full(body.count, scaled_of[rows][0]))
         return np.concatenate(dofs), np.concatenate(values), np.concatenate(scaled)
+
+
+@jit()
+def _body_centroids(
+    x: npt.NDArray[np.float64],
+    vertices: npt.NDArray[np.int64],
+    cell_body: npt.NDArray[np.integer],
+    count: int,
+) -> npt.NDArray[np.float64]:  # pragma: no cover (compiled)
+    """The area-weighted centroids of :meth:`GeneralizedCoordinates.body_centroids`.
+
+    The cells' areas ``|(b - a) x (c - a)| / 2`` and centroids ``(a + b + c) / 3``, summed
+    per body in the cells' order, as ``numpy.bincount`` does.
+    """
+    body_area = np.zeros(count)
+    moment = np.zeros((count, 2))
+    for e in range(vertices.shape[0]):
+        a, b, c = vertices[e, 0], vertices[e, 1], vertices[e, 2]
+        area = 0.5 * abs(
+            (x[b, 0] - x[a, 0]) * (x[c, 1] - x[a, 1]) - (x[b, 1] - x[a, 1]) * (x[c, 0] - x[a, 0])
+        )
+        body = cell_body[e]
+        body_area[body] += area
+        for axis in range(2):
+            moment[body, axis] += area * ((x[a, axis] + x[b, axis] + x[c, axis]) / 3.0)
+    centers = np.empty((count, 2))
+    for body in range(count):
+        for axis in range(2):
+            centers[body, axis] = moment[body, axis] / body_area[body]
+    return centers

@@ -132,6 +132,21 @@ def select_columns(
         matrix = matrix.sorted_indices()
     position = np.full(matrix.shape[1], -1, dtype=np.int64)
     position[columns] = np.arange(len(columns))
+    if enabled():  # one pass over the entries
+        out_indptr = np.empty(matrix.shape[0] + 1, dtype=np.int64)
+        out_indices = np.empty(matrix.nnz, dtype=np.int64)
+        out_data = np.empty(matrix.nnz)
+        count = _selected_columns(
+            matrix.indptr, matrix.indices, matrix.data, position, out_indptr, out_indices, out_data
+        )
+        integer = index_type(max(len(columns), count))
+        return compressed_matrix(
+            out_data[:count],
+            out_indices[:count].astype(integer),
+            out_indptr.astype(integer),
+            (matrix.shape[0], len(columns)),
+            sorted_indices=True,
+        )
     new_columns = position[matrix.indices]
     keep = new_columns >= 0
     rows = np.repeat(np.arange(matrix.shape[0]), np.diff(matrix.indptr))
@@ -321,6 +336,30 @@ def read_only(matrix: scipy.sparse.csr_matrix) -> scipy.sparse.csr_matrix:
     for array in (matrix.data, matrix.indices, matrix.indptr):
         array.flags.writeable = False
     return matrix
+
+
+@jit()
+def _selected_columns(
+    indptr: npt.NDArray[np.integer],
+    indices: npt.NDArray[np.integer],
+    data: npt.NDArray[np.float64],
+    position: npt.NDArray[np.int64],
+    out_indptr: npt.NDArray[np.int64],
+    out_indices: npt.NDArray[np.int64],
+    out_data: npt.NDArray[np.float64],
+) -> int:  # pragma: no cover (compiled)
+    """The entries of a CSR matrix in the columns with ``position >= 0``, renumbered."""
+    count = 0
+    out_indptr[0] = 0
+    for i in range(indptr.size - 1):
+        for p in range(indptr[i], indptr[i + 1]):
+            column = position[indices[p]]
+            if column >= 0:
+                out_indices[count] = column
+                out_data[count] = data[p]
+                count += 1
+        out_indptr[i + 1] = count
+    return count
 
 
 @jit()

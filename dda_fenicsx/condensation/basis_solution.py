@@ -111,7 +111,12 @@ def solve_basis(
         or q.size != system.contact_unknowns
     ):
         return None
-    resolution = np.zeros(q.size) if atol is None else np.broadcast_to(atol, q.size)
+    if atol is None:
+        resolution = np.zeros(q.size)
+    elif np.shape(atol) == q.shape:
+        resolution = atol
+    else:
+        resolution = np.broadcast_to(atol, q.size)
     a = np.flatnonzero(basis.active)
     if q.size <= _DENSE_UNKNOWNS:  # a few pairs: M itself, dense, is the cheapest form
         matrix = _dense_lcp_matrix(system)

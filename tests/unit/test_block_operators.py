@@ -246,3 +246,22 @@ def test_motion_turns_the_nodes_exactly():
     assert np.abs(moved[nodes] - expected).max() <= 1e-14
     others = np.setdiff1d(np.arange(len(moved)), nodes)
     assert np.abs(moved[others]).max() == 0.0
+
+
+@pytest.mark.parametrize("degree", [1, 2])
+def test_compiled_body_centroids_equal_the_array_code(monkeypatch, degree):
+    """The compiled centroids are the numpy code's, bit for bit, on a moved geometry."""
+    from dda_fenicsx import compiled
+
+    if not compiled.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    model = stack_model(["rigid", "rigid", "dda", "fe"], degree=degree)
+    generalized = GeneralizedCoordinates(model, model.function_space)
+    x = model.mesh.geometry.x.copy()
+    x[:, :2] += 1e-3 * np.random.default_rng(3).standard_normal(x[:, :2].shape)
+    centers = {}
+    for mode in (True, False):
+        monkeypatch.setattr(compiled, "USE_NUMBA", mode)
+        centers[mode] = generalized.body_centroids(x)
+    assert centers[True].shape == (3, 2)
+    np.testing.assert_array_equal(centers[True], centers[False])

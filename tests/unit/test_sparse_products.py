@@ -66,7 +66,10 @@ def test_concatenated_ranges():
     assert concatenated_ranges(np.zeros(0, int), np.zeros(0, int)).size == 0
 
 
-def test_select_columns_equals_scipy_column_slicing():
+@pytest.mark.parametrize("kernels", [True, False])
+def test_select_columns_equals_scipy_column_slicing(kernels, monkeypatch):
+    compiled = dda_fenicsx.compiled
+    monkeypatch.setattr(compiled, "USE_NUMBA", kernels and compiled.HAVE_NUMBA)
     rng = np.random.default_rng(11)
     for seed in range(30):
         rows, columns = int(rng.integers(1, 25)), int(rng.integers(1, 40))
