@@ -41,6 +41,7 @@ from dda_fenicsx.compiled import enabled, jit
 __all__ = [
     "averaged_normals",
     "boundary_geometry",
+    "chosen_rows",
     "closest_candidates",
     "coincident_corners",
     "covered_lengths",
@@ -48,6 +49,7 @@ __all__ = [
     "end_normals",
     "facing_sides",
     "kinematic_rows",
+    "near_pairs",
     "point_bodies",
     "point_tags",
     "tributary_shares",
@@ -337,6 +339,114 @@ def _tributary_shares(
             part[e] * facet_length[entry_facet[e]] * (covered[e] / (hi[e] - lo[e]))
         )
     return lengths
+
+
+def _near_pairs(
+    point: npt.NDArray[np.integer],
+    facet: npt.NDArray[np.integer],
+    within: npt.NDArray[np.bool_],
+    near: npt.NDArray[np.bool_],
+    point_body: npt.NDArray[np.integer],
+    facet_body: npt.NDArray[np.integer],
+    num_bodies: int,
+) -> tuple[npt.NDArray[np.int64], ...]:
+    """The candidates within reach and the body pairs that are near (``ContactSearch``).
+
+    Returns the kept rows' points, facets, point bodies, facet bodies and (lower,
+    higher) body pair codes; the codes ``point B + body`` of the near rows (consecutive
+    repeats dropped, as the rows come sorted by point), their points and bodies; and
+    the sorted distinct codes of the near body pairs.
+    """
+    count = 0
+    for i in range(len(point)):
+        if within[i]:
+            count += 1
+    kept_point = np.empty(count, dtype=np.int64)
+    kept_facet = np.empty(count, dtype=np.int64)
+    kept_body = np.empty(count, dtype=np.int64)
+    kept_other = np.empty(count, dtype=np.int64)
+    pair_code = np.empty(count, dtype=np.int64)
+    near_code = np.empty(count, dtype=np.int64)
+    k = 0
+    m = 0
+    for i in range(len(point)):
+        if not within[i]:
+            continue
+        p, f = point[i], facet[i]
+        body, other = point_body[p], facet_body[f]
+        kept_point[k], kept_facet[k], kept_body[k], kept_other[k] = p, f, body, other
+        pair_code[k] = min(body, other) * num_bodies + max(body, other)
+        if near[i]:
+            code = p * num_bodies + other
+            if m == 0 or code != near_code[m - 1]:
+                near_code[m] = code
+                m += 1
+        k += 1
+    near_code = near_code[:m]
+    near_point = near_code // num_bodies
+    near_other = near_code % num_bodies
+    near_pair = np.empty(m, dtype=np.int64)
+    for j in range(m):
+        body = point_body[near_point[j]]
+        near_pair[j] = min(body, near_other[j]) * num_bodies + max(body, near_other[j])
+    near_pair = np.sort(near_pair)
+    distinct = 0
+    for j in range(m):
+        if j == 0 or near_pair[j] != near_pair[j - 1]:
+            near_pair[distinct] = near_pair[j]
+            distinct += 1
+    return (
+        kept_point,
+        kept_facet,
+        kept_body,
+        kept_other,
+        pair_code,
+        near_code,
+        near_point,
+        near_other,
+        near_pair[:distinct].copy(),
+    )
+
+
+def _chosen_rows(
+    pairs_code: npt.NDArray[np.int64],
+    pair_code: npt.NDArray[np.int64],
+    body: npt.NDArray[np.int64],
+    point_giver: npt.NDArray[np.integer],
+    convex_corner: npt.NDArray[np.bool_],
+    point: npt.NDArray[np.int64],
+    facet: npt.NDArray[np.int64],
+    other: npt.NDArray[np.int64],
+) -> tuple[npt.NDArray[np.int64], ...]:
+    """The rows of the body pairs in contact whose point body gives them, or corners.
+
+    A row is kept if its body pair is one of ``pairs_code`` and its point's body gives
+    that pair's points, or else its point is a convex corner. Returns the kept rows'
+    points, facets and facet bodies, and their groups (one point against one other body,
+    numbered in the rows' order).
+    """
+    last = len(pairs_code) - 1
+    keep = np.zeros(len(point), dtype=np.bool_)
+    count = 0
+    for i in range(len(point)):
+        j = min(np.searchsorted(pairs_code, pair_code[i]), last)
+        if pairs_code[j] != pair_code[i]:
+            continue
+        if body[i] == point_giver[j] or convex_corner[point[i]]:
+            keep[i] = True
+            count += 1
+    chosen_point = np.empty(count, dtype=np.int64)
+    chosen_facet = np.empty(count, dtype=np.int64)
+    chosen_other = np.empty(count, dtype=np.int64)
+    group = np.empty(count, dtype=np.int64)
+    k = 0
+    for i in range(len(point)):
+        if keep[i]:
+            chosen_point[k], chosen_facet[k], chosen_other[k] = point[i], facet[i], other[i]
+            new = k == 0 or point[i] != chosen_point[k - 1] or other[i] != chosen_other[k - 1]
+            group[k] = (0 if k == 0 else group[k - 1]) + (1 if new and k > 0 else 0)
+            k += 1
+    return chosen_point, chosen_facet, chosen_other, group
 
 
 def _within_reach(
@@ -714,6 +824,16 @@ def within_reach(*args: Any) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool
 def covered_lengths(*args: Any) -> npt.NDArray[np.float64]:
     """The compiled :func:`_covered_lengths`."""
     return _compiled(_covered_lengths)(*args)
+
+
+def near_pairs(*args: Any) -> tuple[npt.NDArray[np.int64], ...]:
+    """The compiled :func:`_near_pairs`."""
+    return _compiled(_near_pairs)(*args)
+
+
+def chosen_rows(*args: Any) -> tuple[npt.NDArray[np.int64], ...]:
+    """The compiled :func:`_chosen_rows`."""
+    return _compiled(_chosen_rows)(*args)
 
 
 def kinematic_rows(*args: Any) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:

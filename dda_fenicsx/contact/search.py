@@ -188,40 +188,46 @@ class ContactSearch:
         if kernels.enabled():
             reach = search_distance + half[facet_body]
             within, near = kernels.within_reach(point, facet, point_xy, midpoint, reach)
+            point, facet, body, other, pair_code, near_code, near_point, near_other, pairs_code = (
+                kernels.near_pairs(point, facet, within, near, point_body, facet_body, num_bodies)
+            )
         else:
             offset = point_xy[point] - midpoint[facet]
             squared = offset[:, 0] ** 2 + offset[:, 1] ** 2
             reach = search_distance + half[facet_body[facet]]
             within = squared <= (reach + 1e-12) ** 2
             near = squared < reach**2
-        point, facet, near = point[within], facet[within], near[within]
-        body, other = point_body[point], facet_body[facet]
-        near_code = point[near] * num_bodies + other[near]  # sorted: rows by point, body
-        if len(near_code):
-            near_code = near_code[np.concatenate([[True], near_code[1:] != near_code[:-1]])]
-        near_point, near_other = near_code // num_bodies, near_code % num_bodies
-
-        # the body pairs in contact, by (lower, higher) body index, and their point body
-        low, high = np.minimum(body, other), np.maximum(body, other)
-        pair_code = low * num_bodies + high
-        near_low = np.minimum(point_body[near_point], near_other)
-        near_high = np.maximum(point_body[near_point], near_other)
-        pairs_code = np.sort(near_low * num_bodies + near_high)  # np.unique, without its overhead
-        if len(pairs_code):
-            pairs_code = pairs_code[np.r_[True, pairs_code[1:] != pairs_code[:-1]]]
+            point, facet, near = point[within], facet[within], near[within]
+            body, other = point_body[point], facet_body[facet]
+            near_code = point[near] * num_bodies + other[near]  # sorted: rows by point, body
+            if len(near_code):
+                near_code = near_code[np.concatenate([[True], near_code[1:] != near_code[:-1]])]
+            near_point, near_other = near_code // num_bodies, near_code % num_bodies
+            # the body pairs in contact, by (lower, higher) body index, and their point body
+            low, high = np.minimum(body, other), np.maximum(body, other)
+            pair_code = low * num_bodies + high
+            near_low = np.minimum(point_body[near_point], near_other)
+            near_high = np.maximum(point_body[near_point], near_other)
+            pairs_code = np.unique(near_low * num_bodies + near_high)
         if len(pairs_code) == 0:
             return self._finish(geometry, candidates, lower, upper, near_code, [], bonded)
         point_giver = self._point_bodies(geometry, pairs_code, near_point, near_other)
-        pair = np.minimum(np.searchsorted(pairs_code, pair_code), len(pairs_code) - 1)
-        active = pairs_code[pair] == pair_code
-        main = active & (body == point_giver[pair])
-        corner = active & ~main & geometry.convex_corner[point]
-        chosen = np.flatnonzero(main | corner)
-        point, facet, other = point[chosen], facet[chosen], other[chosen]
-        # the groups (one point against one other body), in the rows' order
-        change = np.ones(len(point), dtype=bool)
-        change[1:] = (point[1:] != point[:-1]) | (other[1:] != other[:-1])
-        group = np.cumsum(change) - 1
+        if kernels.enabled():
+            corners = geometry.convex_corner
+            point, facet, other, group = kernels.chosen_rows(
+                pairs_code, pair_code, body, point_giver, corners, point, facet, other
+            )
+        else:
+            pair = np.minimum(np.searchsorted(pairs_code, pair_code), len(pairs_code) - 1)
+            active = pairs_code[pair] == pair_code
+            main = active & (body == point_giver[pair])
+            corner = active & ~main & geometry.convex_corner[point]
+            chosen = np.flatnonzero(main | corner)
+            point, facet, other = point[chosen], facet[chosen], other[chosen]
+            # the groups (one point against one other body), in the rows' order
+            change = np.ones(len(point), dtype=bool)
+            change[1:] = (point[1:] != point[:-1]) | (other[1:] != other[:-1])
+            group = np.cumsum(change) - 1
         node_normal, node_smooth = averaged_normals(
             geometry.facet_normal, self._outgoing, self._incoming
         )
