@@ -21,6 +21,12 @@ calls and their temporaries. With all but the last two, the search of the 400-br
 wall went from 23.7 to 14.7 ms a step (``benchmarks/bench_blocks.py``, both codes in one
 run); the last two took it some 15 % further, relative to the unchanged phases.
 
+The candidates within reach with the near body pairs, the rows each body pair keeps with
+their groups, the tributary lengths' entries and shares, and the rows of the kinematic
+operator G of the contact force elements (:mod:`~dda_fenicsx.contact.force_elements`) are
+kernels as well: on the 10-block stack each of them replaced ten to thirty numpy calls
+of a few microseconds.
+
 The kernels are used when numba can be imported and
 :data:`dda_fenicsx.compiled.USE_NUMBA` is True (:func:`~dda_fenicsx.compiled.enabled`);
 otherwise the numpy code runs.
