@@ -417,6 +417,7 @@ def _near_pairs(
 def _chosen_rows(
     pairs_code: npt.NDArray[np.int64],
     pair_code: npt.NDArray[np.int64],
+    pair: npt.NDArray[np.intp],
     body: npt.NDArray[np.int64],
     point_giver: npt.NDArray[np.integer],
     convex_corner: npt.NDArray[np.bool_],
@@ -426,19 +427,17 @@ def _chosen_rows(
 ) -> tuple[npt.NDArray[np.int64], ...]:
     """The rows of the body pairs in contact whose point body gives them, or corners.
 
-    A row is kept if its body pair is one of ``pairs_code`` and its point's body gives
-    that pair's points, or else its point is a convex corner. Returns the kept rows'
-    points, facets and facet bodies, and their groups (one point against one other body,
-    numbered in the rows' order).
+    ``pair`` is each row's position in the sorted ``pairs_code`` (``searchsorted``,
+    clipped to the last): a row is kept if its body pair is there and its point's body
+    gives that pair's points, or else its point is a convex corner. Returns the kept
+    rows' points, facets and facet bodies, and their groups (one point against one other
+    body, numbered in the rows' order).
     """
-    last = len(pairs_code) - 1
     keep = np.zeros(len(point), dtype=np.bool_)
     count = 0
     for i in range(len(point)):
-        j = min(np.searchsorted(pairs_code, pair_code[i]), last)
-        if pairs_code[j] != pair_code[i]:
-            continue
-        if body[i] == point_giver[j] or convex_corner[point[i]]:
+        j = pair[i]
+        if pairs_code[j] == pair_code[i] and (body[i] == point_giver[j] or convex_corner[point[i]]):
             keep[i] = True
             count += 1
     chosen_point = np.empty(count, dtype=np.int64)
