@@ -133,29 +133,24 @@ def select_columns(
     position = np.full(matrix.shape[1], -1, dtype=np.int64)
     position[columns] = np.arange(len(columns))
     if enabled():  # one pass over the entries
-        out_indptr = np.empty(matrix.shape[0] + 1, dtype=np.int64)
-        out_indices = np.empty(matrix.nnz, dtype=np.int64)
-        out_data = np.empty(matrix.nnz)
+        indptr = np.empty(matrix.shape[0] + 1, dtype=np.int64)
+        indices = np.empty(matrix.nnz, dtype=np.int64)
+        data = np.empty(matrix.nnz)
         count = _selected_columns(
-            matrix.indptr, matrix.indices, matrix.data, position, out_indptr, out_indices, out_data
+            matrix.indptr, matrix.indices, matrix.data, position, indptr, indices, data
         )
-        integer = index_type(max(len(columns), count))
-        return compressed_matrix(
-            out_data[:count],
-            out_indices[:count].astype(integer),
-            out_indptr.astype(integer),
-            (matrix.shape[0], len(columns)),
-            sorted_indices=True,
-        )
-    new_columns = position[matrix.indices]
-    keep = new_columns >= 0
-    rows = np.repeat(np.arange(matrix.shape[0]), np.diff(matrix.indptr))
-    counts = np.bincount(rows[keep], minlength=matrix.shape[0])
-    indptr = np.concatenate([[0], np.cumsum(counts)])
+        data, indices = data[:count], indices[:count]
+    else:
+        new_columns = position[matrix.indices]
+        keep = new_columns >= 0
+        rows = np.repeat(np.arange(matrix.shape[0]), np.diff(matrix.indptr))
+        counts = np.bincount(rows[keep], minlength=matrix.shape[0])
+        indptr = np.concatenate([[0], np.cumsum(counts)])
+        data, indices = matrix.data[keep], new_columns[keep]
     integer = index_type(max(len(columns), int(indptr[-1])))
     return compressed_matrix(
-        matrix.data[keep],
-        new_columns[keep].astype(integer),
+        data,
+        indices.astype(integer),
         indptr.astype(integer),
         (matrix.shape[0], len(columns)),
         sorted_indices=True,

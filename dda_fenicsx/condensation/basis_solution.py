@@ -215,11 +215,11 @@ def _dense_lcp_matrix(system: ForceCondensedSystem) -> npt.NDArray[np.float64]:
     rows, signs, coupling = _force_layout(count)
     matrix = W[np.ix_(rows, rows)]
     matrix *= system.force_scale * np.outer(signs, signs)
-    flat = matrix.reshape(-1)  # E: the slip multiplier's coupling of each pair's rows
-    ones = np.ones(count)
-    flat[coupling] = np.concatenate(
-        [-system.elements.dilation, ones, ones, system.elements.friction, -ones, -ones]
+    # E: the slip multiplier's coupling of each pair's rows (0 there before: lam's sign)
+    _, _, values = coupling_entries(
+        np.arange(count), system.elements.dilation, system.elements.friction
     )
+    matrix.reshape(-1)[coupling] = values
     return matrix
 
 
@@ -230,16 +230,13 @@ def _force_layout(
     """The row of W and the sign of each of the 4P unknowns, and E's flat positions in M.
 
     E's positions are those of :func:`~dda_fenicsx.condensation.force_matrix.coupling_entries`,
-    one block of P each: (4i, 4i + 3), (4i + 1, 4i + 3), (4i + 2, 4i + 3),
-    (4i + 3, 4i), (4i + 3, 4i + 1), (4i + 3, 4i + 2); M is 0 there before E is set (the
-    slip multiplier has sign 0).
+    in its order (its values are set there).
     """
-    first = 4 * np.arange(count)
     rows = (2 * np.arange(count)[:, None] + np.array([0, 1, 1, 0])).ravel()
     signs = np.tile(_SIGNS, count)
-    size = 4 * count
-    entries = [(0, 3), (1, 3), (2, 3), (3, 0), (3, 1), (3, 2)]
-    coupling = np.concatenate([(first + r) * size + first + c for r, c in entries])
+    zeros = np.zeros(count)
+    coupling_rows, coupling_columns, _ = coupling_entries(np.arange(count), zeros, zeros)
+    coupling = coupling_rows * (4 * count) + coupling_columns
     for kept in (rows, signs, coupling):  # shared by the calls of the cache
         kept.flags.writeable = False
     return rows, signs, coupling

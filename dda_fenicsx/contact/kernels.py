@@ -50,7 +50,6 @@ __all__ = [
     "chosen_rows",
     "closest_candidates",
     "coincident_corners",
-    "covered_lengths",
     "enabled",
     "end_normals",
     "facing_sides",
@@ -257,7 +256,7 @@ def _kinematic_rows(
 
 
 _covered_lengths_inner = jit()(_covered_lengths)
-""":func:`_covered_lengths` as a compiled function that other kernels call."""
+""":func:`_covered_lengths` compiled, as :func:`_tributary_shares` calls it."""
 
 
 def _tributary_shares(
@@ -824,11 +823,6 @@ def coincident_corners(*args: Any) -> npt.NDArray[np.bool_]:
 def within_reach(*args: Any) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
     """The compiled :func:`_within_reach`."""
     return _compiled(_within_reach)(*args)
-
-
-def covered_lengths(*args: Any) -> npt.NDArray[np.float64]:
-    """The compiled :func:`_covered_lengths`."""
-    return _compiled(_covered_lengths)(*args)
 
 
 def near_pairs(*args: Any) -> tuple[npt.NDArray[np.int64], ...]:

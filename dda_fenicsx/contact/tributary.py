@@ -281,7 +281,7 @@ def _covered_lengths(
 ) -> npt.NDArray[np.float64]:
     """The covered part of each entry's share [lo, hi], summed over its group's intervals.
 
-    The numpy form of :func:`dda_fenicsx.contact.kernels.covered_lengths`.
+    The numpy form of the coverage in :func:`dda_fenicsx.contact.kernels.tributary_shares`.
     """
     start, end, facet_normal = geometry.facet_start, geometry.facet_end, geometry.facet_normal
     facing = np.sum(facet_normal[segment] * facet_normal[facet], axis=1) < _FACING
