@@ -26,6 +26,7 @@ from dda_fenicsx.results import (
     deferred_array,
     deferred_function,
 )
+from dda_fenicsx.sparse_products import matvec
 
 from .outcomes import Assembly, Solution
 from .parts import AnalysisParts
@@ -127,7 +128,7 @@ class Commit(AnalysisParts):
         generalized = self.generalized
         reaction = np.zeros(self.num_dofs)
         strained = increment if deformation is None else deformation
-        residual = internal + K @ strained - external - elements.C_R @ R
+        residual = internal + matvec(K, strained) - external - elements.contact_force(R)
         plastic_results = None
         if self.plastic is not None:
             residual -= generalized.reduce_vector(self.plastic.internal_force(planes, multipliers))
@@ -157,7 +158,7 @@ class Commit(AnalysisParts):
             accepted = self._internal_force()
             self._imbalance = accepted - external
             if len(R):
-                self._imbalance -= elements.C_R @ R
+                self._imbalance -= elements.contact_force(R)
         # geometry update (vertex dofs)
         if self.update_geometry:
             x = self.model.mesh.geometry.x
@@ -166,13 +167,13 @@ class Commit(AnalysisParts):
             x[nodes, 1] += motion[2 * blocks + 1]
             state.coordinates[:] = x
         state.generalized_displacement += increment
-        state.contact_force = elements.C_R @ R if len(R) else np.zeros(self.num_dofs)
+        state.contact_force = elements.contact_force(R) if len(R) else np.zeros(self.num_dofs)
         contacts = self._contact_results(pairs, elements, increment, R, delta, motion)
         state.bonded = state.bonded.merged(pairs.key, bonded_now)
         return contacts, reaction, plastic_results
 
     def _contact_results(self, pairs, elements, increment, R, delta, motion) -> ContactResults:
-        relative = (elements.G @ increment).reshape(-1, 2) if len(pairs) else np.zeros((0, 2))
+        relative = matvec(elements.G, increment).reshape(-1, 2) if len(pairs) else np.zeros((0, 2))
         p, tau = R.reshape(-1, 2).T if len(pairs) else (np.zeros(0), np.zeros(0))
         flows = delta.reshape(-1, 3) if len(pairs) else np.zeros((0, 3))
         state = np.full(len(pairs), PairState.STICK, dtype=np.int8)

@@ -492,7 +492,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
                 (1 - self.beta) * self.acceleration + self.beta * acceleration
             )
             reported_R = R
-        contact_force = matvec(elements.C_R, reported_R) if len(R) else np.zeros(self.num_dofs)
+        contact_force = elements.contact_force(reported_R) if len(R) else np.zeros(self.num_dofs)
         mean_contact_force = (
             contact_force if self.stabilized else 0.5 * (self.contact_force + contact_force)
         )

@@ -13,6 +13,7 @@ import scipy.sparse
 
 from dda_fenicsx.contact.pair_table import PairTable
 from dda_fenicsx.errors import AnalysisError
+from dda_fenicsx.sparse_products import matvec
 
 from .outcomes import Assembly, Solution
 from .parts import DynamicParts
@@ -89,7 +90,7 @@ class EnergyBookkeeping(DynamicParts):
         internal, external = assembly.internal, assembly.external
         R, planes, multipliers = solved.forces, solved.system.planes, solved.multipliers
         energy = self.energy
-        work = internal @ increment + 0.5 * increment @ (K @ increment)
+        work = internal @ increment + 0.5 * increment @ matvec(K, increment)
         if self.plastic is not None and planes.size:
             work -= 0.5 * increment @ plastic_force
             stress = self.plastic.stress_after(
@@ -112,14 +113,14 @@ class EnergyBookkeeping(DynamicParts):
             # the normal force of a rigid pair works only on a pair that closes within the
             # step (R . J G dU, its normal part): the discrete impact, a dissipation
             rigid = pairs.normal_compliance == 0
-            closing = 0.5 * R[0::2][rigid] @ (elements.G @ increment)[0::2][rigid]
+            closing = 0.5 * R[0::2][rigid] @ matvec(elements.G, increment)[0::2][rigid]
             energy["impact_dissipation"] -= float(closing)
             contact_work -= float(closing)
         energy["external_work"] += external_work
         energy["contact_work"] += contact_work
         self.state.work_scale += abs(external_work) + abs(contact_work)
         if len(pairs):
-            slip = (elements.G @ increment)[1::2]
+            slip = matvec(elements.G, increment)[1::2]
             shear = R[1::2] * (0.5 if self.stabilized else 1.0)
             previous = self.state.shear_force.lookup(pairs.key, 0.0)
             mean = shear if self.stabilized else 0.5 * (previous + shear)

@@ -69,6 +69,7 @@ from dda_fenicsx.materials import MohrCoulomb
 from dda_fenicsx.model import Model
 from dda_fenicsx.plasticity import PlasticCells
 from dda_fenicsx.results import IncrementResult, ResultsWriter
+from dda_fenicsx.sparse_products import matvec
 
 from .commit import Commit
 from .forms import BodyForms
@@ -461,9 +462,11 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
             LCPFailure: If Lemke ends without a solution (the cause is named).
         """
         if acting is not None:
-            force_free = force_free + (elements.C_R @ acting)[self.free]
+            force_free = force_free + elements.contact_force(acting)[self.free]
         displacement_load = system.solve(force_free)
-        free_gap = elements.gap + system.G @ increment + system.G_free @ displacement_load
+        free_gap = (
+            elements.gap + matvec(system.G, increment) + matvec(system.G_free, displacement_load)
+        )
         if acting is not None:  # e = b + W J R_0, W = G A^-1 G^T + D_k: the joints' part
             free_gap = free_gap + elements.compliance * apply_J(acting)
         q = system.lcp_vector(free_gap, system.free_margin(increment, displacement_load), acting)

@@ -525,7 +525,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             # relative errors of eps cond(A), 5e-5 of the load at E_block / E_base = 1e6)
             forces = out_of_balance.copy()
             if len(R):
-                forces += elements.C_R @ R
+                forces += elements.contact_force(R)
             if self.plastic is not None and multipliers.size:
                 forces += self.generalized.reduce_vector(
                     self.plastic.internal_force(system.planes, multipliers)
@@ -541,7 +541,7 @@ class StaticAnalysis(EquilibriumIteration, LimitSearch, IncrementalAnalysis):
             # force scale: loads, contact forces, and the forces of prescribed displacements
             scale = max(
                 scale,
-                float(np.linalg.norm(elements.C_R @ R)),
+                float(np.linalg.norm(elements.contact_force(R))),
                 float(np.linalg.norm(K @ self._deformation(deformation))),
             )
             history.append(residual / scale)

@@ -17,11 +17,12 @@ every row of ``w = M z + q`` is evaluated through the operators,
 with A^{-1} by blocks. The basic rows are refined against that w while their residual
 falls, as the direct start does.
 
-A system of a few pairs (at most ``_DENSE_UNKNOWNS`` unknowns) is the exception: there the
-operators' arrays hold a few dozen entries and each of their calls costs more than the
-arithmetic, so M itself is formed dense from the dense G and A^{-1} (40 x 30 and 30 x 30 on
-a 10-block stack) and its basic block factorized by LAPACK; the acceptance test is the
-same.
+A system of a few pairs (at most
+:data:`~dda_fenicsx.condensation.force_based.DENSE_UNKNOWNS` unknowns) is the exception:
+there the operators' arrays hold a few dozen entries and each of their calls costs more
+than the arithmetic, so the condensation forms W dense from the dense G and A^{-1} (40 x
+30 and 30 x 30 on a 10-block stack), M is gathered from it and its basic block factorized
+by LAPACK; the acceptance test is the same.
 
 **Acceptance without M.** Lemke's acceptance (:mod:`dda_fenicsx.lcp.polish`) reads
 ``|M|`` and the equilibration of the whole M; this test reads only z, w and q. With
@@ -56,7 +57,7 @@ from dda_fenicsx.arrays import concatenated_ranges
 from dda_fenicsx.compiled import enabled
 from dda_fenicsx.condensation.delassus import block_delassus
 from dda_fenicsx.condensation.force_based import ForceCondensedSystem
-from dda_fenicsx.condensation.force_matrix import coupling_entries
+from dda_fenicsx.condensation.force_matrix import coupling_entries, coupling_values
 from dda_fenicsx.lcp import LCPBasis, LCPResult, LCPStatus, default_max_pivots
 from dda_fenicsx.lcp.direct import (
     _basis_factor,
@@ -73,12 +74,6 @@ __all__ = ["solve_basis"]
 
 _EPS = float(np.finfo(float).eps)
 _ROUNDING = 64 * _EPS  # a basic row's residual below this is rounding
-_DENSE_UNKNOWNS = 100
-"""An LCP of at most this many unknowns (25 pairs) is solved from its dense M, formed
-from the dense G and A^{-1} (see the module docstring). Measured (``timeit``, the best of
-9 x 300 calls on one system): a 10-block stack's 80 unknowns 214 us dense against 347 us
-through the operators; a 10-brick wall's 160 unknowns 221-316 us against 154-201 us (the
-dense arrays' work grows with the square of the unknowns)."""
 _SIGNS = np.array([1.0, -1.0, 1.0, 0.0])  # P^T: rows n, -t, t of a pair; none for lam
 
 
@@ -118,8 +113,8 @@ def solve_basis(
     else:
         resolution = np.broadcast_to(atol, q.size)
     a = np.flatnonzero(basis.active)
-    if q.size <= _DENSE_UNKNOWNS:  # a few pairs: M itself, dense, is the cheapest form
-        matrix = _dense_lcp_matrix(system)
+    if system.dense_delassus is not None:  # a few pairs: M itself, dense, is the cheapest
+        matrix = _dense_lcp_matrix(system, system.dense_delassus)
 
         def product_of(z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
             return matrix @ z
@@ -196,30 +191,26 @@ def _basic_block(system: ForceCondensedSystem, a: npt.NDArray[np.intp]) -> scipy
     return block
 
 
-def _dense_lcp_matrix(system: ForceCondensedSystem) -> npt.NDArray[np.float64]:
+def _dense_lcp_matrix(
+    system: ForceCondensedSystem, W: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
     """M = s P^T W P + E (or s W_nn for the normal-force LCP) as a dense array.
 
-    W = G A^{-1} G^T + D_k from the dense G (2P rows) and A^{-1} by blocks, symmetrized,
-    so that M's Delassus part is exactly symmetric as the compiled block kernel's is
-    (the sticking basis is factorized by Cholesky). ``P^T W P`` is gathered from W:
-    unknown k of pair i reads W's row n (p + T l) or t (tau_1 with sign -1, tau_2 +1).
+    ``W`` is the system's dense, symmetric W (``dense_delassus``), so M's Delassus part is
+    exactly symmetric as the compiled block kernel's is (the sticking basis is factorized
+    by Cholesky). ``P^T W P`` is gathered from W: unknown k of pair i reads W's row n
+    (p + T l) or t (tau_1 with sign -1, tau_2 +1).
     """
-    assert system.blocks is not None
-    G = system.G_free.toarray()
-    W = G @ (system.blocks.inverse @ G.T)
-    W = 0.5 * (W + W.T)
-    W[np.diag_indices_from(W)] += system.elements.compliance
     count = W.shape[0] // 2
     if system.unknowns_per_pair == 1:
         return system.force_scale * W[0::2, 0::2]
-    rows, signs, coupling = _force_layout(count)
-    matrix = W[np.ix_(rows, rows)]
-    matrix *= system.force_scale * np.outer(signs, signs)
+    gather, signs, coupling = _force_layout(count)
+    matrix = W.reshape(-1)[gather]
+    matrix *= system.force_scale * signs
     # E: the slip multiplier's coupling of each pair's rows (0 there before: lam's sign)
-    _, _, values = coupling_entries(
-        np.arange(count), system.elements.dilation, system.elements.friction
+    matrix.reshape(-1)[coupling] = coupling_values(
+        system.elements.dilation, system.elements.friction
     )
-    matrix.reshape(-1)[coupling] = values
     return matrix
 
 
@@ -227,19 +218,24 @@ def _dense_lcp_matrix(system: ForceCondensedSystem) -> npt.NDArray[np.float64]:
 def _force_layout(
     count: int,
 ) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.float64], npt.NDArray[np.intp]]:
-    """The row of W and the sign of each of the 4P unknowns, and E's flat positions in M.
+    """Where M's entries come from in W, their signs, and E's flat positions in M.
 
-    E's positions are those of :func:`~dda_fenicsx.condensation.force_matrix.coupling_entries`,
-    in its order (its values are set there).
+    Unknown k of pair i reads W's row n (p + T l) or t (tau_1 with sign -1, tau_2 +1):
+    the first array holds, for each entry of the 4P x 4P matrix, its flat position in
+    the 2P x 2P W, the second the product of the two unknowns' signs. E's positions are
+    those of :func:`~dda_fenicsx.condensation.force_matrix.coupling_entries`, in its
+    order (its values are set there).
     """
     rows = (2 * np.arange(count)[:, None] + np.array([0, 1, 1, 0])).ravel()
-    signs = np.tile(_SIGNS, count)
+    gather = rows[:, None] * (2 * count) + rows[None, :]
+    unknown_signs = np.tile(_SIGNS, count)
+    signs = np.outer(unknown_signs, unknown_signs)
     zeros = np.zeros(count)
     coupling_rows, coupling_columns, _ = coupling_entries(np.arange(count), zeros, zeros)
     coupling = coupling_rows * (4 * count) + coupling_columns
-    for kept in (rows, signs, coupling):  # shared by the calls of the cache
+    for kept in (gather, signs, coupling):  # shared by the calls of the cache
         kept.flags.writeable = False
-    return rows, signs, coupling
+    return gather, signs, coupling
 
 
 def _dense_basis_factor(

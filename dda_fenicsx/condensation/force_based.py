@@ -27,6 +27,33 @@ from dda_fenicsx.condensation.rigid_modes import RigidModeSolver
 from dda_fenicsx.contact import ContactForceElements
 from dda_fenicsx.sparse_products import matvec, select_columns, transposed
 
+DENSE_UNKNOWNS = 100
+"""A deferred system of at most this many LCP unknowns (25 pairs of the force-based LCP)
+keeps W dense (``dense_delassus``), and its warm basis is solved from the dense M
+(:func:`~dda_fenicsx.condensation.solve_basis`): there the operators' arrays hold a few
+dozen entries and each of their calls costs more than the arithmetic. Measured
+(``timeit``, the best of 9 x 300 calls on one system): a 10-block stack's 80 unknowns
+214 us dense against 347 us through the operators; a 10-brick wall's 160 unknowns
+221-316 us against 154-201 us (the dense arrays' work grows with the square of the
+unknowns)."""
+
+
+def _dense_delassus(
+    G_free: scipy.sparse.csr_matrix,
+    inverse: BlockDiagonalInverse,
+    compliance: npt.NDArray[np.float64],
+) -> npt.NDArray[np.float64]:
+    """W = G A^{-1} G^T + D_k as a dense array from the dense G, symmetrized.
+
+    Exactly symmetric, as the compiled block kernel's W is, so that the sticking basis of
+    its LCP is factorized by Cholesky.
+    """
+    G = G_free.toarray()
+    W = G @ (inverse.inverse @ G.T)
+    W = 0.5 * (W + W.T)
+    W.reshape(-1)[:: W.shape[0] + 1] += compliance  # the diagonal
+    return W
+
 
 @dataclass(eq=False)
 class ForceCondensedSystem(CondensedSystem):
@@ -59,12 +86,16 @@ class ForceCondensedSystem(CondensedSystem):
         force_scale: The force unit s of the LCP unknowns.
         blocks: A^{-1} by blocks of a deferred system (W applied through it).
         cache: The condensation cache that W's patterns are kept in when it is formed.
+        dense_delassus: W as a dense array (symmetrized), kept by a deferred system of at
+            most ``DENSE_UNKNOWNS`` LCP unknowns (a few pairs), which applies W by it;
+            else None.
     """
 
     delassus: scipy.sparse.csr_matrix | None = None
     force_scale: float = 1.0
     blocks: BlockDiagonalInverse | None = None
     cache: CondensationCache | None = field(default=None, repr=False)
+    dense_delassus: npt.NDArray[np.float64] | None = field(default=None, repr=False)
 
     condensation: ClassVar[str] = "force"
     unknowns_per_pair: ClassVar[int] = 4  # p + T l, tau_1, tau_2 and lam
@@ -96,6 +127,8 @@ class ForceCondensedSystem(CondensedSystem):
         """W x = G A^{-1} G^T x + D_k x: by the formed W, or by A^{-1} if W is deferred."""
         if self.delassus is not None:
             return self.delassus @ x
+        if self.dense_delassus is not None:
+            return self.dense_delassus @ x
         if self.blocks is None:
             raise ValueError(
                 "the force-based system has no Delassus operator W: build it with "
@@ -133,8 +166,11 @@ class ForceCondensedSystem(CondensedSystem):
         """The gap b + W J (-T l, 0) with only p = -T l acting (b = e - W J R_0 with R_0)."""
         if acting is not None:
             free_gap = free_gap - self.apply_delassus(apply_J(acting))
+        tension = self.elements.K_fc[2::3]
+        if not tension.any():  # no tensile strength: no shift (W 0 adds nothing)
+            return free_gap
         shift = np.zeros(free_gap.size)
-        shift[0::2] = -self.elements.K_fc[2::3]
+        shift[0::2] = -tension
         return free_gap + self.apply_delassus(shift)
 
     def gap_tolerance(self, resolution: float) -> npt.NDArray[np.float64]:
@@ -330,7 +366,12 @@ def condense_force_based(
     small_only = isinstance(inverse, BlockDiagonalInverse) and not inverse.pattern.large.size
     if deferred and count and small_only:
         assert inverse is not None
-        diagonal = delassus_diagonal(G_free, inverse, elements.compliance)
+        dense = None
+        if kind.unknowns_per_pair * count <= DENSE_UNKNOWNS:
+            dense = _dense_delassus(G_free, inverse, elements.compliance)
+            diagonal = np.diagonal(dense).copy()
+        else:
+            diagonal = delassus_diagonal(G_free, inverse, elements.compliance)
         system = kind(
             free,
             factor,
@@ -344,6 +385,7 @@ def condense_force_based(
             force_scale=_force_scale(diagonal),
             blocks=inverse,
             cache=cache,
+            dense_delassus=dense,
         )
         if cache is not None:
             cache.hold(system)

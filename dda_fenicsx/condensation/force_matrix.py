@@ -33,11 +33,24 @@ def coupling_entries(
         friction: tan(phi) of each of them.
     """
     first = 4 * np.asarray(pairs)
-    ones = np.ones(first.size)
     rows = np.column_stack([first, first + 1, first + 2] + [first + 3] * 3).ravel()
     columns = np.column_stack([first + 3] * 3 + [first, first + 1, first + 2]).ravel()
-    values = np.column_stack([-dilation, ones, ones, friction, -ones, -ones]).ravel()
-    return rows, columns, values
+    return rows, columns, coupling_values(dilation, friction)
+
+
+def coupling_values(
+    dilation: npt.NDArray[np.float64], friction: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """The values of E's entries in the order of :func:`coupling_entries`.
+
+    Per pair: -tan(psi), 1, 1 (column 4i + 3) and tan(phi), -1, -1 (row 4i + 3).
+    """
+    values = np.empty((np.size(friction), 6))
+    values[:, 0] = -np.asarray(dilation)
+    values[:, 1:3] = 1.0
+    values[:, 3] = friction
+    values[:, 4:] = -1.0
+    return values.ravel()
 
 
 def _scipy_force_lcp_matrix(

@@ -34,7 +34,9 @@ import scipy.sparse
 
 from dda_fenicsx.contact import kernels
 from dda_fenicsx.contact.pairs import ContactPairs
-from dda_fenicsx.sparse_products import as_csr, compressed_matrix, transposed
+from dda_fenicsx.sparse_products import as_csr, compressed_matrix, transposed, transposed_matvec
+
+_WORK_SIGNS = np.array([1.0, -1.0])  # J = diag(1, -1) of a pair (n, t)
 
 
 @dataclass(eq=False)
@@ -44,6 +46,7 @@ class ContactForceElements:
     Attributes:
         G: (2P x N) sparse kinematic operator, Delta g = G Delta U (rows: n, t per pair).
         C_R: (N x 2P) sparse contact force operator, C_R = G^T J, J = diag(1, -1).
+            Formed at its first use: :meth:`contact_force` applies it without it.
         H: (2P x 3P) sparse block-diagonal flow directions [h1 h2 h3] (eq. 16b).
         M_c: (3P x 2P) sparse strength matrix, lambda^c = K_fc - M_c R (eq. 16c).
         K_fc: (3P,) strength vector (c l, c l, T l).
@@ -53,16 +56,29 @@ class ContactForceElements:
         dilation: (P,) tan(psi) per pair.
 
     H and M_c follow from the friction and dilation; they are formed at their first use
-    (the paper's condensation reads them, the force-based one does not).
+    (the paper's condensation reads them, the force-based one does not), as is C_R.
     """
 
     G: scipy.sparse.csr_matrix
-    C_R: scipy.sparse.csc_matrix
     K_fc: npt.NDArray[np.float64]
     compliance: npt.NDArray[np.float64]
     gap: npt.NDArray[np.float64]
     friction: npt.NDArray[np.float64]
     dilation: npt.NDArray[np.float64]
+
+    @functools.cached_property
+    def C_R(self) -> scipy.sparse.csc_matrix:
+        """(N x 2P) contact force operator C_R = G^T J (eq. 14, :func:`work_conjugate`)."""
+        return work_conjugate(self.G)
+
+    def contact_force(self, R: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """The generalized nodal forces C_R R = G^T (J R) of the pair forces R (eq. 14).
+
+        The product with G's transpose read off G's arrays: the same sums as ``C_R @ R``
+        (J only flips signs), without forming C_R.
+        """
+        signed = np.asarray(R, dtype=np.float64).reshape(-1, 2) * _WORK_SIGNS
+        return transposed_matvec(self.G, signed.ravel())
 
     @functools.cached_property
     def H(self) -> scipy.sparse.csr_matrix:
@@ -161,9 +177,8 @@ def contact_force_elements(
     )
     if reduce_columns is not None:
         G = as_csr(reduce_columns(G))
-    C_R = work_conjugate(G)
     tan_psi, tan_phi = pairs.dilation, pairs.friction
     K_fc = np.column_stack([pairs.cohesion, pairs.cohesion, pairs.tension]).ravel()
     compliance = np.column_stack([pairs.normal_compliance, pairs.shear_compliance]).ravel()
     gap = np.column_stack([pairs.gap, np.zeros(count)]).ravel()
-    return ContactForceElements(G, C_R, K_fc, compliance, gap, tan_phi.copy(), tan_psi.copy())
+    return ContactForceElements(G, K_fc, compliance, gap, tan_phi.copy(), tan_psi.copy())

@@ -26,6 +26,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -40,6 +41,7 @@ if TYPE_CHECKING:
     from dda_fenicsx.lcp.scaling import _ScaledLCP
     from dda_fenicsx.lcp.sparse import _SparseBasisFactor
 
+_SQUARES_SAFE = (1e-280, 1e280)  # a sum of squares in here lost nothing to over/underflow
 _REFINE_STEPS = 3  # at most this many steps of iterative refinement in polishing
 _CLIPPED_SHARE = 64 * float(np.finfo(float).eps)  # a clipping below this is rounding
 
@@ -77,7 +79,15 @@ class _Point:
 
 
 def _norm(x: npt.NDArray[np.float64]) -> float:
-    """``||x||_2`` without overflow or underflow (scaled by ``max |x_i|``)."""
+    """``||x||_2`` without overflow or underflow (scaled by ``max |x_i|`` where needed).
+
+    The sum of squares where it is far from both limits (``numpy.linalg.norm``'s value,
+    a third of its time on a short vector), else the norm of ``x`` scaled by its largest
+    entry.
+    """
+    squares = float(np.dot(x, x))
+    if _SQUARES_SAFE[0] < squares < _SQUARES_SAFE[1]:
+        return math.sqrt(squares)
     big = float(np.abs(x).max(initial=0.0))
     if big == 0.0 or not np.isfinite(big):
         return big

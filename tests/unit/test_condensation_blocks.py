@@ -80,11 +80,7 @@ def _increment(model, distance=0.05):
     A = generalized.reduce(matrix_to_scipy(fem.assemble_matrix(fem.form(form))).tocsr())
     pairs = search_pairs(model, BoundaryTopology.build(model), distance)
     nodal = contact_force_elements(pairs, 2 * V.dofmap.index_map.size_local)
-    elements = replace(
-        nodal,
-        G=generalized.reduce_columns(nodal.G),
-        C_R=generalized.reduce_rows(nodal.C_R),
-    )
+    elements = replace(nodal, G=generalized.reduce_columns(nodal.G))  # C_R follows G
     structure = {
         "dof_body": generalized.body_of_dof[run.free],
         "pair_bodies": np.column_stack([pairs.point_body, pairs.segment_body]),
@@ -186,7 +182,6 @@ def _drop_pairs(elements, keep):
     return replace(
         elements,
         G=elements.G[rows],
-        C_R=elements.C_R[:, rows],
         K_fc=elements.K_fc[strength],
         compliance=elements.compliance[rows],
         gap=elements.gap[rows],

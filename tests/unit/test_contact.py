@@ -189,6 +189,21 @@ def test_virtual_work_identity(block_on_base):
         assert abs(left - right) <= 1e-13 * (np.abs(R).sum() * np.abs(dU).max() * 2)
 
 
+@pytest.mark.parametrize("compiled_loop", [True, False])
+def test_contact_force_is_C_R_R(block_on_base, monkeypatch, compiled_loop):
+    """contact_force(R) (G^T J R without C_R) is C_R R, entry for entry, in both modes."""
+    from dda_fenicsx import compiled
+
+    if compiled_loop and not compiled.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    monkeypatch.setattr(compiled, "USE_NUMBA", compiled_loop)
+    model = block_on_base(dda.Joint(friction_angle=30.0), conforming=False)
+    pairs = _pairs(model)
+    elements = contact_force_elements(pairs, 2 * model.function_space.dofmap.index_map.size_local)
+    R = np.random.default_rng(2).standard_normal(2 * len(pairs))
+    np.testing.assert_array_equal(elements.contact_force(R), elements.C_R @ R)
+
+
 @pytest.mark.parametrize("degree", [1, 2])
 def test_compiled_kinematic_rows_equal_the_array_code(rock, monkeypatch, degree):
     """G and C_R of the compiled kernel are those of the numpy code, entry for entry."""
