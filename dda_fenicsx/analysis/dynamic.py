@@ -454,7 +454,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
 
         # checks before the step is accepted
         motion = self.generalized.expand(increment).reshape(-1, 2)
-        largest = float(np.linalg.norm(motion, axis=1).max())
+        largest = math.sqrt(float(np.einsum("ij,ij->i", motion, motion).max()))
         if largest > self.search_distance:
             return StepFailure(
                 f"a body moved {largest:.3g} in one step, further than the contact search "

@@ -11,6 +11,7 @@ while it assembles (:meth:`dda_fenicsx.Model.configuration`).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -104,15 +105,15 @@ class AnalysisState:
         replaces them (:meth:`PairTable.merged`) and never changes one in place.
         """
         values = {}
-        for item in fields(self):
-            value = getattr(self, item.name)
+        for name in _field_names():
+            value = getattr(self, name)
             if isinstance(value, np.ndarray):
                 value = value.copy()
             elif isinstance(value, dict):
                 value = dict(value)
             elif isinstance(value, PlasticState):
                 value = value.copy()
-            values[item.name] = value
+            values[name] = value
         return AnalysisState(**values)
 
     def at_rest(self) -> AnalysisState:
@@ -121,3 +122,9 @@ class AnalysisState:
         state.velocity[:] = 0.0
         state.acceleration[:] = 0.0
         return state
+
+
+@functools.cache
+def _field_names() -> tuple[str, ...]:
+    """The names of the fields of :class:`AnalysisState` (read once: a copy per step)."""
+    return tuple(item.name for item in fields(AnalysisState))

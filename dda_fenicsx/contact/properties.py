@@ -227,6 +227,8 @@ def _compliance(
 ) -> npt.NDArray[np.float64]:
     """1 / (k l) where the stiffness k is finite (not NaN) and l > 0, else 0 (rigid)."""
     compliance = np.zeros(len(tributary))
+    if np.isnan(stiffness).all():  # rigid joints (the default)
+        return compliance
     finite = (tributary > 0) & ~np.isnan(stiffness)
     compliance[finite] = 1.0 / (stiffness[finite] * tributary[finite])
     return compliance
