@@ -8,7 +8,8 @@ bottom, joint friction 30 deg, density 2000 kg/m^3, gravity 9.81 m/s^2):
   walls of rigid blocks (:func:`dda_fenicsx.geometry.brick_wall`, 4 x 2, 8 x 12, 32 x 12,
   16 x 62 and 160 x 62 rows x bricks per row: exactly 10, 100, 400, 1,000 and 10,000
   blocks, odd rows holding a half brick at each end);
-- ``ddawall1000``: the 1,000-block wall of DDA blocks (``kind="dda"``).
+- ``ddawall100``, ``ddawall400``, ``ddawall1000``: walls of 100, 408 and 1,000 DDA blocks
+  (``kind="dda"``; 8 x 12, 16 x 25 and 16 x 62).
 
 For each case it measures:
 
@@ -53,13 +54,13 @@ Options:
   imported, and a warning if a child did not import it from PATH.
 - ``--json PATH`` also writes the table rows, the targets and the codes as JSON.
 
-Columns: case, code, threads, blocks, pairs, LCP unknowns, static s (first increment),
-steps (Shi / CS: steps timed), Shi and contact-stabilized ms/step, then the phases in ms
-as "Shi / contact-stabilized" medians (search, operators, condensation, LCP, update,
-output), peak MB and the base reaction error. A final "targets" table gives, per code
-and threads, each acceptance criterion with its measured value and PASS/FAIL ("not run"
-when its case was not chosen), followed by the reference of Shi's DDA in C (ntdda) on
-the same machine.
+Columns: case, code, threads, blocks, pairs, LCP unknowns, static s (first increment,
+with its Lemke pivots), steps (Shi / CS: steps timed), Shi and contact-stabilized
+ms/step, then the phases in ms as "Shi / contact-stabilized" medians (search,
+operators, condensation, LCP, update, output), peak MB and the base reaction error. A
+final "targets" table gives, per code and threads, each acceptance criterion with its
+measured value and PASS/FAIL ("not run" when its case was not chosen), followed by the
+reference of Shi's DDA in C (ntdda) on the same machine.
 
 Usage::
 
@@ -115,6 +116,8 @@ CASES = {
     "wall400": Case(32, 12),
     "wall1000": Case(16, 62),
     "wall10000": Case(160, 62),
+    "ddawall100": Case(8, 12, kind="dda"),
+    "ddawall400": Case(16, 25, kind="dda"),
     "ddawall1000": Case(16, 62, kind="dda"),
 }
 
@@ -226,6 +229,7 @@ def run_case(name: str, args: argparse.Namespace) -> None:
             blocks=len(model.bodies) - 1,
             pairs=len(result.contacts),
             unknowns=result.lcp_size,
+            pivots=result.pivots,
             error=abs(result.reaction[1::2].sum() - weight) / weight,
         )
         if elapsed > args.budget:
@@ -320,6 +324,7 @@ def summarize(messages: dict[str, Any], budget: float) -> dict[str, Any]:
     static = messages.get("static")
     if static:
         row.update({key: static[key] for key in ("blocks", "pairs", "unknowns", "error")})
+        row["static_pivots"] = static.get("pivots")
         row["static"] = static["seconds"]
     sources = set()
     for scheme in SCHEMES:
@@ -348,7 +353,11 @@ def print_table(rows: list[dict[str, Any]]) -> None:
         missing = row["missing"]
         cells = [row["name"], row["code"], row["threads"], str(row["blocks"])]
         cells += [str(row.get(key, "-")) for key in ("pairs", "unknowns")]
-        cells.append(missing.get("static") or f"{row['static']:.2f}")
+        pivots = row.get("static_pivots")
+        static_text = f"{row['static']:.2f}" if "static" in row else ""
+        if static_text and pivots is not None:
+            static_text += f" ({pivots} pivots)"
+        cells.append(missing.get("static") or static_text)
         cells.append(" / ".join(row.get("steps", ["-"])))
         for scheme in SCHEMES:
             text = f"{1e3 * row[scheme]['time']:.1f}" if scheme in row else ""

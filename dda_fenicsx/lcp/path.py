@@ -35,14 +35,14 @@ import numpy.typing as npt
 
 from dda_fenicsx.lcp.block_pivoting import block_exchanges
 from dda_fenicsx.lcp.polish import _Point, _polish
+from dda_fenicsx.lcp.sparse import _FINE_PERTURBATION
 from dda_fenicsx.lcp.types import LCPStatus, _SingularBasis
 
 if TYPE_CHECKING:
     from dda_fenicsx.lcp.rules import _PathRules
     from dda_fenicsx.lcp.scaling import _ScaledLCP
 
-_REPAIRS = 4  # repairs in turn of a repaired basis that still misses the tolerance
-_REPAIR_PERTURBATION = 0.0  # the repair's shift of q: none (the lexicographic rule alone)
+_REPAIRS = 8  # repair paths at most (each from a basis that still misses the tolerance)
 _REPAIR_PIVOT_RTOL = 1e-12  # _PIVOT_RTOL of the repair path (from a fresh factorization)
 _DRIFT_TOL = 1e-10  # relative residual of the tableau against A that triggers a refactor
 _CHECK_EVERY = 32  # pivots between two residual checks (each reads M~ once)
@@ -215,45 +215,54 @@ def _repair(
     Tie tolerances, or the shift of a perturbed path (its basis solves the shifted q,
     and may miss the tolerance on q by about the shift times the condition number of
     the basis), may leave the final basis slightly infeasible. The repair pivots from
-    it on q itself, with the lexicographic rule alone (``_REPAIR_PERTURBATION`` = 0),
-    and with the pivot tolerance ``_REPAIR_PIVOT_RTOL``: entries of the entering columns
-    far below ``_PIVOT_RTOL`` may be what decides the end of the path (e.g. a duplicated
-    row made distinct by a regularization 1e-9 I), and the repair starts from a fresh
+    it with a shift far below the one that made the basis (``_FINE_PERTURBATION``) and
+    with the pivot tolerance ``_REPAIR_PIVOT_RTOL``: entries of the entering columns far
+    below ``_PIVOT_RTOL`` may be what decides the end of the path (e.g. a duplicated row
+    made distinct by a regularization 1e-9 I), and the repair starts from a fresh
     factorization, so it may pivot on them. A repair that ends on another complementary
-    basis missing the tolerance is repaired in turn, up to ``_REPAIRS`` times: a long
-    perturbed path on redundant, ill-conditioned contacts can end far from its solution,
-    and each repair from a fresh factorization brings it closer (the first static
-    increment of a wall of 100 DDA blocks, from a start that held each block on all six
-    dofs: errors 9.6e-3 at the warm path's end, then 5.9e-6 and 3.0e-11, then a solution,
-    2,421 pivots; with one repair and then the cold path, 7,017).
-    The repairs were shifted too, by 1e-10 of q, until a wall of 200 DDA blocks ended
-    them on a basis that solved the shifted q but not q (basic w of -4.5e-12 against a
-    q of 1e-2, the basic solution's own values: refinement with residuals in extended
-    precision left them; the basis' condition number is 1e10) and went on to the cold
-    path: its first static increment took 9,199 pivots with shifted repairs and 4,209
-    without, a wall of 408 DDA blocks 31,124 and 7,638.
-    Each repair takes at most ``max(50, n)`` pivots.
+    basis missing the tolerance is repaired in turn: a long perturbed path on redundant,
+    ill-conditioned contacts can end far from its solution, and each repair from a fresh
+    factorization brings it closer (the first static increment of a wall of 100 DDA
+    blocks, from a start that held each block on all six dofs: errors 9.6e-3 at the warm
+    path's end, then 5.9e-6 and 3.0e-11, then a solution, 2,421 pivots; with one repair
+    and then the cold path, 7,017). A repair that makes no progress (no pivot: its basis
+    solves the shifted q but not q; or a ray, or a breakdown) is followed, once, by a
+    repair without the shift, the lexicographic rule alone, from the basis it started
+    from. On a wall of 200 DDA blocks the shifted repairs ended on a basis whose basic w
+    were -4.5e-12 against a q of 1e-2 (the basic solution's own values: refinement with
+    residuals in extended precision kept them; the basis' condition number is 1e10),
+    on one of 408 blocks on a ray: their first static increments took 9,199 and 31,124
+    pivots through the cold path, 4,328 and 9,543 with the repair on q itself. (Every
+    repair without the shift was slower on the dynamic steps of the 100-block DDA wall:
+    7 of its 14 warm starts fell back to the cold path.) At most ``_REPAIRS`` repairs,
+    each of at most ``max(50, n)`` pivots.
 
     Returns the (point, active set, reason) of the repaired basis if it is a solution,
     else those given, and the pivots spent.
     """
     used = 0
     start = active
+    shift = _FINE_PERTURBATION
     for _ in range(_REPAIRS):
         repaired, end_active, spent, reason = _from_complementary(
             prob,
             start,
             tol,
             min(budget - used, max(50, prob.n)),
-            _REPAIR_PERTURBATION,
+            shift,
             _REPAIR_PIVOT_RTOL,
         )
         used += spent
         if repaired is not None:
             return repaired, end_active, "", used
-        if not reason.startswith(MISSED_TOLERANCE) or not spent or used >= budget:
+        if used >= budget:
             break
-        start = end_active
+        if reason.startswith(MISSED_TOLERANCE) and spent:
+            start = end_active  # closer: repaired in turn
+            continue
+        if shift == 0.0:  # no progress without the shift either
+            break
+        shift = 0.0  # no progress (no pivot, a ray, a breakdown): the path on q itself
     return point, active, why_not, used
 
 

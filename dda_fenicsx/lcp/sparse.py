@@ -29,10 +29,10 @@ No dense n x n array is formed.
   wall. The final basis is polished and verified with the *original* q (and repaired by
   pivoting from it if it misses the tolerance), so the perturbation never reaches the
   result. That basis solves the shifted q and can miss the tolerance on q by about the
-  shift times its condition number, so the repair pivots from it on q itself, with the
-  lexicographic rule alone (a short path from near its end: few ties), and a retry after
-  a ray or breakdown of a perturbed path follows the path of a shift 1000 times smaller
-  (``_FINE_PERTURBATION``).
+  shift times its condition number, so the repair, and a retry after a ray or breakdown
+  of a perturbed path, follow the path of a shift 1000 times smaller
+  (``_FINE_PERTURBATION``); a repair that makes no progress so is followed by one on q
+  itself, with the lexicographic rule alone (:func:`~dda_fenicsx.lcp.path._repair`).
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ if TYPE_CHECKING:
 _SPARSE_REFACTOR_EVERY = 32  # revised method: pivots (eta factors) between two sparse LUs
 _SPLU_ORDERING = "COLAMD"  # column ordering of scipy's splu for the basis factors
 _PERTURBATION = 1e-7  # revised method: relative shift of a degenerate start (0: never)
-_FINE_PERTURBATION = 1e-10  # ... of a retry after a perturbed path's ray
+_FINE_PERTURBATION = 1e-10  # ... of the repair, and of a retry after a perturbed path's ray
 _PERTURBATION_SEED = 20_240_613  # of the fixed pseudo-random direction u of the shift
 _DEGENERATE_FRACTION = 0.1  # a start is degenerate when this fraction of n basic values
 _DEGENERATE_MIN = 32  # ... and at least this many, are zero

@@ -486,11 +486,13 @@ def test_end_of_degenerate_path_is_no_false_ray(monkeypatch):
     # The trap is a matter of rounding: with some numpy/BLAS builds (those this suite was
     # first run with) z0 stays basic at ~1e-18 and the path ends on a secondary ray; with
     # others (numpy 2.5.5) it leaves the basis at its ratio test, one pivot later. Where
-    # the completion cannot be accepted (tol), the path is reported as it ended.
+    # the completion cannot be accepted (tol), the path is reported as it ended (after
+    # the repairs of its end, which no basis passes either: one of them, without the
+    # shift, may pivot too).
     trapped = solve(M, q, tol=1e-300)
     if trapped.status is not LCPStatus.SECONDARY_RAY:  # no trap: z0 left the basis
         assert trapped.status is LCPStatus.NUMERICAL_FAILURE
-        assert trapped.z0 == 0.0 and trapped.pivots == completed.pivots + 1
+        assert trapped.z0 == 0.0 and trapped.pivots >= completed.pivots + 1
         return
     # on the ray, at a point that solves the LCP up to z0
     assert trapped.ray is not None
