@@ -124,7 +124,10 @@ class ForceCondensedSystem(CondensedSystem):
         return force_lcp_matrix(W, force_scale, self.elements.dilation, self.elements.friction)
 
     def apply_delassus(self, x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-        """W x = G A^{-1} G^T x + D_k x: by the formed W, or by A^{-1} if W is deferred."""
+        """W x = G A^{-1} G^T x + D_k x: by the formed W, or by A^{-1} if W is deferred.
+
+        A deferred system of a few pairs applies its dense W (``dense_delassus``).
+        """
         if self.delassus is not None:
             return self.delassus @ x
         if self.dense_delassus is not None:
@@ -339,7 +342,9 @@ def condense_force_based(
             :meth:`~ForceCondensedSystem.lcp_matrix`, so that a warm basis can be
             solved through its own rows of W alone
             (:func:`~dda_fenicsx.condensation.solve_basis`). The force scale s comes
-            from diag(W) = diag(G A^{-1} G^T) + D_k, formed without W.
+            from diag(W) = diag(G A^{-1} G^T) + D_k, formed without W, except for a
+            system of at most ``DENSE_UNKNOWNS`` LCP unknowns, which keeps W dense
+            (``dense_delassus``).
 
     Returns:
         The condensed system (see :class:`ForceCondensedSystem`), with a sparse M

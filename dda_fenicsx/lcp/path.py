@@ -226,12 +226,13 @@ def _repair(
     blocks, from a start that held each block on all six dofs: errors 9.6e-3 at the warm
     path's end, then 5.9e-6 and 3.0e-11, then a solution, 2,421 pivots; with one repair
     and then the cold path, 7,017). A repair that makes no progress (no pivot: its basis
-    solves the shifted q but not q; or a ray, or a breakdown) is followed, once, by a
-    repair without the shift, the lexicographic rule alone, from the basis it started
-    from. On a wall of 200 DDA blocks the shifted repairs ended on a basis whose basic w
-    were -4.5e-12 against a q of 1e-2 (the basic solution's own values: refinement with
-    residuals in extended precision kept them; the basis' condition number is 1e10),
-    on one of 408 blocks on a ray: their first static increments took 9,199 and 31,124
+    solves the shifted q but not q; or a ray, or a breakdown) is followed by a repair
+    without the shift, the lexicographic rule alone, from the basis it started from, and
+    so are the repairs after it; one without the shift that makes no progress ends them.
+    On a wall of 200 DDA blocks the shifted repairs ended on a basis whose basic w were
+    -4.5e-12 against a q of 1e-2 (the basic solution's own values: refinement with
+    residuals in extended precision kept them; the basis' condition number is 1e10), on
+    one of 408 blocks on a ray: their first static increments took 9,199 and 31,124
     pivots through the cold path, 4,328 and 9,543 with the repair on q itself. (Every
     repair without the shift was slower on the dynamic steps of the 100-block DDA wall:
     7 of its 14 warm starts fell back to the cold path.) At most ``_REPAIRS`` repairs,
