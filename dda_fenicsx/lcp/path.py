@@ -42,7 +42,7 @@ if TYPE_CHECKING:
     from dda_fenicsx.lcp.rules import _PathRules
     from dda_fenicsx.lcp.scaling import _ScaledLCP
 
-_REPAIRS = 8  # repair paths at most (each from a basis that still misses the tolerance)
+_REPAIRS = 4  # repairs in turn of a repaired basis that still misses the tolerance (per shift)
 _REPAIR_PIVOT_RTOL = 1e-12  # _PIVOT_RTOL of the repair path (from a fresh factorization)
 _DRIFT_TOL = 1e-10  # relative residual of the tableau against A that triggers a refactor
 _CHECK_EVERY = 32  # pivots between two residual checks (each reads M~ once)
@@ -225,45 +225,44 @@ def _repair(
     factorization brings it closer (the first static increment of a wall of 100 DDA
     blocks, from a start that held each block on all six dofs: errors 9.6e-3 at the warm
     path's end, then 5.9e-6 and 3.0e-11, then a solution, 2,421 pivots; with one repair
-    and then the cold path, 7,017). A repair that makes no progress (no pivot: its basis
-    solves the shifted q but not q; or a ray, or a breakdown) is followed by a repair
-    without the shift, the lexicographic rule alone, from the basis it started from, and
-    so are the repairs after it; one without the shift that makes no progress ends them.
+    and then the cold path, 7,017). Where the shifted repairs end without a solution
+    (``_REPAIRS`` of them, or one that made no progress: no pivot, its basis solving the
+    shifted q but not q; a ray; a breakdown), as many repairs follow on q itself, with
+    the lexicographic rule alone, from the last basis a repair started from (not for the
+    plastic LCPs of :mod:`~dda_fenicsx.lcp.structured`: ``repair_on_q``).
     On a wall of 200 DDA blocks the shifted repairs ended on a basis whose basic w were
     -4.5e-12 against a q of 1e-2 (the basic solution's own values: refinement with
     residuals in extended precision kept them; the basis' condition number is 1e10), on
     one of 408 blocks on a ray: their first static increments took 9,199 and 31,124
-    pivots through the cold path, 4,328 and 9,543 with the repair on q itself. (Every
+    pivots through the cold path, 4,328 and 9,543 with the repairs on q itself. (Every
     repair without the shift was slower on the dynamic steps of the 100-block DDA wall:
-    7 of its 14 warm starts fell back to the cold path.) At most ``_REPAIRS`` repairs,
-    each of at most ``max(50, n)`` pivots.
+    7 of its 14 warm starts fell back to the cold path.) Each repair takes at most
+    ``max(50, n)`` pivots.
 
     Returns the (point, active set, reason) of the repaired basis if it is a solution,
     else those given, and the pivots spent.
     """
     used = 0
     start = active
-    shift = _FINE_PERTURBATION
-    for _ in range(_REPAIRS):
-        repaired, end_active, spent, reason = _from_complementary(
-            prob,
-            start,
-            tol,
-            min(budget - used, max(50, prob.n)),
-            shift,
-            _REPAIR_PIVOT_RTOL,
-        )
-        used += spent
-        if repaired is not None:
-            return repaired, end_active, "", used
+    shifts = (_FINE_PERTURBATION, 0.0) if prob.repair_on_q else (_FINE_PERTURBATION,)
+    for shift in shifts:  # shifted, then on q itself
+        for _ in range(_REPAIRS):
+            repaired, end_active, spent, reason = _from_complementary(
+                prob,
+                start,
+                tol,
+                min(budget - used, max(50, prob.n)),
+                shift,
+                _REPAIR_PIVOT_RTOL,
+            )
+            used += spent
+            if repaired is not None:
+                return repaired, end_active, "", used
+            if not reason.startswith(MISSED_TOLERANCE) or not spent or used >= budget:
+                break
+            start = end_active  # closer: repaired in turn
         if used >= budget:
             break
-        if reason.startswith(MISSED_TOLERANCE) and spent:
-            start = end_active  # closer: repaired in turn
-            continue
-        if shift == 0.0:  # no progress without the shift either
-            break
-        shift = 0.0  # no progress (no pivot, a ray, a breakdown): the path on q itself
     return point, active, why_not, used
 
 

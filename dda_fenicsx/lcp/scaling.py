@@ -129,6 +129,9 @@ class _ScaledLCP:
     (:mod:`~dda_fenicsx.lcp.block_pivoting`)."""
     groups: npt.NDArray[np.intp] | None = None
     """The group of each unknown for those block pivots (None: every unknown alone)."""
+    repair_on_q: bool = True
+    """Whether repairs that make no progress with the shift of q are followed by repairs
+    on q itself (:func:`~dda_fenicsx.lcp.path._repair`)."""
 
     atol: npt.NDArray[np.float64] | None = None
 

@@ -31,8 +31,8 @@ No dense n x n array is formed.
   result. That basis solves the shifted q and can miss the tolerance on q by about the
   shift times its condition number, so the repair, and a retry after a ray or breakdown
   of a perturbed path, follow the path of a shift 1000 times smaller
-  (``_FINE_PERTURBATION``); a repair that makes no progress so is followed by one on q
-  itself, with the lexicographic rule alone (:func:`~dda_fenicsx.lcp.path._repair`).
+  (``_FINE_PERTURBATION``); where those repairs end without a solution, repairs on q
+  itself follow, with the lexicographic rule alone (:func:`~dda_fenicsx.lcp.path._repair`).
 """
 
 from __future__ import annotations

@@ -222,6 +222,10 @@ class _MixedScaledLCP(_ScaledLCP):
     abs_H_csc: scipy.sparse.csc_array
     abs_Y: scipy.sparse.csr_array
     block_pivoting = True  # a pivot costs a sparse solve: exchange many at once first
+    repair_on_q = False
+    """No repairs on q itself: a plastic trial past its limit load has no solution, and
+    they only spent its pivot budget (the vertical cut's failed trials, P1: 2.7-3.4 s
+    with them against 1.5-2.3 s, the bracket the same)."""
     refactor_every: int = _MIXED_REFACTOR_EVERY
     """Pivots between two sparse LUs of the augmented basis: a LU costs many solves,
     an eta column one n-vector product (measured on the footing LCPs)."""
