@@ -36,7 +36,6 @@ __all__ = [
     "select_columns",
     "structural_product",
     "transposed",
-    "transposed_matvec",
 ]
 
 
@@ -272,27 +271,6 @@ def matvec(matrix: Any, vector: npt.NDArray[np.float64]) -> npt.NDArray[np.float
     y = np.zeros(matrix.shape[0])
     kernel = _csr_matvec if form == "csr" else _csc_matvec
     kernel(matrix.indptr, matrix.indices, matrix.data, x, y)
-    return y
-
-
-def transposed_matvec(
-    matrix: scipy.sparse.csr_matrix, vector: npt.NDArray[np.float64]
-) -> npt.NDArray[np.float64]:
-    """``matrix^T @ vector`` for a CSR matrix, without forming the transpose.
-
-    Its CSR arrays are those of the transpose in CSC (:func:`transposed`): the compiled
-    loop of :func:`matvec` over them, else SciPy's product with ``matrix.T``.
-
-    Raises:
-        ValueError: If the vector's length is not the matrix' number of rows.
-    """
-    if not enabled() or getattr(matrix, "format", None) != "csr" or np.ndim(vector) != 1:
-        return np.asarray(matrix.T @ vector)
-    x = np.ascontiguousarray(vector, dtype=np.float64)
-    if x.size != matrix.shape[0]:
-        raise ValueError(f"shapes do not match: {matrix.shape[::-1]} @ ({x.size},)")
-    y = np.zeros(matrix.shape[1])
-    _csc_matvec(matrix.indptr, matrix.indices, matrix.data, x, y)
     return y
 
 

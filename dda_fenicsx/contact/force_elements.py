@@ -34,7 +34,7 @@ import scipy.sparse
 
 from dda_fenicsx.contact import kernels
 from dda_fenicsx.contact.pairs import ContactPairs
-from dda_fenicsx.sparse_products import as_csr, compressed_matrix, transposed, transposed_matvec
+from dda_fenicsx.sparse_products import as_csr, compressed_matrix, matvec, transposed
 
 _WORK_SIGNS = np.array([1.0, -1.0])  # J = diag(1, -1) of a pair (n, t)
 
@@ -74,11 +74,11 @@ class ContactForceElements:
     def contact_force(self, R: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """The generalized nodal forces C_R R = G^T (J R) of the pair forces R (eq. 14).
 
-        The product with G's transpose read off G's arrays: the same sums as ``C_R @ R``
-        (J only flips signs), without forming C_R.
+        The product with G^T on G's own arrays (:func:`~dda_fenicsx.sparse_products.transposed`):
+        the same sums as ``C_R @ R`` (J only flips signs), without forming C_R.
         """
         signed = np.asarray(R, dtype=np.float64).reshape(-1, 2) * _WORK_SIGNS
-        return transposed_matvec(self.G, signed.ravel())
+        return matvec(transposed(self.G), signed.ravel())
 
     @functools.cached_property
     def H(self) -> scipy.sparse.csr_matrix:
