@@ -54,7 +54,7 @@ import numpy.typing as npt
 import scipy.sparse
 
 from dda_fenicsx.arrays import concatenated_ranges
-from dda_fenicsx.compiled import enabled
+from dda_fenicsx.compiled import enabled, jit
 from dda_fenicsx.condensation.delassus import block_delassus
 from dda_fenicsx.condensation.force_based import ForceCondensedSystem
 from dda_fenicsx.condensation.force_matrix import coupling_entries, coupling_values
@@ -66,7 +66,7 @@ from dda_fenicsx.lcp.direct import (
     _SymmetricLDL,
 )
 from dda_fenicsx.lcp.kernels import _unit_diagonal
-from dda_fenicsx.lcp.polish import _REFINE_STEPS, _norm
+from dda_fenicsx.lcp.polish import _REFINE_STEPS, _SQUARES_SAFE, _norm
 from dda_fenicsx.lcp.types import DEFAULT_ROW_TOL, DEFAULT_TOL
 from dda_fenicsx.sparse_products import compressed_matrix
 
@@ -125,6 +125,10 @@ def solve_basis(
         def product_of(z: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
             return _lcp_product(system, z)
 
+    if matrix is not None and enabled():
+        solved = _compiled_dense_point(matrix, q, basis, a, resolution)
+        if solved is not _NOT_DEFINITE:
+            return solved  # type: ignore[return-value]
     factor: _SymmetricLDL | _DenseCholesky | _EquilibratedLU | None = None
     if a.size:
         if matrix is not None:
@@ -205,12 +209,27 @@ def _dense_lcp_matrix(
     if system.unknowns_per_pair == 1:
         return system.force_scale * W[0::2, 0::2]
     gather, signs, coupling = _force_layout(count)
+    # E: the slip multiplier's coupling of each pair's rows (0 there before: lam's sign)
+    values = coupling_values(system.elements.dilation, system.elements.friction)
+    if enabled():
+        return _gathered(W.reshape(-1), gather, signs, system.force_scale, coupling, values)
     matrix = W.reshape(-1)[gather]
     matrix *= system.force_scale * signs
-    # E: the slip multiplier's coupling of each pair's rows (0 there before: lam's sign)
-    matrix.reshape(-1)[coupling] = coupling_values(
-        system.elements.dilation, system.elements.friction
-    )
+    matrix.reshape(-1)[coupling] = values
+    return matrix
+
+
+@jit()
+def _gathered(flat, gather, signs, scale, coupling, values):  # pragma: no cover - compiled
+    """``M = scale signs flat[gather]`` with ``values`` at the flat positions ``coupling``."""
+    rows, columns = gather.shape
+    matrix = np.empty((rows, columns))
+    for i in range(rows):
+        for j in range(columns):
+            matrix[i, j] = scale * signs[i, j] * flat[gather[i, j]]
+    out = matrix.reshape(-1)
+    for k in range(coupling.size):
+        out[coupling[k]] = values[k]
     return matrix
 
 
@@ -253,6 +272,200 @@ def _dense_basis_factor(
         if factor is not None:
             return factor
     return _EquilibratedLU.factor(scipy.sparse.csc_array(block), n)
+
+
+_NOT_DEFINITE = object()  # the compiled point's basic block is no Cholesky's (LU then)
+
+
+def _compiled_dense_point(
+    matrix: npt.NDArray[np.float64],
+    q: npt.NDArray[np.float64],
+    basis: LCPBasis,
+    a: npt.NDArray[np.intp],
+    resolution: npt.NDArray[np.float64],
+) -> LCPResult | None | object:
+    """:func:`solve_basis` on a dense M in one compiled call (:func:`_dense_point`).
+
+    Returns its result, None if the point misses the test, or ``_NOT_DEFINITE`` if the
+    basic block is not symmetric positive definite to Cholesky's test (then the caller
+    takes the LU of :func:`_dense_basis_factor`).
+    """
+    status, z, w, error, tol, row_error = _dense_point(
+        matrix, q, basis.active, np.ascontiguousarray(resolution, dtype=np.float64), _REFINE_STEPS
+    )
+    if status == _POINT_NOT_DEFINITE:
+        return _NOT_DEFINITE
+    if status != _POINT_ACCEPTED:
+        return None
+    return _result(z, w, error, tol, row_error, basis)
+
+
+_POINT_ACCEPTED, _POINT_MISSED, _POINT_NOT_DEFINITE = 0, 1, 2
+
+
+@jit()
+def _dense_point(matrix, q, active, resolution, refine_steps):  # pragma: no cover - compiled
+    """The basic point of a dense M and its acceptance test, as :func:`solve_basis` does.
+
+    The basic block ``M_aa`` is factorized by Cholesky in its unit-diagonal form
+    ``D M_aa D`` (``D = diag(M_aa)^-1/2``) with :class:`_DenseCholesky`'s test: a
+    symmetric block with a positive diagonal whose pivots ``R_ii^2`` are positive and
+    span at most ``1 / (max(10, n) eps)``; else status 2 (not definite). ``z_a`` solves
+    ``M_aa z_a = -q_a`` and is refined against ``w = M z + q`` while the basic rows'
+    residual falls (at most ``refine_steps``); then the test of :func:`_accepted`.
+
+    Returns:
+        (status, z, w, error, tol, row_error): status 0 accepted, 1 missed, 2 not definite.
+    """
+    n = q.size
+    size = 0
+    for i in range(n):
+        if active[i]:
+            size += 1
+    a = np.empty(size, dtype=np.int64)
+    size = 0
+    for i in range(n):
+        if active[i]:
+            a[size] = i
+            size += 1
+    eps = np.finfo(np.float64).eps
+    z = np.zeros(n)
+    empty = np.zeros(0)
+    if size:
+        scale = np.empty(size)
+        for i in range(size):
+            d = matrix[a[i], a[i]]
+            if not d > 0.0:
+                return _POINT_NOT_DEFINITE, z, empty, 0.0, 0.0, 0.0
+            scale[i] = 1.0 / np.sqrt(d)
+        upper = np.empty((size, size))
+        for i in range(size):
+            for j in range(size):
+                value = matrix[a[i], a[j]]
+                if value != matrix[a[j], a[i]]:
+                    return _POINT_NOT_DEFINITE, z, empty, 0.0, 0.0, 0.0
+                upper[i, j] = scale[i] * value * scale[j]
+        # R^T R = D M_aa D, R upper triangular (row i of R in row i of upper)
+        largest, smallest = 0.0, np.inf
+        for i in range(size):
+            pivot = upper[i, i]
+            for k in range(i):
+                pivot -= upper[k, i] * upper[k, i]
+            if not pivot > 0.0:
+                return _POINT_NOT_DEFINITE, z, empty, 0.0, 0.0, 0.0
+            largest, smallest = max(largest, pivot), min(smallest, pivot)
+            root = np.sqrt(pivot)
+            upper[i, i] = root
+            for j in range(i + 1, size):
+                value = upper[i, j]
+                for k in range(i):
+                    value -= upper[k, i] * upper[k, j]
+                upper[i, j] = value / root
+        if not smallest > max(10, n) * eps * largest:
+            return _POINT_NOT_DEFINITE, z, empty, 0.0, 0.0, 0.0
+    product = np.zeros(n)
+    residual = 0.0
+    if size:
+        right = np.empty(size)
+        for i in range(size):
+            right[i] = -q[a[i]]
+        _cholesky_solve(upper, scale, right)
+        for i in range(size):
+            z[a[i]] = right[i]
+        product = matrix @ z
+        for i in range(size):
+            residual = max(residual, abs(product[a[i]] + q[a[i]]))
+        for _ in range(refine_steps):
+            if residual == 0.0:
+                break
+            for i in range(size):
+                right[i] = product[a[i]] + q[a[i]]
+            _cholesky_solve(upper, scale, right)
+            trial = z.copy()
+            for i in range(size):
+                trial[a[i]] -= right[i]
+            trial_product = matrix @ trial
+            trial_residual = 0.0
+            for i in range(size):
+                trial_residual = max(trial_residual, abs(trial_product[a[i]] + q[a[i]]))
+            if not trial_residual < residual:
+                break
+            z, product, residual = trial, trial_product, trial_residual
+    # the acceptance test of _accepted
+    rounding = _ROUNDING
+    if size:
+        low, high = np.inf, 0.0
+        for i in range(size):
+            low, high = min(low, z[a[i]]), max(high, z[a[i]])
+        if low < 0.0:
+            if low < -rounding * high:
+                return _POINT_MISSED, z, empty, 0.0, 0.0, 0.0
+            z = np.maximum(z, 0.0)
+            product = matrix @ z
+    w = product + q
+    q_max = 0.0
+    for i in range(n):
+        q_max = max(q_max, abs(q[i]))
+    clipped = np.empty(n)
+    violation = np.empty(n)
+    unit = np.empty(n)
+    for i in range(n):
+        resolved = max(abs(w[i]) - resolution[i], 0.0)
+        resolved = resolved if w[i] >= 0.0 else -resolved
+        unit[i] = max(max(abs(q[i]), abs(product[i])), q_max)
+        violation[i] = abs(resolved) if active[i] else max(-resolved, 0.0)
+        if violation[i] > rounding * unit[i]:
+            return _POINT_MISSED, z, w, 0.0, 0.0, 0.0
+        clipped[i] = min(z[i], resolved)
+    q_norm = max(1.0, _safe_norm(q))
+    error = _safe_norm(clipped) / q_norm
+    tol = DEFAULT_TOL * max(1.0, _safe_norm(product) / q_norm)
+    if not error <= tol:
+        return _POINT_MISSED, z, w, error, tol, 0.0
+    row_error = 0.0
+    for i in range(n):
+        if violation[i] > 0.0:
+            row_error = max(row_error, violation[i] / unit[i])
+    return _POINT_ACCEPTED, z, w, error, tol, row_error
+
+
+@jit()
+def _cholesky_solve(upper, scale, right):  # pragma: no cover - compiled
+    """``right <- M_aa^-1 right = D R^-1 R^-T D right`` in place (R upper, D ``scale``)."""
+    size = right.size
+    for i in range(size):
+        right[i] *= scale[i]
+    for i in range(size):  # R^T y = D b
+        value = right[i]
+        for k in range(i):
+            value -= upper[k, i] * right[k]
+        right[i] = value / upper[i, i]
+    for i in range(size - 1, -1, -1):  # R x = y
+        value = right[i]
+        for k in range(i + 1, size):
+            value -= upper[i, k] * right[k]
+        right[i] = value / upper[i, i]
+    for i in range(size):
+        right[i] *= scale[i]
+
+
+@jit()
+def _safe_norm(x):  # pragma: no cover - compiled
+    """``||x||_2`` as :func:`~dda_fenicsx.lcp.polish._norm` computes it."""
+    squares = 0.0
+    for value in x:
+        squares += value * value
+    if _SQUARES_SAFE[0] < squares < _SQUARES_SAFE[1]:
+        return np.sqrt(squares)
+    big = 0.0
+    for value in x:
+        big = max(big, abs(value))
+    if big == 0.0 or not np.isfinite(big):
+        return big
+    squares = 0.0
+    for value in x:
+        squares += (value / big) * (value / big)
+    return big * np.sqrt(squares)
 
 
 def _pairs_and_kinds(
@@ -337,6 +550,18 @@ def _accepted(
         return None
     missed = violation > 0.0
     row_error = float((violation[missed] / unit[missed]).max(initial=0.0))
+    return _result(z, w, error, tol, row_error, basis)
+
+
+def _result(
+    z: npt.NDArray[np.float64],
+    w: npt.NDArray[np.float64],
+    error: float,
+    tol: float,
+    row_error: float,
+    basis: LCPBasis,
+) -> LCPResult:
+    """The :class:`~dda_fenicsx.lcp.LCPResult` of an accepted basic point (no pivot)."""
     return LCPResult(
         z=z,
         w=w,
@@ -346,7 +571,7 @@ def _accepted(
         tol=tol,
         basis=LCPBasis(basis.active.copy()),
         start="warm: basic rows",
-        max_pivots=default_max_pivots(q.size),
+        max_pivots=default_max_pivots(z.size),
         row_error=row_error,
         row_tol=DEFAULT_ROW_TOL,
     )

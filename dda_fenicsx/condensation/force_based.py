@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse
 
+from dda_fenicsx.compiled import enabled, jit
 from dda_fenicsx.condensation.block_inverse import BlockDiagonalInverse, block_pattern, prepared
 from dda_fenicsx.condensation.cache import CondensationCache
 from dda_fenicsx.condensation.delassus import block_delassus, delassus_diagonal
@@ -25,7 +26,7 @@ from dda_fenicsx.condensation.force_matrix import force_lcp_matrix
 from dda_fenicsx.condensation.paper import CondensedSystem, apply_J
 from dda_fenicsx.condensation.rigid_modes import RigidModeSolver
 from dda_fenicsx.contact import ContactForceElements
-from dda_fenicsx.sparse_products import matvec, select_columns, transposed
+from dda_fenicsx.sparse_products import as_csr, matvec, select_columns, transposed
 
 DENSE_UNKNOWNS = 100
 """A deferred system of at most this many LCP unknowns (25 pairs of the force-based LCP)
@@ -48,10 +49,47 @@ def _dense_delassus(
     Exactly symmetric, as the compiled block kernel's W is, so that the sticking basis of
     its LCP is factorized by Cholesky.
     """
+    if enabled():
+        G, blocks = as_csr(G_free), inverse.inverse
+        return _compiled_dense_delassus(
+            G.indptr, G.indices, G.data, G.shape[1], blocks.indptr, blocks.indices, blocks.data,
+            compliance,
+        )  # fmt: skip
     G = G_free.toarray()
     W = G @ (inverse.inverse @ G.T)
     W = 0.5 * (W + W.T)
     W.reshape(-1)[:: W.shape[0] + 1] += compliance  # the diagonal
+    return W
+
+
+@jit()
+def _compiled_dense_delassus(
+    indptr, indices, data, columns, inverse_indptr, inverse_indices, inverse_data, compliance
+):  # pragma: no cover - compiled
+    """:func:`_dense_delassus` from the CSR arrays of G and of A^{-1} (block diagonal).
+
+    ``X = A^{-1} G^T`` is read off the rows of the symmetric A^{-1} (its blocks are
+    symmetrized when inverted), then ``W = G X``, symmetrized, plus the compliance.
+    """
+    rows = indptr.size - 1
+    influence = np.zeros((columns, rows))  # X = A^-1 G^T
+    for i in range(rows):
+        for entry in range(indptr[i], indptr[i + 1]):
+            k, g = indices[entry], data[entry]
+            for block_entry in range(inverse_indptr[k], inverse_indptr[k + 1]):
+                influence[inverse_indices[block_entry], i] += inverse_data[block_entry] * g
+    W = np.zeros((rows, rows))
+    for i in range(rows):
+        for entry in range(indptr[i], indptr[i + 1]):
+            k, g = indices[entry], data[entry]
+            for j in range(rows):
+                W[i, j] += g * influence[k, j]
+    for i in range(rows):
+        for j in range(i + 1, rows):
+            mean = 0.5 * (W[i, j] + W[j, i])
+            W[i, j] = mean
+            W[j, i] = mean
+        W[i, i] += compliance[i]
     return W
 
 

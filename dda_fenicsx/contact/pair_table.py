@@ -51,6 +51,29 @@ class _KeptKeys:
     codes: npt.NDArray[np.int64]
     sorted_codes: npt.NDArray[np.int64] | None = None
     order: npt.NDArray[np.intp] | None = None
+    unique: bool = True
+    rank: npt.NDArray[np.intp] | None = None
+    """Where each key's code sits among the sorted codes (the inverse of ``order``)."""
+
+    def sort(self) -> None:
+        """Sort the codes once (and note whether a code repeats)."""
+        if self.sorted_codes is not None:
+            return
+        order = np.argsort(self.codes, kind="stable")
+        sorted_codes = self.codes[order]
+        sorted_codes.flags.writeable = False  # shared by the tables made from these codes
+        self.unique = not (sorted_codes.size > 1 and np.any(sorted_codes[1:] == sorted_codes[:-1]))
+        self.sorted_codes, self.order = sorted_codes, order
+
+    def ranks(self) -> npt.NDArray[np.intp]:
+        """:attr:`rank`, computed once from the sort order."""
+        self.sort()
+        if self.rank is None:
+            assert self.order is not None
+            rank = np.empty_like(self.order)
+            rank[self.order] = np.arange(self.order.size)
+            self.rank = rank
+        return self.rank
 
 
 _KEPT: list[_KeptKeys] = []
@@ -79,17 +102,23 @@ def _sorted_unique(
     """
     if values.shape[:1] != codes.shape:
         raise ValueError(f"{codes.size} pair keys but {values.shape[0]} rows of values")
-    kept = _KEPT[0] if _KEPT and codes is _KEPT[0].codes else None
-    if kept is not None and kept.sorted_codes is not None and kept.order is not None:
+    kept = _kept(codes)
+    if kept is not None:
+        kept.sort()
+        if not kept.unique:
+            raise ValueError("the pair keys of a PairTable must be unique")
+        assert kept.sorted_codes is not None and kept.order is not None
         return kept.sorted_codes, values[kept.order]
     order = np.argsort(codes, kind="stable")
     sorted_codes = codes[order]
     if sorted_codes.size > 1 and np.any(sorted_codes[1:] == sorted_codes[:-1]):
         raise ValueError("the pair keys of a PairTable must be unique")
-    if kept is not None:
-        sorted_codes.flags.writeable = False  # shared by the tables made from these codes
-        kept.sorted_codes, kept.order = sorted_codes, order
     return sorted_codes, values[order]
+
+
+def _kept(codes: npt.NDArray[np.int64]) -> _KeptKeys | None:
+    """The kept keys whose codes these are, if they are (:func:`pair_codes`)."""
+    return _KEPT[0] if _KEPT and codes is _KEPT[0].codes else None
 
 
 class PairTable(Mapping[tuple[int, int], Any]):
@@ -143,7 +172,19 @@ class PairTable(Mapping[tuple[int, int], Any]):
         return where, found
 
     def lookup(self, keys: npt.ArrayLike, default: Any) -> npt.NDArray[Any]:
-        """The values of ``keys`` ((P, 2)), ``default`` for keys not in the table."""
+        """The values of ``keys`` ((P, 2)), ``default`` for keys not in the table.
+
+        The keys of the table itself (an analysis' steady state: this increment's pairs
+        are the last one's) are read in one gather by their kept sort order.
+        """
+        kept = _kept(pair_codes(keys))
+        if kept is not None:
+            kept.sort()
+            sorted_codes = kept.sorted_codes
+            assert sorted_codes is not None
+            same = sorted_codes is self._codes or np.array_equal(sorted_codes, self._codes)
+            if kept.unique and same:
+                return self._values[kept.ranks()]
         where, found = self._find(keys)
         shape = (found.size,) + self._values.shape[1:]
         out = np.full(shape, default, dtype=self._values.dtype)

@@ -340,6 +340,82 @@ def test_a_warm_basis_is_solved_through_its_own_rows_of_w(increment):
     assert solve_basis(system, q, LCPBasis(np.ones(q.size, dtype=bool)), atol) is None
 
 
+def test_the_compiled_basis_point_is_its_numpy_form(increment, monkeypatch):
+    """A system of a few pairs: the compiled basic point and test give the numpy form's.
+
+    The same z and w to round-off, the same verdicts (a basis that solves the LCP, one
+    with nothing basic under a closing load, one with every unknown basic: singular).
+    """
+    from dda_fenicsx import compiled as switch
+    from dda_fenicsx.condensation import solve_basis
+    from dda_fenicsx.lcp import LCPBasis
+
+    name, (A, elements, free, structure) = increment
+    system = condense_force_based(A, elements, free, deferred=True, **structure)
+    if system.dense_delassus is None:  # FE bodies or more than 100 unknowns: not dense
+        return
+    load = -np.abs(np.random.default_rng(4).standard_normal(len(free)))
+    q = system.lcp_vector(elements.gap + system.G_free @ system.solve(load))
+    atol = system.gap_tolerance(1e-14)
+    bases = [
+        lemke(condense_force_based(A, elements, free, **structure).M, q).basis,
+        LCPBasis(np.zeros(q.size, dtype=bool)),
+        LCPBasis(np.ones(q.size, dtype=bool)),
+    ]
+    verdicts = {}
+    for mode in (True, False):
+        monkeypatch.setattr(switch, "USE_NUMBA", mode and switch.HAVE_NUMBA)
+        verdicts[mode] = [solve_basis(system, q, basis, atol) for basis in bases]
+    compiled, numpy_form = verdicts[True], verdicts[False]
+    assert (
+        [r is None for r in compiled]
+        == [r is None for r in numpy_form]
+        == [
+            False,
+            True,
+            True,
+        ]
+    )
+    assert _relative(compiled[0].z, numpy_form[0].z) <= 1e-12
+    assert _relative(compiled[0].w, numpy_form[0].w) <= 1e-12
+    assert compiled[0].error <= compiled[0].tol and compiled[0].row_error <= 1e-12
+    assert np.array_equal(compiled[0].basis.active, bases[0].active)
+
+
+def _resting_stack_steps(count: int) -> list:
+    """Shi steps of a resting stack of 4 rigid bricks from its static state."""
+    layout = dda.geometry.stack(4, width=0.4, height=0.2, mesh_size=0.4)
+    model = _model(layout, ["rigid"] * 5)
+    model.gravity((0.0, -9.81))
+    static = dda.StaticAnalysis(model, verbose=False, search_distance=0.05)
+    static.run([1.0])
+    run = dda.DynamicAnalysis(
+        model, 1e-3, newmark="shi", initial=static.state, verbose=False, search_distance=0.05
+    )
+    return list(run.steps(count))
+
+
+def test_a_resting_stack_steps_alike_with_and_without_compiled_kernels(monkeypatch):
+    """The sticking bases of a resting stack: the compiled basic point is the numpy one.
+
+    Its warm bases are symmetric (closed, sticking pairs), so the compiled Cholesky of
+    the basic block solves them; every step without a pivot, the same motion and forces.
+    """
+    from dda_fenicsx import compiled as switch
+
+    steps = {}
+    for mode in (True, False):
+        monkeypatch.setattr(switch, "USE_NUMBA", mode and switch.HAVE_NUMBA)
+        steps[mode] = _resting_stack_steps(5)
+    for compiled, numpy_form in zip(steps[True], steps[False], strict=True):
+        assert compiled.pivots == numpy_form.pivots == 0
+        # at rest: displacements of rounding size (1e-17 m), the same to 1e-14 m
+        motion = compiled.displacement.x.array - numpy_form.displacement.x.array
+        assert np.abs(motion).max() <= 1e-14
+        forces = compiled.contacts.normal_force
+        assert _relative(forces, numpy_form.contacts.normal_force) <= 1e-10
+
+
 def test_the_normal_force_lcp_is_deferred_and_solved_on_its_basis_too(increment):
     """Frictionless pairs: the deferred normal-force LCP, solved on its basis as by lemke.
 

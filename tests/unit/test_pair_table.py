@@ -55,3 +55,26 @@ def test_read_only_keys_are_coded_and_sorted_once_and_give_the_same_tables():
     np.testing.assert_array_equal(again.lookup(writable, 0.0), [0.0, 5.0, 6.0])
     with pytest.raises(ValueError, match="unique"):
         PairTable(np.array([[1, 1], [1, 1]]), np.zeros(2))
+
+
+def test_the_next_increments_keys_read_a_table_of_the_same_keys_in_their_own_order():
+    """A new key array (the next increment's pairs) reads a table by the keys' values.
+
+    Read-only keys equal as a set to the table's or not, repeated or not: the values of
+    a per-key look-up, in the keys' own order.
+    """
+    table = PairTable(
+        np.array([[7, 1], [3, 2], [5, 1]]), np.array([[1.0, 1.5], [2.0, 2.5], [3.0, 3.5]])
+    )
+    reference = {(7, 1): [1.0, 1.5], (3, 2): [2.0, 2.5], (5, 1): [3.0, 3.5]}
+    for rows in (
+        [[5, 1], [7, 1], [3, 2]],
+        [[3, 2], [5, 1]],
+        [[5, 1], [9, 9], [7, 1]],
+        [[5, 1], [5, 1], [3, 2]],
+    ):
+        keys = np.array(rows, dtype=np.int64)
+        keys.flags.writeable = False  # read-only and owning its data: its codes are kept
+        expected = [reference.get(tuple(row), [-1.0, -1.0]) for row in rows]
+        np.testing.assert_array_equal(table.lookup(keys, -1.0), expected)
+        np.testing.assert_array_equal(table.lookup(keys, -1.0), expected)  # sorted once
