@@ -33,7 +33,7 @@ from dolfinx import fem
 
 from dda_fenicsx._compat import geometry_dofmap
 from dda_fenicsx.compiled import enabled, jit
-from dda_fenicsx.sparse_products import as_csr, compressed_matrix, structural_product
+from dda_fenicsx.sparse_products import as_csr, compressed_matrix, matvec, structural_product
 
 BODY_KINDS = ("fe", "rigid", "dda")
 """The body kinds: finite-element body, rigid body, DDA first-order block."""
@@ -283,33 +283,45 @@ class GeneralizedCoordinates:
         if self.identity:
             return
         self.centers[:] = self.body_centroids()
-        coordinates = self.space.tabulate_dof_coordinates()[:, :2]
-        lever = coordinates[self._nodes] - self.centers[self._node_body]
-        self._lever = lever
-        dx, dy = lever[:, 0], lever[:, 1]
-        d = self._dda_nodes
-        values = np.concatenate(
-            [
-                self._fe_values,
-                self._node_ones,
-                self._node_ones,
-                -dy,
-                dx,
-                dx[d],
-                dy[d],
-                0.5 * dy[d],
-                0.5 * dx[d],
-            ]
-        )
+        positions = self.space.tabulate_dof_coordinates()[self._nodes, :2]
+        if enabled():
+            self._lever, row_values, column_values = _map_values(
+                positions,
+                self.centers,
+                self._node_body,
+                self._dda_nodes,
+                len(self.fe_dofs),
+                self._row_order,
+                self._column_order,
+            )
+        else:
+            lever = positions - self.centers[self._node_body]
+            self._lever = lever
+            dx, dy = lever[:, 0], lever[:, 1]
+            d = self._dda_nodes
+            values = np.concatenate(
+                [
+                    self._fe_values,
+                    self._node_ones,
+                    self._node_ones,
+                    -dy,
+                    dx,
+                    dx[d],
+                    dy[d],
+                    0.5 * dy[d],
+                    0.5 * dx[d],
+                ]
+            )
+            row_values, column_values = values[self._row_order], values[self._column_order]
         self.T = compressed_matrix(  # the patterns' rows are sorted by column
-            values[self._row_order],
+            row_values,
             self._T_indices,
             self._T_indptr,
             (self.num_nodal, self.num),
             sorted_indices=True,
         )
         self._T_transpose = compressed_matrix(
-            values[self._column_order],
+            column_values,
             self._Tt_indices,
             self._Tt_indptr,
             (self.num, self.num_nodal),
@@ -350,7 +362,7 @@ class GeneralizedCoordinates:
 
     def expand(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return the nodal values U = T q (the linear map: small rotation)."""
-        return q if self.identity else self._map() @ q
+        return q if self.identity else matvec(self._map(), q)
 
     def motion(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """Return the nodal displacement of an accepted increment q, with exact rotations.
@@ -361,7 +373,13 @@ class GeneralizedCoordinates:
         """
         if self.identity:
             return q
-        nodal = self._map() @ q
+        nodal = matvec(self._map(), q)
+        if enabled():
+            _rotated_motion(
+                nodal, q, self.reduced_offsets, self._node_body, self._lever, self._nodes,
+                self._is_dda,
+            )  # fmt: skip
+            return nodal
         offset = self.reduced_offsets[self._node_body]
         u0, v0, theta = q[offset], q[offset + 1], q[offset + 2]
         relative = self._lever
@@ -537,6 +555,65 @@ class GeneralizedCoordinates:
             values.append(fit)
             scaled.append(np.full(body.count, scaled_of[rows][0]))
         return np.concatenate(dofs), np.concatenate(values), np.concatenate(scaled)
+
+
+@jit()
+def _rotated_motion(
+    nodal, q, offsets, node_body, lever, nodes, is_dda
+):  # pragma: no cover (compiled)
+    """The exact motion of the reduced nodes (:meth:`GeneralizedCoordinates.motion`), in place.
+
+    Node k of body b moves by ``(u0, v0) + (R(theta) - I) r`` with its lever arm r,
+    plus, in a DDA block, its constant strain times r: the numpy form's operations in its
+    order (cos and sin from numba's math library: equal to round-off).
+    """
+    for k in range(nodes.size):
+        body = node_body[k]
+        offset = offsets[body]
+        u0, v0, theta = q[offset], q[offset + 1], q[offset + 2]
+        rx, ry = lever[k, 0], lever[k, 1]
+        cos, sin = np.cos(theta), np.sin(theta)
+        moved_x = u0 + (cos - 1.0) * rx - sin * ry
+        moved_y = v0 + sin * rx + (cos - 1.0) * ry
+        if is_dda[body]:
+            ex, ey, half_gamma = q[offset + 3], q[offset + 4], 0.5 * q[offset + 5]
+            moved_x += rx * ex + ry * half_gamma
+            moved_y += rx * half_gamma + ry * ey
+        nodal[2 * nodes[k]] = moved_x
+        nodal[2 * nodes[k] + 1] = moved_y
+
+
+@jit()
+def _map_values(
+    positions, centers, node_body, dda_nodes, fe_count, row_order, column_order
+):  # pragma: no cover (compiled)
+    """The lever arms ``x - c`` of the reduced nodes and T's values in CSR and CSC order.
+
+    The values are laid out as :meth:`GeneralizedCoordinates._build_pattern` says (the FE
+    identity, the rigid modes of every node, the strain modes of the DDA blocks' nodes),
+    then permuted by ``row_order`` and ``column_order``.
+    """
+    count, dda = positions.shape[0], dda_nodes.size
+    lever = np.empty((count, 2))
+    for k in range(count):
+        lever[k, 0] = positions[k, 0] - centers[node_body[k], 0]
+        lever[k, 1] = positions[k, 1] - centers[node_body[k], 1]
+    values = np.empty(fe_count + 4 * count + 4 * dda)
+    values[:fe_count] = 1.0
+    at = fe_count
+    for k in range(count):
+        values[at + k] = 1.0
+        values[at + count + k] = 1.0
+        values[at + 2 * count + k] = -lever[k, 1]
+        values[at + 3 * count + k] = lever[k, 0]
+    at += 4 * count
+    for m in range(dda):
+        k = dda_nodes[m]
+        values[at + m] = lever[k, 0]
+        values[at + dda + m] = lever[k, 1]
+        values[at + 2 * dda + m] = 0.5 * lever[k, 1]
+        values[at + 3 * dda + m] = 0.5 * lever[k, 0]
+    return lever, values[row_order], values[column_order]
 
 
 @jit()

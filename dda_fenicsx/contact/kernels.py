@@ -46,6 +46,7 @@ from dda_fenicsx.compiled import enabled, jit
 
 __all__ = [
     "averaged_normals",
+    "body_extents",
     "boundary_geometry",
     "chosen_rows",
     "closest_candidates",
@@ -55,6 +56,8 @@ __all__ = [
     "facing_sides",
     "kinematic_rows",
     "near_pairs",
+    "outside_boxes",
+    "pair_order",
     "point_bodies",
     "point_tags",
     "tributary_shares",
@@ -660,36 +663,44 @@ def _end_normals(
 
 
 def _coincident_corners(
-    regular: npt.NDArray[np.int64],
-    corner_point: npt.NDArray[np.int64],
-    corner_pair: npt.NDArray[np.int64],
+    found_point: npt.NDArray[np.integer],
+    found_pair: npt.NDArray[np.int64],
+    is_corner: npt.NDArray[np.bool_],
     candidate_corner: npt.NDArray[np.int64],
     candidate_other: npt.NDArray[np.int64],
     point_xy: npt.NDArray[np.float64],
-    threshold: npt.NDArray[np.float64],
-    num_pairs: int,
+    shortest: npt.NDArray[np.float64],
+    point_body: npt.NDArray[np.integer],
 ) -> npt.NDArray[np.bool_]:
     """Mask of the corner pairs whose corner coincides with a regular point of the same pair.
 
     The rule of :meth:`~dda_fenicsx.contact.search.ContactSearch._coincides`: a corner
-    pair (``corner_point``, ``corner_pair``; sorted by point) coincides if a candidate
-    (corner, other) point pair has ``other`` paired regularly in that body pair (its code
-    ``other * num_pairs + pair`` in the sorted ``regular``) within ``threshold[corner]``.
+    pair (``found_point``, ``found_pair`` where ``is_corner``) coincides if a candidate
+    (corner, other) point pair has ``other`` paired regularly in that body pair within
+    1e-6 of the smallest facet length of the corner's body (``shortest``).
     """
-    result = np.zeros(corner_point.size, dtype=np.bool_)
+    count = found_point.size
+    result = np.zeros(count, dtype=np.bool_)
+    num_pairs = found_pair.max() + 1 if count else 1
+    regular = np.sort(found_point[~is_corner] * num_pairs + found_pair[~is_corner])
+    if regular.size == 0 or candidate_corner.size == 0:
+        return result
+    corner_rows = np.flatnonzero(is_corner)
+    corner_rows = corner_rows[np.argsort(found_point[corner_rows], kind="mergesort")]
+    corner_point = found_point[corner_rows]
     for c in range(candidate_corner.size):
         corner, other = candidate_corner[c], candidate_other[c]
         dx = point_xy[corner, 0] - point_xy[other, 0]
         dy = point_xy[corner, 1] - point_xy[other, 1]
-        if not np.sqrt(dx**2 + dy**2) <= threshold[corner]:
+        if not np.sqrt(dx**2 + dy**2) <= 1e-6 * shortest[point_body[corner]]:
             continue
         first = np.searchsorted(corner_point, corner, side="left")
         last = np.searchsorted(corner_point, corner, side="right")
         for e in range(first, last):
-            code = other * num_pairs + corner_pair[e]
+            code = other * num_pairs + found_pair[corner_rows[e]]
             where = np.searchsorted(regular, code)
             if where < regular.size and regular[where] == code:
-                result[e] = True
+                result[corner_rows[e]] = True
     return result
 
 
@@ -850,3 +861,131 @@ def closest_candidates(
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """The compiled :func:`_closest_candidates`."""
     return _compiled(_closest_candidates)(*args)
+
+
+def _body_extents(
+    length: npt.NDArray[np.float64],
+    facet_order: npt.NDArray[np.integer],
+    facet_first: npt.NDArray[np.integer],
+    point_xy: npt.NDArray[np.float64],
+    point_order: npt.NDArray[np.integer],
+    point_first: npt.NDArray[np.integer],
+    start: npt.NDArray[np.float64],
+    end: npt.NDArray[np.float64],
+) -> tuple[_Array, _Array, _Array, _Array, _Array]:
+    """Per body half its largest and its smallest facet length and its box; facet midpoints.
+
+    The values of ``ContactSearch``'s reductions over each body's facets (ordered by body,
+    body b's from ``facet_first[b]``) and points; every body has facets and points.
+    """
+    bodies = facet_first.size
+    half = np.empty(bodies)
+    shortest = np.empty(bodies)
+    lower = np.empty((bodies, 2))
+    upper = np.empty((bodies, 2))
+    for b in range(bodies):
+        stop = facet_order.size if b + 1 == bodies else facet_first[b + 1]
+        largest = smallest = length[facet_order[facet_first[b]]]
+        for k in range(facet_first[b] + 1, stop):
+            value = length[facet_order[k]]
+            largest, smallest = max(largest, value), min(smallest, value)
+        half[b], shortest[b] = 0.5 * largest, smallest
+        stop = point_order.size if b + 1 == bodies else point_first[b + 1]
+        first = point_order[point_first[b]]
+        for axis in range(2):
+            lower[b, axis] = upper[b, axis] = point_xy[first, axis]
+        for k in range(point_first[b] + 1, stop):
+            p = point_order[k]
+            for axis in range(2):
+                lower[b, axis] = min(lower[b, axis], point_xy[p, axis])
+                upper[b, axis] = max(upper[b, axis], point_xy[p, axis])
+    midpoint = np.empty((start.shape[0], 2))
+    for f in range(start.shape[0]):
+        for axis in range(2):
+            midpoint[f, axis] = 0.5 * (start[f, axis] + end[f, axis])
+    return half, shortest, lower, upper, midpoint
+
+
+def body_extents(*args: Any) -> tuple[_Array, _Array, _Array, _Array, _Array]:
+    """The compiled :func:`_body_extents`."""
+    return _compiled(_body_extents)(*args)
+
+
+def _outside_boxes(
+    point: npt.NDArray[np.integer],
+    body: npt.NDArray[np.integer],
+    point_xy: npt.NDArray[np.float64],
+    lower: npt.NDArray[np.float64],
+    upper: npt.NDArray[np.float64],
+    near_code: npt.NDArray[np.int64],
+    num_bodies: int,
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """The (point, body) candidates with the point inside the body's box and not near it.
+
+    ``near_code`` holds the sorted codes ``point B + body`` of the points near a body.
+    """
+    keep = np.zeros(point.size, dtype=np.bool_)
+    count = 0
+    for i in range(point.size):
+        p, b = point[i], body[i]
+        x, y = point_xy[p, 0], point_xy[p, 1]
+        if not (lower[b, 0] <= x <= upper[b, 0] and lower[b, 1] <= y <= upper[b, 1]):
+            continue
+        if near_code.size:
+            code = p * num_bodies + b
+            where = min(np.searchsorted(near_code, code), near_code.size - 1)
+            if near_code[where] == code:
+                continue
+        keep[i] = True
+        count += 1
+    kept_point = np.empty(count, dtype=np.int64)
+    kept_body = np.empty(count, dtype=np.int64)
+    k = 0
+    for i in range(point.size):
+        if keep[i]:
+            kept_point[k], kept_body[k] = point[i], body[i]
+            k += 1
+    return kept_point, kept_body
+
+
+def outside_boxes(*args: Any) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """The compiled :func:`_outside_boxes`."""
+    return _compiled(_outside_boxes)(*args)
+
+
+def _pair_order(
+    point: npt.NDArray[np.integer],
+    segment_facet: npt.NDArray[np.integer],
+    point_body: npt.NDArray[np.integer],
+    facet_body: npt.NDArray[np.integer],
+    pairs_code: npt.NDArray[np.int64],
+    point_giver: npt.NDArray[np.integer],
+    num_bodies: int,
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.bool_], npt.NDArray[np.int64]]:
+    """The body pair of each found pair, whether it is a corner pair, and their order.
+
+    The body pair is its position in ``pairs_code``; a corner pair's point body does
+    not give the body pair's points. The order is that of
+    ``numpy.lexsort((point, is_corner, pair))``: by body pair, the regular pairs first,
+    then by point (stable).
+    """
+    count = point.size
+    pair = np.empty(count, dtype=np.int64)
+    corner = np.empty(count, dtype=np.bool_)
+    key = np.empty(count, dtype=np.int64)
+    points = max(int(point.max()) + 1, 1) if count else 1
+    for i in range(count):
+        body, other = point_body[point[i]], facet_body[segment_facet[i]]
+        code = min(body, other) * num_bodies + max(body, other)
+        pair[i] = np.searchsorted(pairs_code, code)
+        corner[i] = body != point_giver[pair[i]]
+        key[i] = (2 * pair[i] + (1 if corner[i] else 0)) * points + point[i]
+    order = np.argsort(key, kind="mergesort")
+    return pair[order], corner[order], order
+
+
+def pair_order(
+    *args: Any,
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.bool_], npt.NDArray[np.int64]]:
+    """The compiled :func:`_pair_order`."""
+    return _compiled(_pair_order)(*args)

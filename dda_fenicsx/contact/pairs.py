@@ -173,7 +173,11 @@ def assemble_pairs(
         The increment's contact pairs.
     """
     topology = geometry.topology
-    if found:
+    if len(found) == 1:  # the vectorized search's one part: its arrays as they are
+        part = found[0]
+        point, segment_facet, xi, gap = part.point, part.segment_facet, part.xi, part.gap
+        normal, tributary = part.normal, part.tributary
+    elif found:
         point = np.concatenate([part.point for part in found])
         segment_facet = np.concatenate([part.segment_facet for part in found])
         xi = np.concatenate([part.xi for part in found])

@@ -175,12 +175,24 @@ class ContactSearch:
         geometry = BoundaryGeometry.build(topology, np.asarray(coordinates)[:, :2])
         point_xy, length = geometry.point_coordinates, geometry.facet_length
         facet_body, point_body = self._facet_body, self._point_body
-        half = 0.5 * np.maximum.reduceat(length[self._facet_order], self._facet_first)
-        shortest = np.minimum.reduceat(length[self._facet_order], self._facet_first)
-        ordered = point_xy[self._point_order]
-        lower = np.minimum.reduceat(ordered, self._point_first, axis=0)
-        upper = np.maximum.reduceat(ordered, self._point_first, axis=0)
-        midpoint = 0.5 * (geometry.facet_start + geometry.facet_end)
+        if kernels.enabled():
+            half, shortest, lower, upper, midpoint = kernels.body_extents(
+                length,
+                self._facet_order,
+                self._facet_first,
+                point_xy,
+                self._point_order,
+                self._point_first,
+                geometry.facet_start,
+                geometry.facet_end,
+            )
+        else:
+            half = 0.5 * np.maximum.reduceat(length[self._facet_order], self._facet_first)
+            shortest = np.minimum.reduceat(length[self._facet_order], self._facet_first)
+            ordered = point_xy[self._point_order]
+            lower = np.minimum.reduceat(ordered, self._point_first, axis=0)
+            upper = np.maximum.reduceat(ordered, self._point_first, axis=0)
+            midpoint = 0.5 * (geometry.facet_start + geometry.facet_end)
         candidates = self._broad_phase(geometry, midpoint, lower, upper, half, shortest)
 
         # exact radii: point to facet midpoint (the narrow phase, and the near points)
@@ -247,20 +259,33 @@ class ContactSearch:
             nodes=(node_normal, node_smooth, self._outgoing, self._incoming),
         )
         # the reference's order: by body pair, the point body's pairs, then corners, by point
-        found_body = point_body[found.point]
-        found_other = facet_body[found.segment_facet]
-        found_low = np.minimum(found_body, found_other)
-        found_high = np.maximum(found_body, found_other)
-        found_pair = np.searchsorted(pairs_code, found_low * num_bodies + found_high)
-        is_corner = found_body != point_giver[found_pair]
-        order = np.lexsort((found.point, is_corner, found_pair))
-        found = found.select(order)
-        found_pair, is_corner = found_pair[order], is_corner[order]
-        keep = ~is_corner
+        if kernels.enabled():
+            found_pair, is_corner, order = kernels.pair_order(
+                found.point,
+                found.segment_facet,
+                point_body,
+                facet_body,
+                pairs_code,
+                point_giver,
+                num_bodies,
+            )
+        else:
+            found_body = point_body[found.point]
+            found_other = facet_body[found.segment_facet]
+            found_low = np.minimum(found_body, found_other)
+            found_high = np.maximum(found_body, found_other)
+            found_pair = np.searchsorted(pairs_code, found_low * num_bodies + found_high)
+            is_corner = found_body != point_giver[found_pair]
+            order = np.lexsort((found.point, is_corner, found_pair))
+            found_pair, is_corner = found_pair[order], is_corner[order]
         if is_corner.any():
-            keep |= ~self._coincides(geometry, candidates, found, found_pair, is_corner, shortest)
-        found = found.select(keep)
-        found_pair, is_corner = found_pair[keep], is_corner[keep]
+            ordered_point = found.point[order]
+            coincide = self._coincides(
+                geometry, candidates, ordered_point, found_pair, is_corner, shortest
+            )
+            keep = np.flatnonzero(~is_corner | ~coincide)
+            order, found_pair, is_corner = order[keep], found_pair[keep], is_corner[keep]
+        found = found.select(order)
         found.tributary = np.zeros(len(found))
         # corner pairs only prevent penetration: their tributary length stays 0
         regular = np.flatnonzero(~is_corner)
@@ -379,37 +404,36 @@ class ContactSearch:
         self,
         geometry: BoundaryGeometry,
         candidates: Candidates,
-        found: FoundPairs,
+        found_point: npt.NDArray[np.integer],
         found_pair: npt.NDArray[np.int64],
         is_corner: npt.NDArray[np.bool_],
         shortest: npt.NDArray[np.float64],
     ) -> npt.NDArray[np.bool_]:
         """Mask of the corner pairs whose corner coincides with a paired point of the pair.
 
-        Coinciding: within 1e-6 of the corner body's smallest facet length.
+        ``found_point`` is each found pair's point. Coinciding: within 1e-6 of the corner
+        body's smallest facet length.
         """
-        num_pairs = int(found_pair.max()) + 1
-        regular = np.sort(found.point[~is_corner] * num_pairs + found_pair[~is_corner])
         corner, other = candidates.point_point
-        if len(regular) == 0 or len(corner) == 0:
-            return np.zeros(len(found), dtype=bool)
-        # each coincidence candidate, once per body pair where its first point is a corner
-        order = np.argsort(found.point[is_corner], kind="stable")
-        corner_point, corner_pair = found.point[is_corner][order], found_pair[is_corner][order]
         if kernels.enabled():
-            result = np.zeros(len(found), dtype=bool)
-            result[np.flatnonzero(is_corner)[order]] = kernels.coincident_corners(
-                regular.astype(np.int64, copy=False),
-                corner_point.astype(np.int64, copy=False),
-                corner_pair.astype(np.int64, copy=False),
+            return kernels.coincident_corners(
+                found_point,
+                found_pair,
+                is_corner,
                 corner,
                 other,
                 geometry.point_coordinates,
-                1e-6 * shortest[self._point_body],
-                num_pairs,
+                shortest,
+                self._point_body,
             )
-            return result
-        corner_code = found.point[is_corner] * num_pairs + found_pair[is_corner]
+        num_pairs = int(found_pair.max()) + 1
+        regular = np.sort(found_point[~is_corner] * num_pairs + found_pair[~is_corner])
+        if len(regular) == 0 or len(corner) == 0:
+            return np.zeros(len(found_point), dtype=bool)
+        # each coincidence candidate, once per body pair where its first point is a corner
+        order = np.argsort(found_point[is_corner], kind="stable")
+        corner_point, corner_pair = found_point[is_corner][order], found_pair[is_corner][order]
+        corner_code = found_point[is_corner] * num_pairs + found_pair[is_corner]
         left = np.searchsorted(corner_point, corner, side="left")
         counts = np.searchsorted(corner_point, corner, side="right") - left
         row = np.repeat(np.arange(len(corner)), counts)
@@ -421,7 +445,7 @@ class ContactSearch:
         threshold = 1e-6 * shortest[self._point_body[corner[row]]]
         hit = paired & (distance <= threshold)
         coincide_code = np.unique(corner[row][hit] * num_pairs + row_pair[hit])
-        result = np.zeros(len(found), dtype=bool)
+        result = np.zeros(len(found_point), dtype=bool)
         result[np.flatnonzero(is_corner)] = _contains(coincide_code, corner_code)
         return result
 
@@ -465,15 +489,20 @@ class ContactSearch:
     ) -> None:
         """Check the points inside another body's box and not near it (a body inside another)."""
         point, body = candidates.point_box
-        xy = geometry.point_coordinates[point]
-        inside = np.all((xy >= lower[body]) & (xy <= upper[body]), axis=1)
-        point, body = point[inside], body[inside]
         num_bodies = len(self.bodies)
-        code = point * num_bodies + body
-        if len(near_code):
-            where = np.minimum(np.searchsorted(near_code, code), len(near_code) - 1)
-            far = near_code[where] != code
-            point, body = point[far], body[far]
+        if kernels.enabled():
+            point, body = kernels.outside_boxes(
+                point, body, geometry.point_coordinates, lower, upper, near_code, num_bodies
+            )
+        else:
+            xy = geometry.point_coordinates[point]
+            inside = np.all((xy >= lower[body]) & (xy <= upper[body]), axis=1)
+            point, body = point[inside], body[inside]
+            code = point * num_bodies + body
+            if len(near_code):
+                where = np.minimum(np.searchsorted(near_code, code), len(near_code) - 1)
+                far = near_code[where] != code
+                point, body = point[far], body[far]
         if len(point) == 0:
             return
         # in the reference's order: by body pair, the lower body's points first, by point

@@ -265,3 +265,38 @@ def test_compiled_body_centroids_equal_the_array_code(monkeypatch, degree):
         centers[mode] = generalized.body_centroids(x)
     assert centers[True].shape == (3, 2)
     np.testing.assert_array_equal(centers[True], centers[False])
+
+
+@pytest.mark.parametrize("degree", [1, 2])
+@pytest.mark.parametrize("kernels", [True, False])
+def test_the_map_holds_the_lever_arms_of_the_dof_coordinates(degree, kernels, monkeypatch):
+    """T on a moved geometry: the lever arms ``x - c`` of the dofs' own coordinates.
+
+    Each reduced node's rows of T are (1, 0, -dy, [dx, 0, dy / 2]) and (0, 1, dx, [0, dy,
+    dx / 2]) with (dx, dy) its dof coordinates (``tabulate_dof_coordinates``) less its
+    body's centroid, exactly.
+    """
+    from dda_fenicsx import compiled
+
+    monkeypatch.setattr(compiled, "USE_NUMBA", kernels and compiled.HAVE_NUMBA)
+    model = stack_model(["rigid", "dda", "rigid"], degree=degree)
+    x = model.mesh.geometry.x.copy()
+    x[:, :2] += 0.01 * np.random.default_rng(2).standard_normal(x[:, :2].shape)
+    generalized = GeneralizedCoordinates(model, model.function_space)
+    with model.configuration(x):
+        generalized.update()
+        coordinates = model.function_space.tabulate_dof_coordinates()[:, :2]
+        T = generalized.T.toarray()
+        equal = np.testing.assert_array_equal
+        for index, body in enumerate(generalized.reduced):
+            dx, dy = (coordinates[body.blocks] - generalized.centers[index]).T
+            ux, uy, column = 2 * body.blocks, 2 * body.blocks + 1, body.offset
+            equal(T[ux, column], 1.0)
+            equal(T[uy, column + 1], 1.0)
+            equal(T[ux, column + 2], -dy)
+            equal(T[uy, column + 2], dx)
+            if body.kind == "dda":
+                equal(T[ux, column + 3], dx)
+                equal(T[uy, column + 4], dy)
+                equal(T[ux, column + 5], 0.5 * dy)
+                equal(T[uy, column + 5], 0.5 * dx)
