@@ -64,13 +64,9 @@ def structural_product(
         return product
     A, B = as_csr(A), as_csr(B)
     rows, columns = A.shape[0], B.shape[1]
-    indptr = np.empty(rows + 1, dtype=np.int64)
-    marker = np.full(columns, -1, dtype=np.int64)
-    _count(A.indptr, A.indices, B.indptr, B.indices, marker, indptr)
-    indices = np.empty(int(indptr[-1]), dtype=np.int64)
-    data = np.empty(int(indptr[-1]))
-    marker[:] = -1
-    _fill(A.indptr, A.indices, A.data, B.indptr, B.indices, B.data, marker, indptr, indices, data)
+    indptr, indices, data = _product(
+        A.indptr, A.indices, A.data, B.indptr, B.indices, B.data, columns
+    )
     integer = index_type(max(columns, indices.size))
     return compressed_matrix(
         data, indices.astype(integer), indptr.astype(integer), (rows, columns), sorted_indices=True
@@ -355,6 +351,30 @@ def _selected_columns(
                 count += 1
         out_indptr[i + 1] = count
     return count
+
+
+@jit()
+def _product(
+    a_indptr: npt.NDArray[np.integer],
+    a_indices: npt.NDArray[np.integer],
+    a_data: npt.NDArray[np.float64],
+    b_indptr: npt.NDArray[np.integer],
+    b_indices: npt.NDArray[np.integer],
+    b_data: npt.NDArray[np.float64],
+    columns: int,
+) -> tuple[
+    npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]
+]:  # pragma: no cover (compiled)
+    """The CSR arrays of the structural product A B (:func:`_count`, then :func:`_fill`)."""
+    rows = a_indptr.size - 1
+    indptr = np.empty(rows + 1, dtype=np.int64)
+    marker = np.full(columns, -1, dtype=np.int64)
+    _count(a_indptr, a_indices, b_indptr, b_indices, marker, indptr)
+    indices = np.empty(indptr[rows], dtype=np.int64)
+    data = np.empty(indptr[rows])
+    marker[:] = -1
+    _fill(a_indptr, a_indices, a_data, b_indptr, b_indices, b_data, marker, indptr, indices, data)
+    return indptr, indices, data
 
 
 @jit()

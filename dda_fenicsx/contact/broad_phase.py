@@ -19,6 +19,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
+from dda_fenicsx.compiled import enabled, jit
+
 _SLACK = 1e-9  # relative growth of the radii: candidates on the exact radius are kept
 
 
@@ -103,6 +105,11 @@ class Candidates:
         """
         if self.margin <= 0 or coincidence > self.coincidence:
             return False
+        if enabled():
+            largest, growth = _motion_and_growth(
+                node_coordinates, self.node_coordinates, half, self.half
+            )
+            return 2.0 * largest + 2.0 * growth < self.margin
         motion = node_coordinates - self.node_coordinates
         largest = float(np.sqrt(np.max(np.sum(motion * motion, axis=1)))) if len(motion) else 0.0
         growth = max(float(np.max(half - self.half)), 0.0) if len(half) else 0.0
@@ -178,3 +185,20 @@ class Candidates:
             coincidence=coincidence,
             margin=margin,
         )
+
+
+@jit()
+def _motion_and_growth(nodes, kept_nodes, half, kept_half):  # pragma: no cover (compiled)
+    """:meth:`Candidates.valid`'s numbers: the largest node motion, the largest growth.
+
+    The motion since the candidates were found, the growth of half a body's largest
+    facet (0 if none grew).
+    """
+    largest = 0.0
+    for k in range(nodes.shape[0]):
+        dx, dy = nodes[k, 0] - kept_nodes[k, 0], nodes[k, 1] - kept_nodes[k, 1]
+        largest = max(largest, dx * dx + dy * dy)
+    growth = 0.0
+    for b in range(half.size):
+        growth = max(growth, half[b] - kept_half[b])
+    return np.sqrt(largest), growth

@@ -178,7 +178,16 @@ def contact_force_elements(
     if reduce_columns is not None:
         G = as_csr(reduce_columns(G))
     tan_psi, tan_phi = pairs.dilation, pairs.friction
-    K_fc = np.column_stack([pairs.cohesion, pairs.cohesion, pairs.tension]).ravel()
-    compliance = np.column_stack([pairs.normal_compliance, pairs.shear_compliance]).ravel()
-    gap = np.column_stack([pairs.gap, np.zeros(count)]).ravel()
+    if kernels.enabled():
+        K_fc, compliance, gap = kernels.element_vectors(
+            pairs.cohesion,
+            pairs.tension,
+            pairs.normal_compliance,
+            pairs.shear_compliance,
+            pairs.gap,
+        )
+    else:
+        K_fc = np.column_stack([pairs.cohesion, pairs.cohesion, pairs.tension]).ravel()
+        compliance = np.column_stack([pairs.normal_compliance, pairs.shear_compliance]).ravel()
+        gap = np.column_stack([pairs.gap, np.zeros(count)]).ravel()
     return ContactForceElements(G, K_fc, compliance, gap, tan_phi.copy(), tan_psi.copy())

@@ -52,14 +52,16 @@ __all__ = [
     "closest_candidates",
     "coincident_corners",
     "enabled",
+    "element_vectors",
     "end_normals",
     "facing_sides",
     "kinematic_rows",
     "near_pairs",
     "outside_boxes",
     "pair_order",
+    "pair_signatures",
     "point_bodies",
-    "point_tags",
+    "scaled_properties",
     "tributary_shares",
     "within_reach",
 ]
@@ -774,21 +776,25 @@ def point_bodies(*args: Any) -> npt.NDArray[np.int64]:
     return _compiled(_point_bodies)(*args)
 
 
-def _point_tags(
+def _pair_signatures(
     point: npt.NDArray[np.integer],
+    segment_facet: npt.NDArray[np.integer],
     normal: npt.NDArray[np.float64],
+    point_body: npt.NDArray[np.integer],
+    facet_body: npt.NDArray[np.integer],
     point_facets: npt.NDArray[np.integer],
     start: npt.NDArray[np.float64],
     end: npt.NDArray[np.float64],
     facet_tag: npt.NDArray[np.integer],
 ) -> npt.NDArray[np.int64]:
-    """The tag of the facet of each pair's point that faces the segment (the first on a tie).
+    """Each pair's (point body, segment body, point part, segment part), (P, 4).
 
-    The rule of :func:`~dda_fenicsx.contact.properties._point_tag`: of the point's two
-    facets, the one whose normal ``(t_y, -t_x)`` (unnormalized) has the smaller dot
-    product with the pair's normal.
+    The point part is the tag of the point's facet that faces the segment (the first on
+    a tie), the rule of :func:`~dda_fenicsx.contact.properties._point_tag`: of the
+    point's two facets, the one whose normal ``(t_y, -t_x)`` (unnormalized) has the
+    smaller dot product with the pair's normal.
     """
-    tags = np.empty(point.size, dtype=np.int64)
+    signature = np.empty((point.size, 4), dtype=np.int64)
     for k in range(point.size):
         best, best_dot = 0, np.inf
         for side in range(2):
@@ -797,13 +803,66 @@ def _point_tags(
             dot = ty * normal[k, 0] + -tx * normal[k, 1]
             if dot < best_dot or side == 0:
                 best, best_dot = f, dot
-        tags[k] = facet_tag[best]
-    return tags
+        signature[k, 0] = point_body[point[k]]
+        signature[k, 1] = facet_body[segment_facet[k]]
+        signature[k, 2] = facet_tag[best]
+        signature[k, 3] = facet_tag[segment_facet[k]]
+    return signature
 
 
-def point_tags(*args: Any) -> npt.NDArray[np.int64]:
-    """The compiled :func:`_point_tags`."""
-    return _compiled(_point_tags)(*args)
+def pair_signatures(*args: Any) -> npt.NDArray[np.int64]:
+    """The compiled :func:`_pair_signatures`."""
+    return _compiled(_pair_signatures)(*args)
+
+
+def _scaled_properties(
+    constants: npt.NDArray[np.float64],
+    tributary: npt.NDArray[np.float64],
+    debonded: npt.NDArray[np.bool_],
+) -> tuple[_Array, _Array, _Array, _Array, _Array, _Array, _Array, _Array]:
+    """The pairs' properties from their joints' constants (``pair_properties``' rules).
+
+    ``constants`` holds per pair tan(phi), tan(psi), c, T, c_r, T_r, k_n, k_s (NaN for a
+    rigid stiffness); the strengths are scaled by the tributary length l, a debonded
+    pair (``debonded``, or none if empty) takes its residual strengths, and a
+    compliance is 1 / (k l) for a finite k and l > 0, else 0.
+    """
+    count = tributary.size
+    friction, dilation = np.empty(count), np.empty(count)
+    cohesion, tension = np.empty(count), np.empty(count)
+    residual_cohesion, residual_tension = np.empty(count), np.empty(count)
+    normal_compliance, shear_compliance = np.zeros(count), np.zeros(count)
+    for k in range(count):
+        length = tributary[k]
+        friction[k], dilation[k] = constants[k, 0], constants[k, 1]
+        residual_cohesion[k] = constants[k, 4] * length
+        residual_tension[k] = constants[k, 5] * length
+        if debonded.size and debonded[k]:
+            cohesion[k], tension[k] = residual_cohesion[k], residual_tension[k]
+        else:
+            cohesion[k], tension[k] = constants[k, 2] * length, constants[k, 3] * length
+        if length > 0:
+            if not np.isnan(constants[k, 6]):
+                normal_compliance[k] = 1.0 / (constants[k, 6] * length)
+            if not np.isnan(constants[k, 7]):
+                shear_compliance[k] = 1.0 / (constants[k, 7] * length)
+    return (
+        friction,
+        dilation,
+        cohesion,
+        tension,
+        residual_cohesion,
+        residual_tension,
+        normal_compliance,
+        shear_compliance,
+    )
+
+
+def scaled_properties(
+    *args: Any,
+) -> tuple[_Array, _Array, _Array, _Array, _Array, _Array, _Array, _Array]:
+    """The compiled :func:`_scaled_properties`."""
+    return _compiled(_scaled_properties)(*args)
 
 
 def boundary_geometry(*args: Any) -> _Boundary:
@@ -989,3 +1048,31 @@ def pair_order(
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.bool_], npt.NDArray[np.int64]]:
     """The compiled :func:`_pair_order`."""
     return _compiled(_pair_order)(*args)
+
+
+def _element_vectors(
+    cohesion: npt.NDArray[np.float64],
+    tension: npt.NDArray[np.float64],
+    normal_compliance: npt.NDArray[np.float64],
+    shear_compliance: npt.NDArray[np.float64],
+    gap: npt.NDArray[np.float64],
+) -> tuple[_Array, _Array, _Array]:
+    """The contact force elements' vectors, interleaved per pair.
+
+    K^fc (c l, c l, T l), the compliances (normal, shear) and the gaps (g0, 0).
+    """
+    count = gap.size
+    strengths = np.empty(3 * count)
+    compliance = np.empty(2 * count)
+    gaps = np.zeros(2 * count)
+    for k in range(count):
+        strengths[3 * k] = strengths[3 * k + 1] = cohesion[k]
+        strengths[3 * k + 2] = tension[k]
+        compliance[2 * k], compliance[2 * k + 1] = normal_compliance[k], shear_compliance[k]
+        gaps[2 * k] = gap[k]
+    return strengths, compliance, gaps
+
+
+def element_vectors(*args: Any) -> tuple[_Array, _Array, _Array]:
+    """The compiled :func:`_element_vectors`."""
+    return _compiled(_element_vectors)(*args)

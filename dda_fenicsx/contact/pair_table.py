@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from dda_fenicsx.compiled import enabled, jit
+
 __all__ = ["PairTable"]
 
 _BODY_BITS = 32  # a key code is point_dof * 2**32 + segment_body
@@ -59,10 +61,14 @@ class _KeptKeys:
         """Sort the codes once (and note whether a code repeats)."""
         if self.sorted_codes is not None:
             return
-        order = np.argsort(self.codes, kind="stable")
-        sorted_codes = self.codes[order]
+        if enabled():
+            order, sorted_codes, self.rank, self.unique = _sorting(self.codes)
+        else:
+            order = np.argsort(self.codes, kind="stable")
+            sorted_codes = self.codes[order]
+            repeats = sorted_codes.size > 1 and np.any(sorted_codes[1:] == sorted_codes[:-1])
+            self.unique = not repeats
         sorted_codes.flags.writeable = False  # shared by the tables made from these codes
-        self.unique = not (sorted_codes.size > 1 and np.any(sorted_codes[1:] == sorted_codes[:-1]))
         self.sorted_codes, self.order = sorted_codes, order
 
     def ranks(self) -> npt.NDArray[np.intp]:
@@ -79,6 +85,9 @@ class _KeptKeys:
 _KEPT: list[_KeptKeys] = []
 
 
+_KEY_RANGE = "pair keys must be (point dof < 2**31, body tag < 2**32), non-negative"
+
+
 def _codes(keys: npt.ArrayLike) -> npt.NDArray[np.int64]:
     """The codes of :func:`pair_codes`, computed."""
     keys = np.asarray(keys)
@@ -87,9 +96,40 @@ def _codes(keys: npt.ArrayLike) -> npt.NDArray[np.int64]:
     if keys.ndim != 2 or keys.shape[1] != 2:
         raise ValueError(f"pair keys must be a (P, 2) array, got shape {keys.shape}")
     keys = keys.astype(np.int64, copy=False)
+    if enabled():
+        codes, in_range = _coded(keys)
+        if not in_range:
+            raise ValueError(_KEY_RANGE)
+        return codes
     if keys.min() < 0 or keys[:, 1].max() >= 2**_BODY_BITS or keys[:, 0].max() >= 2**31:
-        raise ValueError("pair keys must be (point dof < 2**31, body tag < 2**32), non-negative")
+        raise ValueError(_KEY_RANGE)
     return (keys[:, 0] << _BODY_BITS) | keys[:, 1]
+
+
+@jit()
+def _coded(keys):  # pragma: no cover (compiled)
+    """The codes ``dof * 2**32 + body`` of (P, 2) int64 keys, and whether all are in range."""
+    codes = np.empty(keys.shape[0], dtype=np.int64)
+    for k in range(keys.shape[0]):
+        dof, body = keys[k, 0], keys[k, 1]
+        if dof < 0 or body < 0 or body >= 2**_BODY_BITS or dof >= 2**31:
+            return codes, False
+        codes[k] = (dof << _BODY_BITS) | body
+    return codes, True
+
+
+@jit()
+def _sorting(codes):  # pragma: no cover (compiled)
+    """The codes' stable sort order, the sorted codes, each code's rank, and uniqueness."""
+    order = np.argsort(codes, kind="mergesort")
+    sorted_codes = codes[order]
+    rank = np.empty_like(order)
+    unique = True
+    for k in range(order.size):
+        rank[order[k]] = k
+        if k and sorted_codes[k] == sorted_codes[k - 1]:
+            unique = False
+    return order, sorted_codes, rank, unique
 
 
 def _sorted_unique(

@@ -83,19 +83,38 @@ def pair_properties(
         The pairs' properties.
     """
     topology = geometry.topology
-    signature = np.column_stack(
-        [
-            topology.point_body[point],
-            topology.facet_body[segment_facet],
-            _point_tag(geometry, point, normal),
-            topology.facet_tag[segment_facet],
-        ]
-    ).astype(np.int64)
+    if kernels.enabled():
+        signature = kernels.pair_signatures(
+            point,
+            segment_facet,
+            normal,
+            topology.point_body,
+            topology.facet_body,
+            topology.point_facets,
+            geometry.facet_start,
+            geometry.facet_end,
+            topology.facet_tag,
+        )
+    else:
+        signature = np.column_stack(
+            [
+                topology.point_body[point],
+                topology.facet_body[segment_facet],
+                _point_tag(geometry, point, normal),
+                topology.facet_tag[segment_facet],
+            ]
+        ).astype(np.int64)
     constants = _kept_constants(model, signature)
     if constants is None:
         constants = _joint_constants(model, signature)
         constants.flags.writeable = False  # kept for the next call
         _KEPT[:] = [(weakref.ref(model), _joint_definitions(model), signature, constants)]
+    if kernels.enabled():
+        return PairProperties(
+            *kernels.scaled_properties(
+                constants, tributary, np.zeros(0, bool) if debonded is None else debonded
+            )
+        )
     friction, dilation, cohesion, tension, residual_cohesion, residual_tension = constants[:, :6].T
     cohesion, tension = cohesion * tributary, tension * tributary
     residual_cohesion, residual_tension = (
@@ -262,18 +281,9 @@ def _point_tag(
     """The boundary part (facet tag) of each pair's point, for the joint look-up.
 
     It is the part of the point's facet facing the segment: at a corner the two facets of
-    the point may belong to different parts.
+    the point may belong to different parts. (Compiled: :func:`kernels.pair_signatures`.)
     """
     topology = geometry.topology
-    if kernels.enabled():
-        return kernels.point_tags(
-            point,
-            normal,
-            topology.point_facets,
-            geometry.facet_start,
-            geometry.facet_end,
-            topology.facet_tag,
-        )
     own = topology.point_facets[point]  # (P, 2)
     tangent = geometry.facet_end[own] - geometry.facet_start[own]  # (P, 2, 2)
     own_normal = np.stack([tangent[..., 1], -tangent[..., 0]], axis=-1)

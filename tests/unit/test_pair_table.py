@@ -3,7 +3,17 @@
 import numpy as np
 import pytest
 
+from dda_fenicsx import compiled
 from dda_fenicsx.analysis import PairTable
+
+
+@pytest.fixture(autouse=True, params=["numba", "numpy"])
+def kernels(request, monkeypatch):
+    """Every test runs with the compiled key codes and sorting and with their numpy form."""
+    if request.param == "numba" and not compiled.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    monkeypatch.setattr(compiled, "USE_NUMBA", request.param == "numba")
+    return request.param
 
 
 def test_lookup_merge_and_mapping():

@@ -127,6 +127,39 @@ def test_bonded_joint_with_cohesion_and_tension_same_properties():
     assert_same_pairs(debonded, search_pairs(model, topology, 0.05, bonded=table))
 
 
+def test_compiled_and_numpy_searches_give_the_same_pairs_and_properties(monkeypatch):
+    """A stiff, bonded joint, partly debonded: the kernels' pairs are the numpy form's.
+
+    Signatures, strengths scaled by the tributary lengths, residual strengths of the
+    debonded pairs and compliances 1 / (k l), entry for entry.
+    """
+    if not compiled.HAVE_NUMBA:
+        pytest.skip("numba is not installed")
+    layout = dda.geometry.block_on_base(mesh_size=0.2, block_mesh_size=0.1)
+    joint = dda.Joint(
+        friction_angle=35.0,
+        cohesion=2e4,
+        tensile_strength=1e4,
+        residual_cohesion=5e3,
+        residual_tensile_strength=1e3,
+        normal_stiffness=1e10,
+        shear_stiffness=5e9,
+    )
+    model = fe_model(layout, joint=None)
+    model.joint("block", "base", joint)
+    topology = BoundaryTopology.build(model)
+    found = {}
+    for mode in (False, True):
+        monkeypatch.setattr(compiled, "USE_NUMBA", mode)
+        pairs = search_pairs(model, topology, 0.05)
+        broken = PairTable(pairs.key[::2], np.zeros(len(pairs.key[::2]), dtype=bool))
+        found[mode] = (pairs, search_pairs(model, topology, 0.05, bonded=broken))
+    for numpy_form, kernels in zip(found[False], found[True], strict=True):
+        assert_same_pairs(numpy_form, kernels)
+    assert np.all(found[True][0].normal_compliance > 0)
+    assert np.any(found[True][1].cohesion != found[True][0].cohesion)
+
+
 def test_stack_and_brick_wall_same_pairs_placed_and_tipped():
     for layout in [
         lambda: dda.geometry.stack(4, mesh_size=0.5),
