@@ -134,10 +134,56 @@ def solve_basis(
         if matrix is not None:
             factor = _dense_basis_factor(matrix[np.ix_(a, a)], q.size)
         else:
+            kept = _kept_factor(a, q.size)
+            if kept is not None:  # the last increment's basis: its factor, refined
+                solved = _refined_point(kept, product_of, q, basis, a, resolution)
+                if solved is not None:
+                    return solved
             block = _basic_block(system, a)
             factor = _basis_factor(block, _unit_diagonal(block), q.size)
+            if factor is not None:
+                _KEPT_FACTORS[:] = [(a.copy(), q.size, factor), *_KEPT_FACTORS[:1]]
         if factor is None:
             return None
+    return _refined_point(factor, product_of, q, basis, a, resolution)
+
+
+_Factor = _SymmetricLDL | _DenseCholesky | _EquilibratedLU
+_KEPT_FACTORS: list[tuple[npt.NDArray[np.intp], int, _Factor]] = []
+"""The factors of the last two sparse basic blocks M_aa, with their basic unknowns a and
+LCP sizes (:func:`_kept_factor`)."""
+
+
+def _kept_factor(a: npt.NDArray[np.intp], n: int) -> _Factor | None:
+    """A kept factor of a basic block with these basic unknowns, in an LCP of size n.
+
+    In the steady state of a block system the basis and the pairs stay and M_aa changes
+    with the geometry only slightly from one increment to the next: the last increment's
+    factor of M_aa, refined against this increment's M (:func:`_refined_point`), then
+    solves the basic rows without forming or factorizing the block (the 100-brick
+    wall's solve_basis in 0.28 ms instead of 0.61 ms). Whether it does is judged by the
+    acceptance test itself, on this M: a factor of another block only costs the
+    refinement's products before the block is factorized anew.
+    """
+    for kept_a, kept_n, factor in _KEPT_FACTORS:
+        if kept_n == n and np.array_equal(kept_a, a):
+            return factor
+    return None
+
+
+def _refined_point(
+    factor: _SymmetricLDL | _DenseCholesky | _EquilibratedLU | None,
+    product_of: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]],
+    q: npt.NDArray[np.float64],
+    basis: LCPBasis,
+    a: npt.NDArray[np.intp],
+    resolution: npt.NDArray[np.float64],
+) -> LCPResult | None:
+    """The basic point ``z_a = -M_aa^-1 q_a`` by ``factor``, refined against ``product_of``.
+
+    Refined while the basic rows' residual falls (at most ``_REFINE_STEPS``), then judged
+    by :func:`_accepted`; ``factor`` None: nothing basic.
+    """
     z = np.zeros(q.size)
     if factor is not None:
         z[a] = factor.solve(-q[a])

@@ -382,6 +382,39 @@ def test_the_compiled_basis_point_is_its_numpy_form(increment, monkeypatch):
     assert np.array_equal(compiled[0].basis.active, bases[0].active)
 
 
+def test_a_basis_solved_again_on_a_changed_system_solves_its_own_lcp(increment):
+    """A basis solved again: on the same system the same point, on a changed one its own.
+
+    A perturbed by 1-10 % changes M: the point solve_basis returns is lemke's direct
+    start on that M (the factor of the first system's basic block is none of the
+    second's), not the first system's.
+    """
+    from dda_fenicsx.condensation import solve_basis
+
+    name, (A, elements, free, structure) = increment
+    system = condense_force_based(A, elements, free, deferred=True, **structure)
+    if name in SOLVERS or system.dense_delassus is not None:
+        return  # FE bodies (not deferred) or a few pairs (dense M): another path
+    load = -np.abs(np.random.default_rng(4).standard_normal(len(free)))
+    atol = system.gap_tolerance(1e-14)
+    q = system.lcp_vector(elements.gap + system.G_free @ system.solve(load))
+    basis = lemke(condense_force_based(A, elements, free, **structure).M, q).basis
+    first = solve_basis(system, q, basis, atol)
+    assert first is not None
+    again = solve_basis(system, q, basis, atol)  # the same system: the same point
+    assert again is not None and _relative(again.z, first.z) <= 1e-12
+    rng = np.random.default_rng(9)
+    stiffer = A + scipy.sparse.diags_array(A.diagonal() * rng.uniform(0.01, 0.1, A.shape[0]))
+    changed = condense_force_based(stiffer, elements, free, deferred=True, **structure)
+    q_changed = changed.lcp_vector(elements.gap + changed.G_free @ changed.solve(load))
+    solved = solve_basis(changed, q_changed, basis, atol)
+    M = changed.lcp_matrix()
+    reference = lemke(M, q_changed, basis=basis, atol=atol)
+    assert solved is not None and reference.start == "warm: direct"
+    assert _relative(solved.z, reference.z) <= 1e-10
+    assert _relative(solved.z, first.z) > 1e-4  # another solution than the first system's
+
+
 def _resting_stack_steps(count: int) -> list:
     """Shi steps of a resting stack of 4 rigid bricks from its static state."""
     layout = dda.geometry.stack(4, width=0.4, height=0.2, mesh_size=0.4)
