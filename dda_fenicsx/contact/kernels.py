@@ -706,17 +706,6 @@ def _coincident_corners(
     return result
 
 
-@jit(inline="always")
-def _size_toward(
-    directions: npt.NDArray[np.int64], size_of: npt.NDArray[np.float64], code: int
-) -> float:  # pragma: no cover - compiled
-    """The mean facet length of direction ``code`` (sorted ``directions``), inf if absent."""
-    where = np.searchsorted(directions, code)
-    if where < directions.size and directions[where] == code:
-        return size_of[where]
-    return np.inf
-
-
 def _point_bodies(
     pairs_code: npt.NDArray[np.int64],
     near_point: npt.NDArray[np.int64],
@@ -732,37 +721,26 @@ def _point_bodies(
     The rule of :meth:`~dda_fenicsx.contact.search.ContactSearch._point_bodies`: the body
     whose points near the other have the smaller mean facet length (5 % apart), else the
     one with fewer facets. The lengths are summed per direction (body, other) in the
-    order of the near points, as ``numpy.bincount`` does.
+    order of the near points, as ``numpy.bincount`` does; every near direction's body
+    pair is one of ``pairs_code`` (sorted).
     """
-    count = near_point.size
-    direction = np.empty(count, dtype=np.int64)
-    lengths = np.empty(count)
-    for i in range(count):
+    # per body pair and side (the lower body's points near the higher, or the reverse):
+    # the sum of the near points' facet lengths in their order, and their number
+    total = np.zeros((pairs_code.size, 2))
+    members = np.zeros((pairs_code.size, 2), dtype=np.int64)
+    for i in range(near_point.size):
         p = near_point[i]
-        direction[i] = point_body[p] * num_bodies + near_other[i]
-        lengths[i] = facet_length[point_facets[p, 0]] + facet_length[point_facets[p, 1]]
-    order = np.argsort(direction, kind="mergesort")
-    directions = np.empty(count, dtype=np.int64)
-    size_of = np.empty(count)
-    found = -1
-    members = 0
-    for i in range(count):
-        d = direction[order[i]]
-        if found < 0 or directions[found] != d:
-            if found >= 0:
-                size_of[found] /= 2.0 * members
-            found += 1
-            directions[found], size_of[found], members = d, 0.0, 0
-        size_of[found] += lengths[order[i]]
-        members += 1
-    if found >= 0:
-        size_of[found] /= 2.0 * members
-    directions, size_of = directions[: found + 1], size_of[: found + 1]
+        body, other = point_body[p], near_other[i]
+        low, high = min(body, other), max(body, other)
+        k = np.searchsorted(pairs_code, low * num_bodies + high)
+        side = 0 if body == low else 1
+        total[k, side] += facet_length[point_facets[p, 0]] + facet_length[point_facets[p, 1]]
+        members[k, side] += 1
     giver = np.empty(pairs_code.size, dtype=np.int64)
     for k in range(pairs_code.size):
         low, high = pairs_code[k] // num_bodies, pairs_code[k] % num_bodies
-        size_low = _size_toward(directions, size_of, low * num_bodies + high)
-        size_high = _size_toward(directions, size_of, high * num_bodies + low)
+        size_low = total[k, 0] / (2.0 * members[k, 0]) if members[k, 0] else np.inf
+        size_high = total[k, 1] / (2.0 * members[k, 1]) if members[k, 1] else np.inf
         if abs(size_low - size_high) > 0.05 * min(size_low, size_high):
             low_gives = size_low < size_high
         else:
