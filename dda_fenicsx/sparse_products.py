@@ -126,17 +126,17 @@ def select_columns(
     matrix = as_csr(matrix)
     if not matrix.has_sorted_indices:
         matrix = matrix.sorted_indices()
-    position = np.full(matrix.shape[1], -1, dtype=np.int64)
-    position[columns] = np.arange(len(columns))
     if enabled():  # one pass over the entries
-        indptr = np.empty(matrix.shape[0] + 1, dtype=np.int64)
-        indices = np.empty(matrix.nnz, dtype=np.int64)
-        data = np.empty(matrix.nnz)
-        count = _selected_columns(
-            matrix.indptr, matrix.indices, matrix.data, position, indptr, indices, data
+        indptr, indices, data = _selected_columns(
+            matrix.indptr,
+            matrix.indices,
+            matrix.data,
+            np.asarray(columns, dtype=np.int64),
+            matrix.shape[1],
         )
-        data, indices = data[:count], indices[:count]
     else:
+        position = np.full(matrix.shape[1], -1, dtype=np.int64)
+        position[columns] = np.arange(len(columns))
         new_columns = position[matrix.indices]
         keep = new_columns >= 0
         rows = np.repeat(np.arange(matrix.shape[0]), np.diff(matrix.indptr))
@@ -334,15 +334,25 @@ def _selected_columns(
     indptr: npt.NDArray[np.integer],
     indices: npt.NDArray[np.integer],
     data: npt.NDArray[np.float64],
-    position: npt.NDArray[np.int64],
-    out_indptr: npt.NDArray[np.int64],
-    out_indices: npt.NDArray[np.int64],
-    out_data: npt.NDArray[np.float64],
-) -> int:  # pragma: no cover (compiled)
-    """The entries of a CSR matrix in the columns with ``position >= 0``, renumbered."""
+    columns: npt.NDArray[np.int64],
+    width: int,
+) -> tuple[
+    npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]
+]:  # pragma: no cover (compiled)
+    """The CSR arrays of the entries of a CSR matrix (``width`` columns) in ``columns``.
+
+    The kept columns are renumbered by their position in ``columns``.
+    """
+    position = np.full(width, -1, dtype=np.int64)
+    for k in range(columns.size):
+        position[columns[k]] = k
+    rows = indptr.size - 1
+    out_indptr = np.empty(rows + 1, dtype=np.int64)
+    out_indices = np.empty(indices.size, dtype=np.int64)
+    out_data = np.empty(indices.size)
     count = 0
     out_indptr[0] = 0
-    for i in range(indptr.size - 1):
+    for i in range(rows):
         for p in range(indptr[i], indptr[i + 1]):
             column = position[indices[p]]
             if column >= 0:
@@ -350,7 +360,7 @@ def _selected_columns(
                 out_data[count] = data[p]
                 count += 1
         out_indptr[i + 1] = count
-    return count
+    return out_indptr, out_indices[:count], out_data[:count]
 
 
 @jit()

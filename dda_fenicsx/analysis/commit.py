@@ -128,7 +128,8 @@ class Commit(AnalysisParts):
         generalized = self.generalized
         reaction = np.zeros(self.num_dofs)
         strained = increment if deformation is None else deformation
-        residual = internal + matvec(K, strained) - external - elements.contact_force(R)
+        contact_force = elements.contact_force(R) if len(R) else np.zeros(self.num_dofs)
+        residual = internal + matvec(K, strained) - external - contact_force
         plastic_results = None
         if self.plastic is not None:
             residual -= generalized.reduce_vector(self.plastic.internal_force(planes, multipliers))
@@ -155,10 +156,7 @@ class Commit(AnalysisParts):
         state.displacement += motion
         self.displacement.x.array[:] = state.displacement
         if equilibrium:  # before the geometry moves: the stresses are on the configuration t
-            accepted = self._internal_force()
-            self._imbalance = accepted - external
-            if len(R):
-                self._imbalance -= elements.contact_force(R)
+            self._imbalance = self._internal_force() - external - contact_force
         # geometry update (vertex dofs)
         if self.update_geometry:
             x = self.model.mesh.geometry.x
@@ -167,7 +165,7 @@ class Commit(AnalysisParts):
             x[nodes, 1] += motion[2 * blocks + 1]
             state.coordinates[:] = x
         state.generalized_displacement += increment
-        state.contact_force = elements.contact_force(R) if len(R) else np.zeros(self.num_dofs)
+        state.contact_force = contact_force
         contacts = self._contact_results(pairs, elements, increment, R, delta, motion)
         state.bonded = state.bonded.merged(pairs.key, bonded_now)
         return contacts, reaction, plastic_results
