@@ -529,7 +529,11 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
         self._book_impact(impact)
         self.energy["kinetic"] = float(0.5 * velocity @ (matvec(M, velocity)))
         contacts, reaction, plastic = self._update_state(
-            load_factor, assembly, increment, replace(solved, forces=reported_R), bonded_now
+            load_factor,
+            assembly,
+            increment,
+            solved if reported_R is solved.forces else replace(solved, forces=reported_R),
+            bonded_now,
         )
         inertia = matvec(M, acceleration) + (
             matvec(C, increment) / dt if self.stabilized else matvec(C, velocity)

@@ -652,7 +652,7 @@ class IncrementalAnalysis(BodyForms, SupportChecks, WarmStart, Commit):
                 raise
             pivots += solved.pivots
             if self.plastic is None:
-                return replace(solved, pivots=pivots)
+                return solved  # one round: its own pivots
             total = increment.copy()
             total[self.free] += solved.correction
             violated = self.plastic.violations(
