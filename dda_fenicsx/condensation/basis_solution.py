@@ -141,8 +141,9 @@ def solve_basis(
                     return solved
             block = _basic_block(system, a)
             factor = _basis_factor(block, _unit_diagonal(block), q.size)
-            if factor is not None:
-                _KEPT_FACTORS[:] = [(a.copy(), q.size, factor), *_KEPT_FACTORS[:1]]
+            if factor is not None:  # kept first, in place of a stale one of this basis
+                others = [kept for kept in _KEPT_FACTORS if not np.array_equal(kept[0], a)]
+                _KEPT_FACTORS[:] = [(a.copy(), q.size, factor), *others[:1]]
         if factor is None:
             return None
     return _refined_point(factor, product_of, q, basis, a, resolution)

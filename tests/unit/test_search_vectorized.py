@@ -90,6 +90,23 @@ def fe_model(layout, joint=None, degree=1, fixed=None):
     return model
 
 
+def bonded_block_on_base():
+    """A block on a base through a stiff joint with cohesion and tension (and residuals)."""
+    layout = dda.geometry.block_on_base(mesh_size=0.2, block_mesh_size=0.1)
+    joint = dda.Joint(
+        friction_angle=35.0,
+        cohesion=2e4,
+        tensile_strength=1e4,
+        residual_cohesion=5e3,
+        residual_tensile_strength=1e3,
+        normal_stiffness=1e10,
+        shear_stiffness=5e9,
+    )
+    model = fe_model(layout, joint=None)
+    model.joint("block", "base", joint)
+    return model
+
+
 @pytest.mark.parametrize("conforming", [True, False])
 @pytest.mark.parametrize("degree", [1, 2])
 def test_block_on_base_same_pairs_placed_and_moved(conforming, degree):
@@ -103,18 +120,7 @@ def test_block_on_base_same_pairs_placed_and_moved(conforming, degree):
 
 
 def test_bonded_joint_with_cohesion_and_tension_same_properties():
-    layout = dda.geometry.block_on_base(mesh_size=0.2, block_mesh_size=0.1)
-    joint = dda.Joint(
-        friction_angle=35.0,
-        cohesion=2e4,
-        tensile_strength=1e4,
-        residual_cohesion=5e3,
-        residual_tensile_strength=1e3,
-        normal_stiffness=1e10,
-        shear_stiffness=5e9,
-    )
-    model = fe_model(layout, joint=None)
-    model.joint("block", "base", joint)
+    model = bonded_block_on_base()
     pairs = assert_same_search(model, 0.05)
     assert np.all(pairs.cohesion > 0)
     broken = {(int(dof), int(body)): False for dof, body in pairs.key[::2]}
@@ -135,18 +141,7 @@ def test_compiled_and_numpy_searches_give_the_same_pairs_and_properties(monkeypa
     """
     if not compiled.HAVE_NUMBA:
         pytest.skip("numba is not installed")
-    layout = dda.geometry.block_on_base(mesh_size=0.2, block_mesh_size=0.1)
-    joint = dda.Joint(
-        friction_angle=35.0,
-        cohesion=2e4,
-        tensile_strength=1e4,
-        residual_cohesion=5e3,
-        residual_tensile_strength=1e3,
-        normal_stiffness=1e10,
-        shear_stiffness=5e9,
-    )
-    model = fe_model(layout, joint=None)
-    model.joint("block", "base", joint)
+    model = bonded_block_on_base()
     topology = BoundaryTopology.build(model)
     found = {}
     for mode in (False, True):
