@@ -416,13 +416,14 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
                     external
                     - internal
                     + (abar / dt) * (matvec(M, self.velocity))
-                    + (abar / 2 - 1) * (matvec(M, self.acceleration))
-                    - matvec(
+                    + (abar / 2 - 1) * start_inertia
+                )
+                if C.nnz:  # damped bodies
+                    force -= matvec(
                         C,
                         (1 - self.beta * abar) * self.velocity
                         + dt * (1 - self.beta * abar / 2) * self.acceleration,
                     )
-                )
             planes = self.plastic.candidates() if self.plastic is not None else np.zeros(0, int)
             system = self._condense(A, elements, planes, pairs=pairs)
             self._add_timings(timings, system)
@@ -535,9 +536,9 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             solved if reported_R is solved.forces else replace(solved, forces=reported_R),
             bonded_now,
         )
-        inertia = matvec(M, acceleration) + (
-            matvec(C, increment) / dt if self.stabilized else matvec(C, velocity)
-        )
+        inertia = matvec(M, acceleration)
+        if C.nnz:  # the damping force
+            inertia += matvec(C, increment) / dt if self.stabilized else matvec(C, velocity)
         reaction[self.fixed] += inertia[self.fixed]
         if not self.stabilized:
             if self.state.reaction is not None:
