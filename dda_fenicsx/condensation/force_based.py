@@ -43,11 +43,12 @@ def _dense_delassus(
     G_free: scipy.sparse.csr_matrix,
     inverse: BlockDiagonalInverse,
     compliance: npt.NDArray[np.float64],
-) -> npt.NDArray[np.float64]:
-    """W = G A^{-1} G^T + D_k as a dense array from the dense G, symmetrized.
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """W = G A^{-1} G^T + D_k as a dense array from the dense G, symmetrized, and A^{-1} G^T.
 
-    Exactly symmetric, as the compiled block kernel's W is, so that the sticking basis of
-    its LCP is factorized by Cholesky.
+    W is exactly symmetric, as the compiled block kernel's W is, so that the sticking
+    basis of its LCP is factorized by Cholesky; the influence ``X = A^{-1} G^T`` gives
+    the displacements of the pair forces (:meth:`ForceCondensedSystem.displacement`).
     """
     if enabled():
         G, blocks = as_csr(G_free), inverse.inverse
@@ -56,10 +57,11 @@ def _dense_delassus(
             compliance,
         )  # fmt: skip
     G = G_free.toarray()
-    W = G @ (inverse.inverse @ G.T)
+    influence = np.asarray(inverse.inverse @ G.T)
+    W = G @ influence
     W = 0.5 * (W + W.T)
     W.reshape(-1)[:: W.shape[0] + 1] += compliance  # the diagonal
-    return W
+    return W, influence
 
 
 @jit()
@@ -90,7 +92,7 @@ def _compiled_dense_delassus(
             W[i, j] = mean
             W[j, i] = mean
         W[i, i] += compliance[i]
-    return W
+    return W, influence
 
 
 @dataclass(eq=False)
@@ -127,6 +129,8 @@ class ForceCondensedSystem(CondensedSystem):
         dense_delassus: W as a dense array (symmetrized), kept by a deferred system of at
             most ``DENSE_UNKNOWNS`` LCP unknowns (a few pairs), which applies W by it;
             else None.
+        dense_influence: A^{-1} G^T (free dofs x 2P, dense) beside ``dense_delassus``:
+            the displacements of the pair forces; else None.
     """
 
     delassus: scipy.sparse.csr_matrix | None = None
@@ -134,6 +138,7 @@ class ForceCondensedSystem(CondensedSystem):
     blocks: BlockDiagonalInverse | None = None
     cache: CondensationCache | None = field(default=None, repr=False)
     dense_delassus: npt.NDArray[np.float64] | None = field(default=None, repr=False)
+    dense_influence: npt.NDArray[np.float64] | None = field(default=None, repr=False)
 
     condensation: ClassVar[str] = "force"
     unknowns_per_pair: ClassVar[int] = 4  # p + T l, tau_1, tau_2 and lam
@@ -196,6 +201,8 @@ class ForceCondensedSystem(CondensedSystem):
         """Return Delta U_free = A^{-1} (F + C_R R), given A^{-1} F (16a)."""
         if self.delassus is not None:
             return super().displacement(displacement_free_load, R, multipliers)
+        if self.dense_influence is not None:  # a few pairs: A^{-1} G^T kept dense
+            return displacement_free_load + self.dense_influence @ apply_J(R)
         assert self.blocks is not None
         return displacement_free_load + self.blocks.solve(
             matvec(self._G_free_transpose, apply_J(R))
@@ -425,9 +432,9 @@ def condense_force_based(
     small_only = isinstance(inverse, BlockDiagonalInverse) and not inverse.pattern.large.size
     if deferred and count and small_only:
         assert inverse is not None
-        dense = None
+        dense = influence = None
         if kind.unknowns_per_pair * count <= DENSE_UNKNOWNS:
-            dense = _dense_delassus(G_free, inverse, elements.compliance)
+            dense, influence = _dense_delassus(G_free, inverse, elements.compliance)
             diagonal = np.diagonal(dense).copy()
         else:
             diagonal = delassus_diagonal(G_free, inverse, elements.compliance)
@@ -445,6 +452,7 @@ def condense_force_based(
             blocks=inverse,
             cache=cache,
             dense_delassus=dense,
+            dense_influence=influence,
         )
         if cache is not None:
             cache.hold(system)
