@@ -421,7 +421,6 @@ def _near_pairs(
 def _chosen_rows(
     pairs_code: npt.NDArray[np.int64],
     pair_code: npt.NDArray[np.int64],
-    pair: npt.NDArray[np.intp],
     body: npt.NDArray[np.int64],
     point_giver: npt.NDArray[np.integer],
     convex_corner: npt.NDArray[np.bool_],
@@ -431,16 +430,16 @@ def _chosen_rows(
 ) -> tuple[npt.NDArray[np.int64], ...]:
     """The rows of the body pairs in contact whose point body gives them, or corners.
 
-    ``pair`` is each row's position in the sorted ``pairs_code`` (``searchsorted``,
-    clipped to the last): a row is kept if its body pair is there and its point's body
-    gives that pair's points, or else its point is a convex corner. Returns the kept
-    rows' points, facets and facet bodies, and their groups (one point against one other
-    body, numbered in the rows' order).
+    A row is kept if its body pair ``pair_code`` is one of the sorted ``pairs_code`` and
+    its point's body gives that pair's points, or else its point is a convex corner.
+    Returns the kept rows' points, facets and facet bodies, and their groups (one point
+    against one other body, numbered in the rows' order).
     """
     keep = np.zeros(len(point), dtype=np.bool_)
     count = 0
+    last = pairs_code.size - 1
     for i in range(len(point)):
-        j = pair[i]
+        j = min(np.searchsorted(pairs_code, pair_code[i]), last)
         if pairs_code[j] == pair_code[i] and (body[i] == point_giver[j] or convex_corner[point[i]]):
             keep[i] = True
             count += 1

@@ -224,13 +224,13 @@ class ContactSearch:
         if len(pairs_code) == 0:
             return self._finish(geometry, candidates, lower, upper, near_code, [], bonded)
         point_giver = self._point_bodies(geometry, pairs_code, near_point, near_other)
-        pair = np.minimum(np.searchsorted(pairs_code, pair_code), len(pairs_code) - 1)
         if kernels.enabled():
             corners = geometry.convex_corner
             point, facet, other, group = kernels.chosen_rows(
-                pairs_code, pair_code, pair, body, point_giver, corners, point, facet, other
+                pairs_code, pair_code, body, point_giver, corners, point, facet, other
             )
         else:
+            pair = np.minimum(np.searchsorted(pairs_code, pair_code), len(pairs_code) - 1)
             active = pairs_code[pair] == pair_code
             main = active & (body == point_giver[pair])
             corner = active & ~main & geometry.convex_corner[point]
