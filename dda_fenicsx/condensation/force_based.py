@@ -329,8 +329,6 @@ def _force_scale(diagonal: npt.NDArray[np.float64]) -> float:
     from one ``np.partition``: ``np.median``'s own checks cost some 30 us a step on a
     small block system.
     """
-    if enabled():
-        return _compiled_force_scale(diagonal)
     positive = np.abs(diagonal)
     positive = positive[positive > 0]
     count = positive.size
@@ -341,20 +339,6 @@ def _force_scale(diagonal: npt.NDArray[np.float64]) -> float:
         return 1.0 / float(np.partition(positive, middle)[middle])
     lower, upper = np.partition(positive, (middle - 1, middle))[middle - 1 : middle + 1]
     return 1.0 / float((lower + upper) / 2.0)
-
-
-@jit()
-def _compiled_force_scale(diagonal):  # pragma: no cover (compiled)
-    """:func:`_force_scale` from the sorted nonzero ``|diag W|`` (the same middle values)."""
-    positive = np.abs(diagonal)
-    positive = np.sort(positive[positive > 0])
-    count = positive.size
-    if not count:
-        return 1.0
-    middle = count // 2
-    if count % 2:
-        return 1.0 / positive[middle]
-    return 1.0 / ((positive[middle - 1] + positive[middle]) / 2.0)
 
 
 def condense_force_based(

@@ -664,44 +664,36 @@ def _end_normals(
 
 
 def _coincident_corners(
-    found_point: npt.NDArray[np.integer],
-    found_pair: npt.NDArray[np.int64],
-    is_corner: npt.NDArray[np.bool_],
+    regular: npt.NDArray[np.int64],
+    corner_point: npt.NDArray[np.int64],
+    corner_pair: npt.NDArray[np.int64],
     candidate_corner: npt.NDArray[np.int64],
     candidate_other: npt.NDArray[np.int64],
     point_xy: npt.NDArray[np.float64],
-    shortest: npt.NDArray[np.float64],
-    point_body: npt.NDArray[np.integer],
+    threshold: npt.NDArray[np.float64],
+    num_pairs: int,
 ) -> npt.NDArray[np.bool_]:
     """Mask of the corner pairs whose corner coincides with a regular point of the same pair.
 
     The rule of :meth:`~dda_fenicsx.contact.search.ContactSearch._coincides`: a corner
-    pair (``found_point``, ``found_pair`` where ``is_corner``) coincides if a candidate
-    (corner, other) point pair has ``other`` paired regularly in that body pair within
-    1e-6 of the smallest facet length of the corner's body (``shortest``).
+    pair (``corner_point``, ``corner_pair``; sorted by point) coincides if a candidate
+    (corner, other) point pair has ``other`` paired regularly in that body pair (its code
+    ``other * num_pairs + pair`` in the sorted ``regular``) within ``threshold[corner]``.
     """
-    count = found_point.size
-    result = np.zeros(count, dtype=np.bool_)
-    num_pairs = found_pair.max() + 1 if count else 1
-    regular = np.sort(found_point[~is_corner] * num_pairs + found_pair[~is_corner])
-    if regular.size == 0 or candidate_corner.size == 0:
-        return result
-    corner_rows = np.flatnonzero(is_corner)
-    corner_rows = corner_rows[np.argsort(found_point[corner_rows], kind="mergesort")]
-    corner_point = found_point[corner_rows]
+    result = np.zeros(corner_point.size, dtype=np.bool_)
     for c in range(candidate_corner.size):
         corner, other = candidate_corner[c], candidate_other[c]
         dx = point_xy[corner, 0] - point_xy[other, 0]
         dy = point_xy[corner, 1] - point_xy[other, 1]
-        if not np.sqrt(dx**2 + dy**2) <= 1e-6 * shortest[point_body[corner]]:
+        if not np.sqrt(dx**2 + dy**2) <= threshold[corner]:
             continue
         first = np.searchsorted(corner_point, corner, side="left")
         last = np.searchsorted(corner_point, corner, side="right")
         for e in range(first, last):
-            code = other * num_pairs + found_pair[corner_rows[e]]
+            code = other * num_pairs + corner_pair[e]
             where = np.searchsorted(regular, code)
             if where < regular.size and regular[where] == code:
-                result[corner_rows[e]] = True
+                result[e] = True
     return result
 
 
@@ -998,12 +990,12 @@ def _pair_order(
     point_giver: npt.NDArray[np.integer],
     num_bodies: int,
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.bool_], npt.NDArray[np.int64]]:
-    """The body pair of each found pair, whether it is a corner pair, and their order.
+    """The body pair of each found pair, whether it is a corner pair, and a sort key.
 
     The body pair is its position in ``pairs_code``; a corner pair's point body does
-    not give the body pair's points. The order is that of
+    not give the body pair's points. The key's stable sort order is that of
     ``numpy.lexsort((point, is_corner, pair))``: by body pair, the regular pairs first,
-    then by point (stable).
+    then by point (the sort is numpy's: numba's is 40 times slower on sorted runs).
     """
     count = point.size
     pair = np.empty(count, dtype=np.int64)
@@ -1016,8 +1008,7 @@ def _pair_order(
         pair[i] = np.searchsorted(pairs_code, code)
         corner[i] = body != point_giver[pair[i]]
         key[i] = (2 * pair[i] + (1 if corner[i] else 0)) * points + point[i]
-    order = np.argsort(key, kind="mergesort")
-    return pair[order], corner[order], order
+    return pair, corner, key
 
 
 def pair_order(

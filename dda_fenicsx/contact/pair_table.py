@@ -61,10 +61,10 @@ class _KeptKeys:
         """Sort the codes once (and note whether a code repeats)."""
         if self.sorted_codes is not None:
             return
+        order = np.argsort(self.codes, kind="stable")  # numpy's: fast on sorted runs
         if enabled():
-            order, sorted_codes, self.rank, self.unique = _sorting(self.codes)
+            sorted_codes, self.rank, self.unique = _ranked(self.codes, order)
         else:
-            order = np.argsort(self.codes, kind="stable")
             sorted_codes = self.codes[order]
             repeats = sorted_codes.size > 1 and np.any(sorted_codes[1:] == sorted_codes[:-1])
             self.unique = not repeats
@@ -119,9 +119,8 @@ def _coded(keys):  # pragma: no cover (compiled)
 
 
 @jit()
-def _sorting(codes):  # pragma: no cover (compiled)
-    """The codes' stable sort order, the sorted codes, each code's rank, and uniqueness."""
-    order = np.argsort(codes, kind="mergesort")
+def _ranked(codes, order):  # pragma: no cover (compiled)
+    """The codes sorted by ``order``, each code's rank among them, and uniqueness."""
     sorted_codes = codes[order]
     rank = np.empty_like(order)
     unique = True
@@ -129,7 +128,7 @@ def _sorting(codes):  # pragma: no cover (compiled)
         rank[order[k]] = k
         if k and sorted_codes[k] == sorted_codes[k - 1]:
             unique = False
-    return order, sorted_codes, rank, unique
+    return sorted_codes, rank, unique
 
 
 def _sorted_unique(

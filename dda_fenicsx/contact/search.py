@@ -260,7 +260,7 @@ class ContactSearch:
         )
         # the reference's order: by body pair, the point body's pairs, then corners, by point
         if kernels.enabled():
-            found_pair, is_corner, order = kernels.pair_order(
+            found_pair, is_corner, key = kernels.pair_order(
                 found.point,
                 found.segment_facet,
                 point_body,
@@ -269,6 +269,8 @@ class ContactSearch:
                 point_giver,
                 num_bodies,
             )
+            order = np.argsort(key, kind="stable")
+            found_pair, is_corner = found_pair[order], is_corner[order]
         else:
             found_body = point_body[found.point]
             found_other = facet_body[found.segment_facet]
@@ -414,25 +416,27 @@ class ContactSearch:
         ``found_point`` is each found pair's point. Coinciding: within 1e-6 of the corner
         body's smallest facet length.
         """
-        corner, other = candidates.point_point
-        if kernels.enabled():
-            return kernels.coincident_corners(
-                found_point,
-                found_pair,
-                is_corner,
-                corner,
-                other,
-                geometry.point_coordinates,
-                shortest,
-                self._point_body,
-            )
         num_pairs = int(found_pair.max()) + 1
         regular = np.sort(found_point[~is_corner] * num_pairs + found_pair[~is_corner])
+        corner, other = candidates.point_point
         if len(regular) == 0 or len(corner) == 0:
             return np.zeros(len(found_point), dtype=bool)
         # each coincidence candidate, once per body pair where its first point is a corner
         order = np.argsort(found_point[is_corner], kind="stable")
         corner_point, corner_pair = found_point[is_corner][order], found_pair[is_corner][order]
+        if kernels.enabled():  # the sorts above are numpy's (fast on sorted runs)
+            result = np.zeros(len(found_point), dtype=bool)
+            result[np.flatnonzero(is_corner)[order]] = kernels.coincident_corners(
+                regular.astype(np.int64, copy=False),
+                corner_point.astype(np.int64, copy=False),
+                corner_pair.astype(np.int64, copy=False),
+                corner,
+                other,
+                geometry.point_coordinates,
+                1e-6 * shortest[self._point_body],
+                num_pairs,
+            )
+            return result
         corner_code = found_point[is_corner] * num_pairs + found_pair[is_corner]
         left = np.searchsorted(corner_point, corner, side="left")
         counts = np.searchsorted(corner_point, corner, side="right") - left
