@@ -457,6 +457,8 @@ def _dense_point(matrix, q, active, resolution, refine_steps):  # pragma: no cov
     violation = np.empty(n)
     unit = np.empty(n)
     for i in range(n):
+        if not np.isfinite(w[i]):  # (numpy's minimum below would carry the NaN)
+            return _POINT_MISSED, z, w, 0.0, 0.0, 0.0
         resolved = max(abs(w[i]) - resolution[i], 0.0)
         resolved = resolved if w[i] >= 0.0 else -resolved
         unit[i] = max(max(abs(q[i]), abs(product[i])), q_max)
