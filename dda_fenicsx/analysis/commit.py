@@ -98,6 +98,7 @@ class Commit(AnalysisParts):
         *,
         equilibrium: bool = False,
         deformation: npt.NDArray[np.float64] | None = None,
+        contact_force: npt.NDArray[np.float64] | None = None,
     ) -> tuple[ContactResults, npt.NDArray[np.float64], PlasticResults | None]:
         """Accept the increment: update stress, plastic state, geometry and pairs (step 5).
 
@@ -112,7 +113,8 @@ class Commit(AnalysisParts):
         ``self._imbalance`` (generalized dofs; nonzero at the prescribed dofs: the
         reactions). ``deformation``, if given, is ``increment`` less rigid motions that K
         annihilates (:meth:`StaticAnalysis._deformation`): the reactions and the strains
-        are taken from it, free of their round-off.
+        are taken from it, free of their round-off. ``contact_force``, if the caller has
+        formed it, is C_R R of the solution's forces R (else it is formed here).
 
         Returns:
             The contact results, the generalized reactions at the prescribed dofs, and
@@ -128,7 +130,8 @@ class Commit(AnalysisParts):
         generalized = self.generalized
         reaction = np.zeros(self.num_dofs)
         strained = increment if deformation is None else deformation
-        contact_force = elements.contact_force(R) if len(R) else np.zeros(self.num_dofs)
+        if contact_force is None:
+            contact_force = elements.contact_force(R) if len(R) else np.zeros(self.num_dofs)
         residual = internal + matvec(K, strained) - external - contact_force
         plastic_results = None
         if self.plastic is not None:

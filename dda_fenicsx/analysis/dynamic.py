@@ -535,6 +535,7 @@ class DynamicAnalysis(EnergyBookkeeping, ContactStabilized, Damping, Incremental
             increment,
             solved if reported_R is solved.forces else replace(solved, forces=reported_R),
             bonded_now,
+            contact_force=contact_force,  # C_R of reported_R, formed above
         )
         inertia = matvec(M, acceleration)
         if C.nnz:  # the damping force

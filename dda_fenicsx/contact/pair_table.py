@@ -58,28 +58,37 @@ class _KeptKeys:
     """Where each key's code sits among the sorted codes (the inverse of ``order``)."""
 
     def sort(self) -> None:
-        """Sort the codes once (and note whether a code repeats)."""
+        """Sort the codes once (:func:`_sorting`)."""
         if self.sorted_codes is not None:
             return
-        order = np.argsort(self.codes, kind="stable")  # numpy's: fast on sorted runs
-        if enabled():
-            sorted_codes, self.rank, self.unique = _ranked(self.codes, order)
-        else:
-            sorted_codes = self.codes[order]
-            repeats = sorted_codes.size > 1 and np.any(sorted_codes[1:] == sorted_codes[:-1])
-            self.unique = not repeats
+        self.order, sorted_codes, self.rank, self.unique = _sorting(self.codes)
         sorted_codes.flags.writeable = False  # shared by the tables made from these codes
-        self.sorted_codes, self.order = sorted_codes, order
+        self.sorted_codes = sorted_codes
 
     def ranks(self) -> npt.NDArray[np.intp]:
-        """:attr:`rank`, computed once from the sort order."""
+        """:attr:`rank`, the codes sorted once."""
         self.sort()
-        if self.rank is None:
-            assert self.order is not None
-            rank = np.empty_like(self.order)
-            rank[self.order] = np.arange(self.order.size)
-            self.rank = rank
+        assert self.rank is not None
         return self.rank
+
+
+def _sorting(
+    codes: npt.NDArray[np.int64],
+) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.int64], npt.NDArray[np.intp], bool]:
+    """The codes' stable sort order, the sorted codes, each code's rank, and uniqueness.
+
+    The sort is numpy's (fast on the sorted runs of an analysis' keys); the ranks and
+    the uniqueness check are one compiled pass (:func:`_ranked`).
+    """
+    order = np.argsort(codes, kind="stable")
+    if enabled():
+        sorted_codes, rank, unique = _ranked(codes, order)
+        return order, sorted_codes, rank, unique
+    sorted_codes = codes[order]
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    unique = not (sorted_codes.size > 1 and np.any(sorted_codes[1:] == sorted_codes[:-1]))
+    return order, sorted_codes, rank, bool(unique)
 
 
 _KEPT: list[_KeptKeys] = []
@@ -148,9 +157,8 @@ def _sorted_unique(
             raise ValueError("the pair keys of a PairTable must be unique")
         assert kept.sorted_codes is not None and kept.order is not None
         return kept.sorted_codes, values[kept.order]
-    order = np.argsort(codes, kind="stable")
-    sorted_codes = codes[order]
-    if sorted_codes.size > 1 and np.any(sorted_codes[1:] == sorted_codes[:-1]):
+    order, sorted_codes, _, unique = _sorting(codes)
+    if not unique:
         raise ValueError("the pair keys of a PairTable must be unique")
     return sorted_codes, values[order]
 
